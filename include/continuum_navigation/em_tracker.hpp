@@ -1,0 +1,51 @@
+/**
+ * @file em_tracker.hpp
+ * @brief Simulated 3-DOF electromagnetic tracker: one sensor at the tip of every segment
+ *        (Eq. 7) with zero-mean Gaussian noise and optional dropout (Sec. IV).
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace continuum_navigation {
+
+struct TrackerParameters {
+  double noise_stddev = 5e-3;        ///< sigma per axis [m] (Sec. IV: 5e-3), >= 0
+  double dropout_probability = 0.0;  ///< chance that one sensor gives no reading in a frame [-]
+  std::uint64_t seed = 0;            ///< random generator seed
+
+  /// @throws std::invalid_argument naming the parameter, its value and the allowed range.
+  void validate() const;
+};
+
+/// One tracker frame: tip positions of all N segments (3 N, bottom first) and their validity.
+struct TrackerFrame {
+  Eigen::VectorXd positions;  ///< [m]; entries of an invalid sensor are NaN
+  std::vector<bool> valid;    ///< per sensor; false = dropped out this frame
+};
+
+class EmTracker {
+ public:
+  EmTracker(const Kinematics& kinematics, const TrackerParameters& parameters);
+
+  /// Measures the tips of the manipulator at the true state (3 N deviations) [m].
+  TrackerFrame measure(const Eigen::VectorXd& true_state);
+
+  const TrackerParameters& parameters() const { return parameters_; }
+
+ private:
+  const Kinematics* kinematics_;
+  TrackerParameters parameters_;
+  ChainState chain_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_;
+  std::uniform_real_distribution<double> uniform_;
+};
+
+}  // namespace continuum_navigation

@@ -1,0 +1,52 @@
+/**
+ * @file plant.hpp
+ * @brief The simulated manipulator: Eq. 6, x_{k+1} = x_k + dt u_k, inside tendon-length limits.
+ */
+#pragma once
+
+#include <Eigen/Core>
+
+namespace continuum_navigation {
+
+/// Plant parameters. The limits bound every tendon deviation l_ij of the true state.
+struct PlantParameters {
+  double dt = 0.025;           ///< sampling time Delta t [s] (Table I), in (0, 1]
+  double tendon_min = -0.03;   ///< lower limit of every l_ij [m], > -L
+  double tendon_max = 0.03;    ///< upper limit of every l_ij [m], > tendon_min
+
+  /// @param segment_length L [m], used to check tendon_min > -L (a tendon of positive length).
+  /// @throws std::invalid_argument naming the parameter, its value and the allowed range.
+  void validate(double segment_length) const;
+};
+
+/**
+ * @brief True tendon state driven by a tendon-velocity command (Eq. 6).
+ *
+ * The commanded state never leaves [tendon_min, tendon_max]: each tendon is clamped at its limit.
+ */
+class Plant {
+ public:
+  /// @param initial_state 3 N deviations [m], each inside the limits.
+  Plant(const PlantParameters& parameters, double segment_length,
+        const Eigen::VectorXd& initial_state);
+
+  /**
+   * @brief Advances one sample: x <- clamp(x + dt u).
+   * @param u tendon velocities [m/s], same size as the state, finite.
+   * @return true if any tendon was stopped at a limit in this step.
+   * @throws std::invalid_argument on a wrong size or a non-finite entry (state unchanged).
+   */
+  bool step(const Eigen::VectorXd& u);
+
+  /// Replaces the state (3 N deviations inside the limits) [m].
+  void reset(const Eigen::VectorXd& state);
+
+  const Eigen::VectorXd& state() const { return state_; }
+  const PlantParameters& parameters() const { return parameters_; }
+
+ private:
+  PlantParameters parameters_;
+  Eigen::VectorXd state_;
+};
+
+}  // namespace continuum_navigation

@@ -1,0 +1,2 @@
+Header header
+continuum_navigation/Obstacle[] obstacles

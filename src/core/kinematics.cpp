@@ -1,0 +1,168 @@
+#include "continuum_navigation/kinematics.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace continuum_navigation {
+
+Kinematics::Kinematics(const ManipulatorParameters& parameters) : parameters_(parameters) {
+  parameters_.validate();
+}
+
+std::vector<BackbonePoint> Kinematics::backboneSamples(int n) const {
+  const int m = parameters_.samples_per_segment;
+  std::vector<BackbonePoint> points;
+  points.reserve(1 + n * m);
+  points.push_back(BackbonePoint{0, 0.0});
+  for (int i = 0; i < n; ++i) {
+    for (int k = 1; k <= m; ++k) points.push_back(BackbonePoint{i, static_cast<double>(k) / m});
+  }
+  return points;
+}
+
+std::vector<BackbonePoint> Kinematics::psps() const {
+  const int p = parameters_.psps_per_segment;
+  std::vector<BackbonePoint> points;
+  points.reserve(numSegments() * p);
+  for (int i = 0; i < numSegments(); ++i) {
+    for (int k = p; k >= 1; --k) points.push_back(BackbonePoint{i, static_cast<double>(k) / p});
+  }
+  return points;
+}
+
+ChainState::ChainState(const Kinematics& kinematics) : kinematics_(&kinematics) {}
+
+ChainState::ChainState(const Kinematics& kinematics, const Eigen::Ref<const Eigen::VectorXd>& q)
+    : kinematics_(&kinematics) {
+  update(q);
+}
+
+void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const int max_size = kinematics_->stateSize();
+  if (q.size() == 0 || q.size() % 3 != 0 || q.size() > max_size) {
+    throw std::invalid_argument("tendon state has " + std::to_string(q.size()) +
+                                " entries, expected 3 n with 1 <= n <= " +
+                                std::to_string(kinematics_->numSegments()));
+  }
+  validation::requireFinite("tendon state", q);
+  const double L = kinematics_->parameters().segment_length;
+  const double d = kinematics_->parameters().tendon_radius;
+
+  num_segments_ = static_cast<int>(q.size() / 3);
+  q_ = q;
+  segments_.resize(num_segments_);
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < num_segments_; ++i) {
+    Segment& seg = segments_[i];
+    const Eigen::Vector3d qi = q.segment<3>(3 * i);
+    seg.curvature = segment::tendonToCurvature(qi, L, d);
+    seg.curvature_jacobian = segment::curvatureJacobian(qi, L, d);
+    const SegmentTransform t =
+        segment::transform(seg.curvature.u, seg.curvature.v, seg.curvature.s, true);
+    seg.base = base;
+    const Eigen::Matrix3d& rb = base.linear();
+    seg.tip_linear = rb * t.d_translation * seg.curvature_jacobian;
+    seg.tip_angular = rb * t.d_rotation * seg.curvature_jacobian;
+    Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
+    local.linear() = t.rotation;
+    local.translation() = t.translation;
+    base = base * local;
+    seg.tip_position = base.translation();
+  }
+}
+
+void ChainState::checkPoint(const BackbonePoint& point) const {
+  if (point.segment < 0 || point.segment >= num_segments_) {
+    throw std::invalid_argument("backbone point segment " + std::to_string(point.segment) +
+                                " is out of range: expected [0, " +
+                                std::to_string(num_segments_ - 1) + "]");
+  }
+  if (!(point.fraction >= 0.0 && point.fraction <= 1.0)) {
+    throw std::invalid_argument("backbone point fraction " +
+                                validation::formatValue(point.fraction) +
+                                " is out of range: expected [0, 1]");
+  }
+}
+
+SegmentConfiguration ChainState::configuration(int i) const {
+  return segment::toConfiguration(segments_.at(i).curvature);
+}
+
+Eigen::Isometry3d ChainState::pose(const BackbonePoint& point) const {
+  checkPoint(point);
+  const Segment& seg = segments_[point.segment];
+  const SegmentTransform t = segment::transform(seg.curvature.u, seg.curvature.v,
+                                                point.fraction * seg.curvature.s, false);
+  Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
+  local.linear() = t.rotation;
+  local.translation() = t.translation;
+  return seg.base * local;
+}
+
+Eigen::Vector3d ChainState::position(const BackbonePoint& point) const {
+  checkPoint(point);
+  const Segment& seg = segments_[point.segment];
+  if (point.fraction == 1.0) return seg.tip_position;
+  const SegmentTransform t = segment::transform(seg.curvature.u, seg.curvature.v,
+                                                point.fraction * seg.curvature.s, false);
+  return seg.base * t.translation;
+}
+
+void ChainState::positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d* position,
+                                     Eigen::Matrix3Xd* jacobian) const {
+  checkPoint(point);
+  const int i = point.segment;
+  const Segment& seg = segments_[i];
+  jacobian->setZero(3, 3 * num_segments_);
+
+  // The point's own segment: only its arc moves the point relative to the segment base.
+  if (point.fraction == 1.0) {
+    *position = seg.tip_position;
+    jacobian->middleCols<3>(3 * i) = seg.tip_linear;
+  } else {
+    const double xi = point.fraction;
+    SegmentTransform t =
+        segment::transform(seg.curvature.u, seg.curvature.v, xi * seg.curvature.s, true);
+    t.d_translation.col(2) *= xi;  // the point's arc length is xi s
+    *position = seg.base * t.translation;
+    jacobian->middleCols<3>(3 * i) =
+        seg.base.linear() * t.d_translation * seg.curvature_jacobian;
+  }
+  // Earlier segments move everything distal to their tip rigidly: v + omega x (p - o_tip).
+  for (int j = 0; j < i; ++j) {
+    const Segment& sj = segments_[j];
+    const Eigen::Vector3d r = *position - sj.tip_position;
+    for (int k = 0; k < 3; ++k) {
+      jacobian->col(3 * j + k) = sj.tip_linear.col(k) + sj.tip_angular.col(k).cross(r);
+    }
+  }
+}
+
+Eigen::Matrix3Xd ChainState::jacobian(const BackbonePoint& point) const {
+  Eigen::Vector3d p;
+  Eigen::Matrix3Xd jac;
+  positionAndJacobian(point, &p, &jac);
+  return jac;
+}
+
+Eigen::VectorXd ChainState::tipPositions() const {
+  Eigen::VectorXd y(3 * num_segments_);
+  for (int i = 0; i < num_segments_; ++i) y.segment<3>(3 * i) = segments_[i].tip_position;
+  return y;
+}
+
+Eigen::MatrixXd ChainState::tipJacobian() const {
+  const int n3 = 3 * num_segments_;
+  Eigen::MatrixXd c(n3, n3);
+  Eigen::Vector3d p;
+  Eigen::Matrix3Xd jac;
+  for (int i = 0; i < num_segments_; ++i) {
+    positionAndJacobian(tipOf(i), &p, &jac);
+    c.middleRows<3>(3 * i) = jac;
+  }
+  return c;
+}
+
+}  // namespace continuum_navigation

@@ -1,0 +1,114 @@
+// Plant (Eq. 6 with limits) and simulated EM tracker.
+#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/plant.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace continuum_navigation;
+
+TEST(Plant, IntegratesEquationSix) {
+  Plant plant(PlantParameters{}, 0.12, Eigen::VectorXd::Zero(9));
+  Eigen::VectorXd u(9);
+  u << 0.01, -0.01, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0, -0.005;
+  EXPECT_FALSE(plant.step(u));
+  EXPECT_LT((plant.state() - 0.025 * u).norm(), 1e-18);
+}
+
+TEST(Plant, NeverLeavesTendonLimits) {
+  PlantParameters p;
+  p.tendon_min = -0.01;
+  p.tendon_max = 0.015;
+  Plant plant(p, 0.12, Eigen::VectorXd::Zero(9));
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(9, 1.0);
+  u[3] = -1.0;
+  EXPECT_TRUE(plant.step(u));
+  EXPECT_DOUBLE_EQ(plant.state()[0], 0.015);
+  EXPECT_DOUBLE_EQ(plant.state()[3], -0.01);
+  for (int k = 0; k < 10; ++k) plant.step(u);
+  EXPECT_LE(plant.state().maxCoeff(), 0.015);
+  EXPECT_GE(plant.state().minCoeff(), -0.01);
+}
+
+TEST(Plant, RejectsBadCommandWithoutTouchingState) {
+  Plant plant(PlantParameters{}, 0.12, Eigen::VectorXd::Constant(9, 0.001));
+  const Eigen::VectorXd before = plant.state();
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  u[2] = std::nan("");
+  EXPECT_THROW(plant.step(u), std::invalid_argument);
+  EXPECT_THROW(plant.step(Eigen::VectorXd::Zero(6)), std::invalid_argument);
+  EXPECT_EQ(plant.state(), before);
+}
+
+TEST(Plant, ParametersValidated) {
+  PlantParameters p;
+  p.dt = 0.0;
+  try {
+    Plant plant(p, 0.12, Eigen::VectorXd::Zero(9));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("plant.dt"), std::string::npos);
+  }
+  p = PlantParameters();
+  p.tendon_min = -0.2;  // a tendon of negative length
+  EXPECT_THROW(p.validate(0.12), std::invalid_argument);
+  p = PlantParameters();
+  p.tendon_max = p.tendon_min;
+  EXPECT_THROW(p.validate(0.12), std::invalid_argument);
+  EXPECT_THROW(Plant(PlantParameters{}, 0.12, Eigen::VectorXd::Constant(9, 0.5)),
+               std::invalid_argument);
+}
+
+TEST(EmTracker, NoiseHasConfiguredStatistics) {
+  const Kinematics kin{ManipulatorParameters{}};
+  TrackerParameters tp;
+  tp.seed = 42;
+  EmTracker tracker(kin, tp);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(9, 0.002);
+  const Eigen::VectorXd truth = kin.evaluate(q).tipPositions();
+  const int frames = 4000;
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(9), sum2 = Eigen::VectorXd::Zero(9);
+  for (int k = 0; k < frames; ++k) {
+    const TrackerFrame f = tracker.measure(q);
+    const Eigen::VectorXd e = f.positions - truth;
+    sum += e;
+    sum2 += e.cwiseProduct(e);
+  }
+  const Eigen::VectorXd mean = sum / frames;
+  const Eigen::VectorXd stddev = (sum2 / frames - mean.cwiseProduct(mean)).cwiseSqrt();
+  EXPECT_LT(mean.cwiseAbs().maxCoeff(), 4 * 0.005 / std::sqrt(frames));
+  EXPECT_LT((stddev.array() - 0.005).abs().maxCoeff(), 0.0003);
+}
+
+TEST(EmTracker, SameSeedSameFrames) {
+  const Kinematics kin{ManipulatorParameters{}};
+  TrackerParameters tp;
+  tp.seed = 7;
+  EmTracker a(kin, tp), b(kin, tp);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(a.measure(q).positions, b.measure(q).positions);
+}
+
+TEST(EmTracker, DropoutMarksSensorsInvalid) {
+  const Kinematics kin{ManipulatorParameters{}};
+  TrackerParameters tp;
+  tp.dropout_probability = 0.3;
+  EmTracker tracker(kin, tp);
+  int dropped = 0;
+  const int frames = 2000;
+  for (int k = 0; k < frames; ++k) {
+    const TrackerFrame f = tracker.measure(Eigen::VectorXd::Zero(9));
+    for (int i = 0; i < 3; ++i) {
+      if (!f.valid[i]) {
+        ++dropped;
+        EXPECT_TRUE(std::isnan(f.positions[3 * i]));
+      } else {
+        EXPECT_TRUE(std::isfinite(f.positions[3 * i]));
+      }
+    }
+  }
+  EXPECT_NEAR(dropped / (3.0 * frames), 0.3, 0.03);
+  tp.dropout_probability = 1.5;
+  EXPECT_THROW(EmTracker(kin, tp), std::invalid_argument);
+}
