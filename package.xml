@@ -13,7 +13,7 @@
   <buildtool_depend>catkin</buildtool_depend>
 
   <depend>eigen</depend>
-  <depend>fcl</depend>
+  <depend>libfcl-dev</depend>
   <depend>roscpp</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
