@@ -15,11 +15,11 @@ namespace continuum_navigation {
  * deviation of tendon j of segment i from the nominal length L (tendon length L + l_ij) [m].
  */
 struct ManipulatorParameters {
-  int num_segments = 3;            ///< N, number of segments [-], in [1, 32]
-  double segment_length = 0.12;    ///< L, nominal segment (and tendon) length [m], > 0
-  double tendon_radius = 0.0134;   ///< d, distance of the tendons from the backbone [m], > 0
-  int samples_per_segment = 10;    ///< backbone samples per segment for tf/markers/collision [-]
-  int psps_per_segment = 5;        ///< points subjected to potential per segment [-] (Sec. IV: 5)
+  int num_segments = 3;           ///< N, number of segments [-], in [1, 32]
+  double segment_length = 0.12;   ///< L, nominal segment (and tendon) length [m], > 0
+  double tendon_radius = 0.0134;  ///< d, distance of the tendons from the backbone [m], > 0
+  int samples_per_segment = 10;   ///< backbone samples per segment for tf/markers/collision [-]
+  int psps_per_segment = 5;       ///< points subjected to potential per segment [-] (Sec. IV: 5)
 
   /// Throws std::invalid_argument naming the first field out of range, its value and the range.
   void validate() const;

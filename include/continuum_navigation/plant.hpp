@@ -10,9 +10,9 @@ namespace continuum_navigation {
 
 /// Plant parameters. The limits bound every tendon deviation l_ij of the true state.
 struct PlantParameters {
-  double dt = 0.025;           ///< sampling time Delta t [s] (Table I), in (0, 1]
-  double tendon_min = -0.03;   ///< lower limit of every l_ij [m], > -L
-  double tendon_max = 0.03;    ///< upper limit of every l_ij [m], > tendon_min
+  double dt = 0.025;          ///< sampling time Delta t [s] (Table I), in (0, 1]
+  double tendon_min = -0.03;  ///< lower limit of every l_ij [m], > -L
+  double tendon_max = 0.03;   ///< upper limit of every l_ij [m], > tendon_min
 
   /// @param segment_length L [m], used to check tendon_min > -L (a tendon of positive length).
   /// @throws std::invalid_argument naming the parameter, its value and the allowed range.

@@ -34,10 +34,10 @@ struct CurvatureVector {
  * All derivatives are with respect to (u, v, s) of the point's own arc, i.e. columns 0, 1, 2.
  */
 struct SegmentTransform {
-  Eigen::Matrix3d rotation;         ///< R, base frame -> point frame
-  Eigen::Vector3d translation;      ///< t, point position in the base frame [m]
-  Eigen::Matrix3d d_translation;    ///< columns dt/du [m^2], dt/dv [m^2], dt/ds [-]
-  Eigen::Matrix3d d_rotation;       ///< columns (dR/dc R^T)^vee for c = u, v, s, in the base frame
+  Eigen::Matrix3d rotation;       ///< R, base frame -> point frame
+  Eigen::Vector3d translation;    ///< t, point position in the base frame [m]
+  Eigen::Matrix3d d_translation;  ///< columns dt/du [m^2], dt/dv [m^2], dt/ds [-]
+  Eigen::Matrix3d d_rotation;     ///< columns (dR/dc R^T)^vee for c = u, v, s, in the base frame
 };
 
 namespace segment {

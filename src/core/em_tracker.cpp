@@ -31,7 +31,8 @@ TrackerFrame EmTracker::measure(const Eigen::VectorXd& true_state) {
   for (int i = 0; i < n; ++i) {
     // Draw noise for every sensor in every frame so that the noise sequence does not depend on
     // which sensors dropped out.
-    for (int a = 0; a < 3; ++a) frame.positions[3 * i + a] += parameters_.noise_stddev * noise_(rng_);
+    for (int a = 0; a < 3; ++a)
+      frame.positions[3 * i + a] += parameters_.noise_stddev * noise_(rng_);
     const double draw = uniform_(rng_);
     if (parameters_.dropout_probability > 0.0 && draw < parameters_.dropout_probability) {
       frame.valid[i] = false;

@@ -42,9 +42,9 @@ ChainState::ChainState(const Kinematics& kinematics, const Eigen::Ref<const Eige
 void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) {
   const int max_size = kinematics_->stateSize();
   if (q.size() == 0 || q.size() % 3 != 0 || q.size() > max_size) {
-    throw std::invalid_argument("tendon state has " + std::to_string(q.size()) +
-                                " entries, expected 3 n with 1 <= n <= " +
-                                std::to_string(kinematics_->numSegments()));
+    throw std::invalid_argument(
+        "tendon state has " + std::to_string(q.size()) +
+        " entries, expected 3 n with 1 <= n <= " + std::to_string(kinematics_->numSegments()));
   }
   validation::requireFinite("tendon state", q);
   const double L = kinematics_->parameters().segment_length;
@@ -93,8 +93,8 @@ SegmentConfiguration ChainState::configuration(int i) const {
 Eigen::Isometry3d ChainState::pose(const BackbonePoint& point) const {
   checkPoint(point);
   const Segment& seg = segments_[point.segment];
-  const SegmentTransform t = segment::transform(seg.curvature.u, seg.curvature.v,
-                                                point.fraction * seg.curvature.s, false);
+  const SegmentTransform t =
+      segment::transform(seg.curvature.u, seg.curvature.v, point.fraction * seg.curvature.s, false);
   Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
   local.linear() = t.rotation;
   local.translation() = t.translation;
@@ -105,8 +105,8 @@ Eigen::Vector3d ChainState::position(const BackbonePoint& point) const {
   checkPoint(point);
   const Segment& seg = segments_[point.segment];
   if (point.fraction == 1.0) return seg.tip_position;
-  const SegmentTransform t = segment::transform(seg.curvature.u, seg.curvature.v,
-                                                point.fraction * seg.curvature.s, false);
+  const SegmentTransform t =
+      segment::transform(seg.curvature.u, seg.curvature.v, point.fraction * seg.curvature.s, false);
   return seg.base * t.translation;
 }
 
@@ -127,8 +127,7 @@ void ChainState::positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d
         segment::transform(seg.curvature.u, seg.curvature.v, xi * seg.curvature.s, true);
     t.d_translation.col(2) *= xi;  // the point's arc length is xi s
     *position = seg.base * t.translation;
-    jacobian->middleCols<3>(3 * i) =
-        seg.base.linear() * t.d_translation * seg.curvature_jacobian;
+    jacobian->middleCols<3>(3 * i) = seg.base.linear() * t.d_translation * seg.curvature_jacobian;
   }
   // Earlier segments move everything distal to their tip rigidly: v + omega x (p - o_tip).
   for (int j = 0; j < i; ++j) {

@@ -11,8 +11,7 @@ void PlantParameters::validate(double segment_length) const {
   using namespace validation;
   requireInRange("plant.dt", dt, 1e-6, 1.0);
   requireInRange("plant.tendon_min", tendon_min, -segment_length * (1.0 - 1e-9), 0.0);
-  requireInRange("plant.tendon_max", tendon_max, std::nextafter(tendon_min, 1.0),
-                 segment_length);
+  requireInRange("plant.tendon_max", tendon_max, std::nextafter(tendon_min, 1.0), segment_length);
 }
 
 Plant::Plant(const PlantParameters& parameters, double segment_length,

@@ -20,9 +20,10 @@ std::string formatBound(double bound) {
   return formatValue(bound);
 }
 
-[[noreturn]] void fail(const std::string& name, const std::string& value, const std::string& range) {
-  throw std::invalid_argument("parameter '" + name + "' = " + value + " is out of range: expected " +
-                              range);
+[[noreturn]] void fail(const std::string& name, const std::string& value,
+                       const std::string& range) {
+  throw std::invalid_argument("parameter '" + name + "' = " + value +
+                              " is out of range: expected " + range);
 }
 }  // namespace
 

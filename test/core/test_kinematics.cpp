@@ -211,7 +211,7 @@ TEST(Kinematics, SamplesAndPsps) {
   EXPECT_EQ(samples.back().fraction, 1.0);
   const auto psps = kin.psps();
   ASSERT_EQ(psps.size(), 15u);
-  EXPECT_EQ(psps[0].fraction, 1.0);   // from the tip...
+  EXPECT_EQ(psps[0].fraction, 1.0);         // from the tip...
   EXPECT_DOUBLE_EQ(psps[4].fraction, 0.2);  // ...to near the base
   EXPECT_EQ(psps[5].segment, 1);
   // Straight arm: samples evenly spaced along z.
