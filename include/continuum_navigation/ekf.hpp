@@ -1,0 +1,95 @@
+/**
+ * @file ekf.hpp
+ * @brief Extended Kalman filter of the tendon state of the first n segments from their tip
+ *        positions (Eqs. 8-11).
+ *
+ * Model: x_{k+1} = x_k + dt u_k (Eq. 6, so A = I, Eq. 9) and y_k = g(x_k), the stacked tip
+ * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
+ * The update linearises g at the predicted state, solves with S = C P C^T + R by LDLT (no explicit
+ * inverse) and updates P in Joseph form, (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P
+ * stays symmetric positive definite over long runs. Sensors are per segment tip; a frame can carry
+ * any subset of them.
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace continuum_navigation {
+
+class Ekf {
+ public:
+  /**
+   * @param kinematics manipulator geometry (kept by reference; must outlive the filter).
+   * @param process_noise Q = process_noise I [m^2], >= 0.
+   * @param measurement_noise R = measurement_noise I [m^2], > 0.
+   * @param state_bound every estimated l_ij is kept in [-state_bound, state_bound] [m],
+   *        0 < state_bound < L, so that every arc length stays positive.
+   * @throws std::invalid_argument on out-of-range values.
+   */
+  Ekf(const Kinematics& kinematics, double process_noise, double measurement_noise,
+      double state_bound);
+
+  /**
+   * @brief Starts over with n = x0.size() / 3 segments.
+   * @param x0 3n tendon deviations [m]; @param p0 3n x 3n symmetric positive definite [m^2].
+   * @throws std::invalid_argument on a wrong size or a non-finite entry.
+   */
+  void reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0);
+
+  /**
+   * @brief Appends one segment (Algorithm 1, lines 3-5): the state grows by q_new, P by the
+   *        block p_new with zero cross-covariance; the existing block of P is kept.
+   */
+  void addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new);
+
+  /// Prediction (Eq. 8, first two lines): x <- x + dt u, P <- P + Q. @param u 3n [m/s].
+  void predict(const Eigen::VectorXd& u, double dt);
+
+  /**
+   * @brief Measurement update (Eq. 8, last three lines) with the tips whose flag is true.
+   * @param y 3n measured tip positions [m] (entries of unused tips are ignored).
+   * @param use n flags; a tip is used only if its flag is true.
+   * @return number of tips used. With none, x and P are unchanged.
+   * Afterwards priorInnovation() holds y - g(x_{k|k-1}) and tipPositions() g(x_{k|k}).
+   */
+  int update(const Eigen::VectorXd& y, const std::vector<bool>& use);
+
+  int numSegments() const { return static_cast<int>(x_.size() / 3); }
+  const Eigen::VectorXd& state() const { return x_; }       ///< x_hat_{k|k}, 3n [m]
+  const Eigen::MatrixXd& covariance() const { return p_; }  ///< P_{k|k}, 3n x 3n [m^2]
+  /// y - g(x_hat_{k|k-1}) of the last update, 3n [m] (zero for tips not used).
+  const Eigen::VectorXd& priorInnovation() const { return innovation_; }
+  /// Chain evaluated at x_hat_{k|k}: tip positions (Eq. 11), Jacobians, any backbone point.
+  const ChainState& chain() const { return posterior_; }
+  /// y_hat_{k|k} = g(x_hat_{k|k}) (Eq. 11), 3n [m].
+  Eigen::VectorXd tipPositions() const { return posterior_.tipPositions(); }
+  /// Position covariance of tip i at x_hat_{k|k}: J_i P J_i^T, 3 x 3 [m^2].
+  Eigen::Matrix3d tipCovariance(int i) const;
+
+  double processNoise() const { return process_noise_; }
+  double measurementNoise() const { return measurement_noise_; }
+
+ private:
+  void clampState();
+
+  const Kinematics* kinematics_;
+  double process_noise_;
+  double measurement_noise_;
+  double state_bound_;
+  Eigen::VectorXd x_;
+  Eigen::MatrixXd p_;
+  Eigen::VectorXd innovation_;
+  ChainState prior_;
+  ChainState posterior_;
+  // Workspace, reused between updates to avoid allocation in the common all-tips case.
+  Eigen::MatrixXd c_;
+  Eigen::MatrixXd s_;
+  Eigen::MatrixXd k_;
+  Eigen::MatrixXd ikc_;
+};
+
+}  // namespace continuum_navigation

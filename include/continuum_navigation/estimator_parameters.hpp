@@ -1,0 +1,68 @@
+/**
+ * @file estimator_parameters.hpp
+ * @brief Parameters of the (multi-stage) EKF pose estimator (Sec. III-A, Table I defaults).
+ */
+#pragma once
+
+#include <string>
+
+namespace continuum_navigation {
+
+/**
+ * @brief When the multi-stage EKF (Algorithm 1) adds the next segment.
+ *
+ * - kSingleSample: the paper's test (Algorithm 1, lines 12-16): one posterior residual
+ *   e = y_hat_{k|k} - y_k of the last active tip, norm(e) < delta. With sigma = delta = 5 mm and
+ *   a large initial covariance (gain close to 1) it can fire long before the segment converged.
+ * - kFilteredResidual (default): the prior innovation nu = y_k - g(x_hat_{k|k-1}) of every active
+ *   tip is low-pass filtered (exponential moving average over activation_window samples); the
+ *   next segment is added once the segment has been active for at least activation_window
+ *   samples, every filtered innovation has a norm below delta and the position standard
+ *   deviation of the last active tip, sqrt(trace(C P C^T) / 3), is below
+ *   activation_tip_stddev. The filter averages the sensor noise down by about
+ *   sqrt(2 activation_window), so the test sees the estimation error, not one noisy sample.
+ * - kAllSegments: the standard EKF, all N segments active from the first step (for comparison,
+ *   Fig. 4).
+ */
+enum class ActivationCriterion { kSingleSample, kFilteredResidual, kAllSegments };
+
+/// "single_sample" | "filtered_residual" | "all_segments".
+std::string toString(ActivationCriterion criterion);
+/// Inverse of toString(); also accepts "paper" (= single_sample) and "standard" (= all_segments).
+/// @throws std::invalid_argument naming estimator.activation and the accepted values.
+ActivationCriterion activationCriterionFromString(const std::string& name);
+
+/**
+ * @brief EKF and staging parameters. Covariances are isotropic: Q = process_noise I,
+ *        R = measurement_noise I, P0 = initial_covariance I, each of the active size 3n.
+ */
+struct EstimatorParameters {
+  double process_noise = 1e-10;       ///< Q diagonal [m^2] (Table I: 1e-10), >= 0
+  double measurement_noise = 2.5e-5;  ///< R diagonal [m^2] (Table I: 2.5e-5 = (5 mm)^2), > 0
+  /// P0 diagonal for a newly activated segment [m^2]. Not given in the paper; default
+  /// (20 mm)^2 / 3 = 1.333e-4, the variance of a tendon deviation uniform in +-20 mm.
+  double initial_covariance = 1.3333333333333333e-4;
+  /// InitState(): every tendon deviation of a newly activated segment starts at this value [m]
+  /// (0 = straight segment of nominal length, the middle of the working range). While a segment
+  /// is inactive its placeholder is dead-reckoned with the input (Eq. 6), so with u = 0 it stays
+  /// at init_state. Must lie within +-state_bound_fraction L.
+  double init_state = 0.0;
+  double activation_threshold = 5e-3;  ///< delta [m] (Table I: 5e-3), > 0
+  ActivationCriterion activation = ActivationCriterion::kFilteredResidual;
+  /// kFilteredResidual: filter length and minimum dwell per stage [samples], in [1, 100000].
+  int activation_window = 20;
+  /// kFilteredResidual: the last active tip's position std must be below this [m], > 0.
+  double activation_tip_stddev = 1e-3;
+  /// The estimate is confined to |l_ij| <= state_bound_fraction L, in (0, 1): keeps every arc
+  /// length positive so the kinematics stays defined, while leaving room beyond any real tendon
+  /// limit so that physically impossible estimates (Fig. 4) remain visible.
+  double state_bound_fraction = 0.9;
+  double dt = 0.025;  ///< Delta t of Eq. 6 [s] (Table I: 0.025), in [1e-6, 1]
+
+  /// @throws std::invalid_argument naming the parameter (estimator.<field>), its value and range.
+  void validate() const;
+  /// As validate(), and checks init_state against +-state_bound_fraction segment_length [m].
+  void validate(double segment_length) const;
+};
+
+}  // namespace continuum_navigation
