@@ -37,6 +37,12 @@ class MultiStageEkf {
   /// Back to the start of Algorithm 1: n = 1 (N for kAllSegments), every tendon at init_state,
   /// P = P0, counters cleared.
   void reset();
+  /**
+   * @brief As reset(), with InitState() given per tendon instead of estimator.init_state.
+   * @param init_state 3N deviations [m], finite and within +-state_bound_fraction L.
+   * @throws std::invalid_argument on a wrong size or a value out of range (nothing changes).
+   */
+  void reset(const Eigen::VectorXd& init_state);
 
   /**
    * @brief One sample of Algorithm 1 (lines 7-16): predict with u, update with the valid tips of
@@ -88,7 +94,7 @@ class MultiStageEkf {
   const Ekf& ekf() const { return ekf_; }
 
  private:
-  bool activationTestPasses(const std::vector<bool>& used);
+  bool activationTestPasses(const Eigen::VectorXd& y, const std::vector<bool>& used);
   void activateNextSegment();
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
 

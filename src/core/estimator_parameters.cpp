@@ -1,0 +1,49 @@
+#include "continuum_navigation/estimator_parameters.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <stdexcept>
+
+namespace continuum_navigation {
+
+std::string toString(ActivationCriterion criterion) {
+  switch (criterion) {
+    case ActivationCriterion::kSingleSample:
+      return "single_sample";
+    case ActivationCriterion::kFilteredResidual:
+      return "filtered_residual";
+    case ActivationCriterion::kAllSegments:
+      return "all_segments";
+  }
+  return "unknown";
+}
+
+ActivationCriterion activationCriterionFromString(const std::string& name) {
+  if (name == "single_sample" || name == "paper") return ActivationCriterion::kSingleSample;
+  if (name == "filtered_residual") return ActivationCriterion::kFilteredResidual;
+  if (name == "all_segments" || name == "standard") return ActivationCriterion::kAllSegments;
+  throw std::invalid_argument("parameter 'estimator.activation' = '" + name +
+                              "' is not one of: single_sample (paper), filtered_residual, "
+                              "all_segments (standard)");
+}
+
+void EstimatorParameters::validate() const {
+  using namespace validation;
+  requireInRange("estimator.process_noise", process_noise, 0.0, 1.0);
+  requireInRange("estimator.measurement_noise", measurement_noise, 1e-18, 1.0);
+  requireInRange("estimator.initial_covariance", initial_covariance, 1e-18, 1.0);
+  requireInRange("estimator.init_state", init_state, -1.0, 1.0);
+  requireInRange("estimator.activation_threshold", activation_threshold, 1e-9, 10.0);
+  requireIntInRange("estimator.activation_window", activation_window, 1, 100000);
+  requireInRange("estimator.activation_tip_stddev", activation_tip_stddev, 1e-9, 10.0);
+  requireInRange("estimator.state_bound_fraction", state_bound_fraction, 1e-3, 1.0 - 1e-6);
+  requireInRange("estimator.dt", dt, 1e-6, 1.0);
+}
+
+void EstimatorParameters::validate(double segment_length) const {
+  validate();
+  const double bound = state_bound_fraction * segment_length;
+  validation::requireInRange("estimator.init_state", init_state, -bound, bound);
+}
+
+}  // namespace continuum_navigation

@@ -1,0 +1,173 @@
+#include "continuum_navigation/multi_stage_ekf.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace continuum_navigation {
+
+namespace {
+const EstimatorParameters& validated(const EstimatorParameters& parameters, double L) {
+  parameters.validate(L);
+  return parameters;
+}
+}  // namespace
+
+MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParameters& parameters)
+    : kinematics_(&kinematics),
+      parameters_(validated(parameters, kinematics.parameters().segment_length)),
+      num_segments_(kinematics.numSegments()),
+      ekf_(kinematics, parameters.process_noise, parameters.measurement_noise,
+           parameters.state_bound_fraction * kinematics.parameters().segment_length),
+      full_chain_(kinematics) {
+  reset();
+}
+
+void MultiStageEkf::reset() {
+  reset(Eigen::VectorXd::Constant(3 * num_segments_, parameters_.init_state));
+}
+
+void MultiStageEkf::reset(const Eigen::VectorXd& init_state) {
+  validation::requireSize("estimator initial state", init_state.size(), 3 * num_segments_);
+  const double bound = parameters_.state_bound_fraction * kinematics_->parameters().segment_length;
+  for (Eigen::Index i = 0; i < init_state.size(); ++i) {
+    validation::requireInRange("estimator initial state[" + std::to_string(i) + "]", init_state[i],
+                               -bound, bound);
+  }
+  const int n0 = parameters_.activation == ActivationCriterion::kAllSegments ? num_segments_ : 1;
+  placeholders_ = init_state;
+  ekf_.reset(placeholders_.head(3 * n0),
+             parameters_.initial_covariance * Eigen::MatrixXd::Identity(3 * n0, 3 * n0));
+  activation_step_.assign(num_segments_, -1);
+  for (int i = 0; i < n0; ++i) activation_step_[i] = 0;
+  filtered_innovation_.clear();
+  stage_samples_ = 0;
+  rejected_ = 0;
+  missing_ = 0;
+  steps_ = 0;
+  last_residual_norm_.setZero(num_segments_);
+  used_.assign(num_segments_, false);
+  refreshOutputs(Eigen::VectorXd::Zero(3 * num_segments_), used_);
+}
+
+void MultiStageEkf::step(const Eigen::VectorXd& u, const TrackerFrame& frame) {
+  step(u, frame.positions, frame.valid);
+}
+
+void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
+                         const std::vector<bool>& valid) {
+  const int big_n = num_segments_;
+  validation::requireSize("estimator input u", u.size(), 3 * big_n);
+  validation::requireFinite("estimator input u", u);
+  validation::requireSize("estimator measurement y", y.size(), 3 * big_n);
+  if (static_cast<int>(valid.size()) != big_n) {
+    throw std::invalid_argument("estimator measurement has " + std::to_string(valid.size()) +
+                                " validity flags, expected " + std::to_string(big_n));
+  }
+  for (int i = 0; i < big_n; ++i) {
+    const bool finite = y.segment<3>(3 * i).allFinite();
+    used_[i] = valid[i] && finite;
+    if (!valid[i]) {
+      ++missing_;
+    } else if (!finite) {
+      ++rejected_;
+    }
+  }
+
+  // Inactive placeholders follow the input (Eq. 6) so that InitState() of a segment activated
+  // while the arm moves starts from init_state plus the commanded displacement.
+  const double bound = parameters_.state_bound_fraction * kinematics_->parameters().segment_length;
+  placeholders_ = (placeholders_ + parameters_.dt * u).cwiseMax(-bound).cwiseMin(bound);
+
+  const int n = activeSegments();
+  ekf_.predict(u.head(3 * n), parameters_.dt);
+  const std::vector<bool> used_active(used_.begin(), used_.begin() + n);
+  ekf_.update(y.head(3 * n), used_active);
+  ++steps_;
+  ++stage_samples_;
+  if (n < big_n && activationTestPasses(y, used_active)) activateNextSegment();
+  refreshOutputs(y, used_);
+}
+
+bool MultiStageEkf::activationTestPasses(const Eigen::VectorXd& y, const std::vector<bool>& used) {
+  const int n = activeSegments();
+  const int last = n - 1;
+  switch (parameters_.activation) {
+    case ActivationCriterion::kAllSegments:
+      return false;
+    case ActivationCriterion::kSingleSample: {
+      // Algorithm 1, lines 12-16: e = y_hat_{k|k} - y_k of the last active tip.
+      if (!used[last]) return false;
+      const Eigen::Vector3d e = ekf_.chain().position(tipOf(last)) - y.segment<3>(3 * last);
+      return e.norm() < parameters_.activation_threshold;
+    }
+    case ActivationCriterion::kFilteredResidual: {
+      const double a = 1.0 / parameters_.activation_window;
+      if (static_cast<int>(filtered_innovation_.size()) < n) {
+        filtered_innovation_.resize(
+            n, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+      }
+      bool all_small = true;
+      for (int i = 0; i < n; ++i) {
+        Eigen::Vector3d& f = filtered_innovation_[i];
+        if (used[i]) {
+          const Eigen::Vector3d nu = ekf_.priorInnovation().segment<3>(3 * i);
+          f = f.allFinite() ? Eigen::Vector3d(f + a * (nu - f)) : nu;
+        }
+        all_small = all_small && f.allFinite() && f.norm() < parameters_.activation_threshold;
+      }
+      if (!all_small || stage_samples_ < parameters_.activation_window) return false;
+      const double tip_stddev = std::sqrt(ekf_.tipCovariance(last).trace() / 3.0);
+      return tip_stddev < parameters_.activation_tip_stddev;
+    }
+  }
+  return false;
+}
+
+void MultiStageEkf::activateNextSegment() {
+  const int n = activeSegments();
+  // Algorithm 1, lines 3-5: InitState(), Add(q_n), Initialize(n) keeping the converged block.
+  ekf_.addSegment(placeholders_.segment<3>(3 * n),
+                  parameters_.initial_covariance * Eigen::Matrix3d::Identity());
+  activation_step_[n] = static_cast<long>(steps_);
+  stage_samples_ = 0;
+}
+
+Eigen::VectorXd MultiStageEkf::fullState() const {
+  Eigen::VectorXd x = placeholders_;
+  x.head(ekf_.state().size()) = ekf_.state();
+  return x;
+}
+
+void MultiStageEkf::refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used) {
+  full_chain_.update(fullState());
+  tip_positions_ = full_chain_.tipPositions();
+  estimation_error_ = 0.0;
+  for (int i = 0; i < num_segments_; ++i) {
+    if (used[i]) {
+      last_residual_norm_[i] = (tip_positions_.segment<3>(3 * i) - y.segment<3>(3 * i)).norm();
+    }
+    estimation_error_ += last_residual_norm_[i];
+  }
+}
+
+Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
+  if (i < 0 || i >= num_segments_) {
+    throw std::invalid_argument("tip index " + std::to_string(i) +
+                                " is out of range: expected [0, " +
+                                std::to_string(num_segments_ - 1) + "]");
+  }
+  const Eigen::Matrix3Xd j = full_chain_.jacobian(tipOf(i));
+  const Eigen::Index n3 = ekf_.state().size();
+  Eigen::Matrix3d cov = j.leftCols(n3) * ekf_.covariance() * j.leftCols(n3).transpose();
+  if (j.cols() > n3) {
+    const auto rest = j.rightCols(j.cols() - n3);
+    cov += parameters_.initial_covariance * rest * rest.transpose();
+  }
+  return cov;
+}
+
+}  // namespace continuum_navigation

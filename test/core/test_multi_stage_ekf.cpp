@@ -1,0 +1,244 @@
+// Multi-stage EKF (Algorithm 1): staging order, criteria, rejected and missing measurements.
+#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/multi_stage_ekf.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace continuum_navigation;
+
+namespace {
+Eigen::VectorXd uniformState(int size, double half_range, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> dist(-half_range, half_range);
+  Eigen::VectorXd x(size);
+  for (int i = 0; i < size; ++i) x[i] = dist(rng);
+  return x;
+}
+
+EstimatorParameters withCriterion(ActivationCriterion c) {
+  EstimatorParameters p;
+  p.activation = c;
+  return p;
+}
+}  // namespace
+
+TEST(MultiStageEkf, StagingAddsSegmentsInOrderAndConverges) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, EstimatorParameters{});
+  EXPECT_EQ(est.activeSegments(), 1);
+  EXPECT_EQ(est.state().size(), 3);
+  EXPECT_EQ(est.fullState().size(), 9);
+  EXPECT_EQ(est.activationStep(0), 0);
+  EXPECT_EQ(est.activationStep(1), -1);
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 11);
+  TrackerParameters tp;
+  tp.seed = 12;
+  EmTracker tracker(kin, tp);
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  int previous = 1;
+  for (int k = 0; k < 400; ++k) {
+    est.step(u, tracker.measure(truth));
+    const int n = est.activeSegments();
+    ASSERT_TRUE(n == previous || n == previous + 1) << "step " << k;
+    ASSERT_EQ(est.state().size(), 3 * n);
+    ASSERT_EQ(est.covariance().rows(), 3 * n);
+    previous = n;
+  }
+  ASSERT_TRUE(est.fullyActive());
+  EXPECT_GT(est.activationStep(1), est.activationStep(0));
+  EXPECT_GT(est.activationStep(2), est.activationStep(1));
+  // The filtered criterion waits at least activation_window samples per stage.
+  EXPECT_GE(est.activationStep(1), EstimatorParameters{}.activation_window);
+  EXPECT_LT((est.fullState() - truth).cwiseAbs().maxCoeff(), 2e-3);
+  const Eigen::VectorXd true_tips = kin.evaluate(truth).tipPositions();
+  EXPECT_LT((est.tipPositions() - true_tips).norm(), 1.5e-3);
+  EXPECT_EQ(est.steps(), 400u);
+  EXPECT_EQ(est.rejectedMeasurements(), 0u);
+}
+
+TEST(MultiStageEkf, InactiveSegmentsSitAtInitStateWithPriorCovariance) {
+  const Kinematics kin{ManipulatorParameters{}};
+  EstimatorParameters p;
+  p.init_state = 0.002;
+  MultiStageEkf est(kin, p);
+  const Eigen::VectorXd x = est.fullState();
+  EXPECT_EQ(x, Eigen::VectorXd::Constant(9, 0.002));
+  // Tip 3 depends on all 9 tendons, tip 1 on 3: its prior uncertainty is larger.
+  EXPECT_GT(est.tipCovariance(2).trace(), est.tipCovariance(0).trace());
+  const Eigen::Matrix3d c0 = est.tipCovariance(0);
+  EXPECT_LT((c0 - c0.transpose()).norm(), 1e-18);
+  EXPECT_THROW(est.tipCovariance(3), std::invalid_argument);
+  // Dead reckoning of the inactive placeholders with the input (Eq. 6).
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  u[8] = 0.04;
+  Eigen::VectorXd y = kin.evaluate(x).tipPositions();
+  est.step(u, y, {true, true, true});
+  EXPECT_NEAR(est.fullState()[8], 0.002 + 0.025 * 0.04, 1e-15);
+
+  // InitState() per tendon.
+  const Eigen::VectorXd init = uniformState(9, 0.02, 19);
+  est.reset(init);
+  EXPECT_EQ(est.fullState(), init);
+  EXPECT_EQ(est.steps(), 0u);
+  Eigen::VectorXd too_far = init;
+  too_far[5] = 0.2;
+  EXPECT_THROW(est.reset(too_far), std::invalid_argument);
+  EXPECT_THROW(est.reset(Eigen::VectorXd::Zero(6)), std::invalid_argument);
+  EXPECT_EQ(est.fullState(), init);
+}
+
+TEST(MultiStageEkf, StandardEkfStartsWithAllSegments) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, withCriterion(ActivationCriterion::kAllSegments));
+  EXPECT_EQ(est.activeSegments(), 3);
+  EXPECT_EQ(est.activationStep(2), 0);
+  EXPECT_EQ(est.covariance().rows(), 9);
+}
+
+TEST(MultiStageEkf, PaperCriterionFiresBeforeTheFirstSegmentConverged) {
+  // Algorithm 1 tests one posterior residual y_hat_{k|k} - y_k, which the update itself has just
+  // pulled toward the measurement: even without noise it passes within a few samples, while the
+  // first segment's tendons are still millimetres off.
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, withCriterion(ActivationCriterion::kSingleSample));
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 13);
+  const Eigen::VectorXd y = kin.evaluate(truth).tipPositions();
+  int k = 0;
+  while (est.activeSegments() == 1 && k < 10) {
+    est.step(Eigen::VectorXd::Zero(9), y, {true, true, true});
+    ++k;
+  }
+  ASSERT_EQ(est.activeSegments(), 2);
+  EXPECT_EQ(est.activationStep(1), k);
+  EXPECT_LT((est.tipPositions().head<3>() - y.head<3>()).norm(), 5e-3);
+  EXPECT_GT((est.state().head<3>() - truth.head<3>()).cwiseAbs().maxCoeff(), 2e-3);
+}
+
+TEST(MultiStageEkf, NonFiniteMeasurementIsRejectedWithoutTouchingTheState) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf a(kin, withCriterion(ActivationCriterion::kAllSegments));
+  MultiStageEkf b(kin, withCriterion(ActivationCriterion::kAllSegments));
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 14);
+  TrackerParameters tp;
+  tp.seed = 15;
+  EmTracker tracker(kin, tp);
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  for (int k = 0; k < 30; ++k) {
+    const TrackerFrame f = tracker.measure(truth);
+    a.step(u, f);
+    b.step(u, f);
+  }
+  const Eigen::VectorXd x_before = a.state();
+  const Eigen::MatrixXd p_before = a.covariance();
+  const double eps_before = a.estimationError();
+
+  // Every sensor flagged valid but not finite: nothing but the prediction (u = 0: P + Q) happens.
+  Eigen::VectorXd bad = Eigen::VectorXd::Constant(9, std::nan(""));
+  bad[4] = std::numeric_limits<double>::infinity();
+  a.step(u, bad, {true, true, true});
+  EXPECT_EQ(a.state(), x_before);
+  EXPECT_LT((a.covariance() - p_before - 1e-10 * Eigen::MatrixXd::Identity(9, 9)).norm(), 1e-20);
+  EXPECT_EQ(a.estimationError(), eps_before);
+  EXPECT_EQ(a.rejectedMeasurements(), 3u);
+  EXPECT_TRUE(a.tipPositions().allFinite());
+
+  // One bad tip among good ones: same result as that tip flagged missing.
+  TrackerFrame f = tracker.measure(truth);
+  TrackerFrame g = f;
+  f.positions[7] = std::nan("");
+  g.valid[2] = false;
+  b.step(u, bad, {false, false, false});
+  a.step(u, f);
+  b.step(u, g);
+  EXPECT_EQ(a.state(), b.state());
+  EXPECT_EQ(a.covariance(), b.covariance());
+  EXPECT_EQ(a.rejectedMeasurements(), 4u);
+  EXPECT_EQ(b.rejectedMeasurements(), 0u);
+  EXPECT_EQ(b.missingMeasurements(), 4u);
+}
+
+TEST(MultiStageEkf, BadInputThrowsAndChangesNothing) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, EstimatorParameters{});
+  const Eigen::VectorXd y = kin.evaluate(Eigen::VectorXd::Zero(9)).tipPositions();
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  u[0] = std::nan("");
+  EXPECT_THROW(est.step(u, y, {true, true, true}), std::invalid_argument);
+  EXPECT_THROW(est.step(Eigen::VectorXd::Zero(6), y, {true, true, true}), std::invalid_argument);
+  EXPECT_THROW(est.step(Eigen::VectorXd::Zero(9), y, {true, true}), std::invalid_argument);
+  EXPECT_THROW(est.step(Eigen::VectorXd::Zero(9), Eigen::VectorXd::Zero(6), {true, true, true}),
+               std::invalid_argument);
+  EXPECT_EQ(est.steps(), 0u);
+  EXPECT_EQ(est.state(), Eigen::VectorXd::Zero(3));
+}
+
+TEST(MultiStageEkf, HandlesSensorDropout) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, EstimatorParameters{});
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 16);
+  TrackerParameters tp;
+  tp.seed = 17;
+  tp.dropout_probability = 0.3;
+  EmTracker tracker(kin, tp);
+  for (int k = 0; k < 600; ++k) {
+    est.step(Eigen::VectorXd::Zero(9), tracker.measure(truth));
+    ASSERT_TRUE(est.state().allFinite());
+    ASSERT_TRUE(std::isfinite(est.estimationError()));
+  }
+  EXPECT_TRUE(est.fullyActive());
+  EXPECT_GT(est.missingMeasurements(), 300u);
+  EXPECT_EQ(est.rejectedMeasurements(), 0u);
+  EXPECT_LT((est.fullState() - truth).cwiseAbs().maxCoeff(), 2e-3);
+}
+
+TEST(MultiStageEkf, EstimationErrorIsEquationFifteenOverTheLatestReadings) {
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, EstimatorParameters{});
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 18);
+  const Eigen::VectorXd y = kin.evaluate(truth).tipPositions();
+  est.step(Eigen::VectorXd::Zero(9), y, {true, true, true});
+  double expected = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    expected += (est.tipPositions().segment<3>(3 * i) - y.segment<3>(3 * i)).norm();
+  }
+  EXPECT_NEAR(est.estimationError(), expected, 1e-15);
+  EXPECT_GT(est.estimationError(), 0.0);
+  est.reset();
+  EXPECT_EQ(est.estimationError(), 0.0);
+  EXPECT_EQ(est.steps(), 0u);
+}
+
+TEST(EstimatorParameters, ValidateNamesTheParameter) {
+  EstimatorParameters p;
+  EXPECT_NO_THROW(p.validate(0.12));
+  p.measurement_noise = -1.0;
+  try {
+    p.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.measurement_noise"), std::string::npos);
+  }
+  p = EstimatorParameters{};
+  p.init_state = 0.115;  // beyond 0.9 L
+  EXPECT_THROW(p.validate(0.12), std::invalid_argument);
+  p = EstimatorParameters{};
+  p.activation_window = 0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  const Kinematics kin{ManipulatorParameters{}};
+  p = EstimatorParameters{};
+  p.activation_threshold = 0.0;
+  EXPECT_THROW(MultiStageEkf(kin, p), std::invalid_argument);
+}
+
+TEST(EstimatorParameters, CriterionNamesRoundTrip) {
+  for (ActivationCriterion c :
+       {ActivationCriterion::kSingleSample, ActivationCriterion::kFilteredResidual,
+        ActivationCriterion::kAllSegments}) {
+    EXPECT_EQ(activationCriterionFromString(toString(c)), c);
+  }
+  EXPECT_EQ(activationCriterionFromString("paper"), ActivationCriterion::kSingleSample);
+  EXPECT_EQ(activationCriterionFromString("standard"), ActivationCriterion::kAllSegments);
+  EXPECT_THROW(activationCriterionFromString("bogus"), std::invalid_argument);
+}
