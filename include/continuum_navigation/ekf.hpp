@@ -70,26 +70,42 @@ class Ekf {
   /// Position covariance of tip i at x_hat_{k|k}: J_i P J_i^T, 3 x 3 [m^2].
   Eigen::Matrix3d tipCovariance(int i) const;
 
+  /**
+   * @brief Linearisations per update: 1 (default) is the EKF of Eq. 8; k > 1 is the iterated
+   *        EKF, which re-linearises g at the latest iterate up to k - 1 more times before P is
+   *        updated, stopping early once an iteration moved no tendon by tolerance or more.
+   * @param tolerance [m], >= 0 (0 = always k linearisations).
+   * @throws std::invalid_argument unless 1 <= iterations <= 100 and 0 <= tolerance <= 1.
+   */
+  void setUpdateIterations(int iterations, double tolerance = 0.0);
+  int updateIterations() const { return iterations_; }
+
   double processNoise() const { return process_noise_; }
   double measurementNoise() const { return measurement_noise_; }
 
  private:
   void clampState();
+  void gain();    // k_ from c_, p_
+  void joseph();  // p_ from k_, c_
 
   const Kinematics* kinematics_;
   double process_noise_;
   double measurement_noise_;
   double state_bound_;
+  int iterations_ = 1;
+  double iteration_tolerance_ = 0.0;
+  std::vector<int> rows_;  // tips used in the current update
   Eigen::VectorXd x_;
   Eigen::MatrixXd p_;
   Eigen::VectorXd innovation_;
   ChainState prior_;
   ChainState posterior_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
-  Eigen::MatrixXd c_;
-  Eigen::MatrixXd s_;
+  Eigen::MatrixXd c_;  // C of the tips in use
   Eigen::MatrixXd k_;
-  Eigen::MatrixXd ikc_;
+  Eigen::VectorXd nu_;
+  Eigen::VectorXd x_pred_;
+  Eigen::VectorXd x_prev_;
 };
 
 }  // namespace continuum_navigation

@@ -15,12 +15,12 @@ namespace continuum_navigation {
  *   e = y_hat_{k|k} - y_k of the last active tip, norm(e) < delta. With sigma = delta = 5 mm and
  *   a large initial covariance (gain close to 1) it can fire long before the segment converged.
  * - kFilteredResidual (default): the prior innovation nu = y_k - g(x_hat_{k|k-1}) of every active
- *   tip is low-pass filtered (exponential moving average over activation_window samples); the
- *   next segment is added once the segment has been active for at least activation_window
- *   samples, every filtered innovation has a norm below delta and the position standard
- *   deviation of the last active tip, sqrt(trace(C P C^T) / 3), is below
- *   activation_tip_stddev. The filter averages the sensor noise down by about
- *   sqrt(2 activation_window), so the test sees the estimation error, not one noisy sample.
+ *   tip is averaged over its last activation_window readings (moving average); the next segment
+ *   is added once every active tip has activation_window readings, every averaged innovation has
+ *   a norm below delta, and the position standard deviation of the last active tip,
+ *   sqrt(trace(C P C^T) / 3), is below activation_tip_stddev. The average reduces the sensor
+ *   noise by sqrt(activation_window), so the test sees the estimation error, not one noisy
+ *   sample.
  * - kAllSegments: the standard EKF, all N segments active from the first step (for comparison,
  *   Fig. 4).
  */
@@ -49,7 +49,8 @@ struct EstimatorParameters {
   double init_state = 0.0;
   double activation_threshold = 5e-3;  ///< delta [m] (Table I: 5e-3), > 0
   ActivationCriterion activation = ActivationCriterion::kFilteredResidual;
-  /// kFilteredResidual: filter length and minimum dwell per stage [samples], in [1, 100000].
+  /// kFilteredResidual: moving-average length = minimum readings per stage [samples], in
+  /// [1, 100000].
   int activation_window = 20;
   /// kFilteredResidual: the last active tip's position std must be below this [m], > 0.
   double activation_tip_stddev = 1e-3;
@@ -57,6 +58,15 @@ struct EstimatorParameters {
   /// length positive so the kinematics stays defined, while leaving room beyond any real tendon
   /// limit so that physically impossible estimates (Fig. 4) remain visible.
   double state_bound_fraction = 0.9;
+  /// Linearisations per measurement update, in [1, 100]: 1 = the plain EKF of Eq. 8; more =
+  /// iterated EKF (Gauss-Newton re-linearisation of g at the latest iterate, same prior and R).
+  /// Default 5: with one linearisation the large first corrections of a newly activated segment
+  /// leave a bias that Q = 1e-10 I never lets the filter remove (docs/estimation.md); in steady
+  /// state iteration_tolerance stops after the first linearisation.
+  int update_iterations = 5;
+  /// Iterated EKF: no further linearisation once an iteration moved every tendon by less than
+  /// this [m], in [0, 1] (second-order linearisation error of a 0.1 mm step is ~1 um).
+  double iteration_tolerance = 1e-4;
   double dt = 0.025;  ///< Delta t of Eq. 6 [s] (Table I: 0.025), in [1e-6, 1]
 
   /// @throws std::invalid_argument naming the parameter (estimator.<field>), its value and range.

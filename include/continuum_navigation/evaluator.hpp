@@ -183,8 +183,9 @@ class Scenario {
  *        u = command(); plant.step(u); estimator.step(u, tracker.measure(x)); observe().
  *
  * Per-trial metrics (SI units): state_error_max (final max |x_hat - x| over all 3N tendons, with
- * inactive segments at their placeholder), converged (0/1), tip_rmse (all tips, every sample
- * after full activation; NaN if never fully active), time_to_full_activation [s] (+inf if
+ * inactive segments at their placeholder), converged (0/1), tip_rmse (RMS over all tips and
+ * samples of the Euclidean error |y_hat_i - p_i(x)|, from the first update with all N segments
+ * active; NaN if never fully active), time_to_full_activation [s] (+inf if
  * never), impossible_state (0/1: the active estimate ever left [plant.tendon_min,
  * plant.tendon_max]), premature_activations (activations at which an already active segment's
  * max tendon error exceeded convergence_tolerance), activation_time_<i> [s] for segments

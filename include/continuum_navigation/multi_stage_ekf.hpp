@@ -106,8 +106,9 @@ class MultiStageEkf {
   ChainState full_chain_;
   Eigen::VectorXd tip_positions_;
   Eigen::VectorXd last_residual_norm_;  // per tip, norm(y_hat_i - y_i) of its last reading
-  std::vector<Eigen::Vector3d> filtered_innovation_;  // per active tip
-  long stage_samples_ = 0;
+  // kFilteredResidual: last activation_window prior innovations per active tip (ring buffers).
+  std::vector<std::vector<Eigen::Vector3d>> innovation_windows_;
+  std::vector<int> window_next_;
   double estimation_error_ = 0.0;
   std::uint64_t rejected_ = 0;
   std::uint64_t missing_ = 0;

@@ -71,6 +71,56 @@ void Ekf::predict(const Eigen::VectorXd& u, double dt) {
   clampState();
 }
 
+namespace {
+/**
+ * Gain K = P C^T S^-1, S = C P C^T + r I, by LDLT of S (K^T = S^-1 (C P)); with M = 3m rows and
+ * N = 3n states known at compile time for the common sizes (no heap, unrolled), else Dynamic.
+ */
+template <int M, int N>
+void kalmanGain(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r, Eigen::MatrixXd* k) {
+  const Eigen::Matrix<double, M, N> cf = c;
+  const Eigen::Matrix<double, N, N> pf = p;
+  const Eigen::Matrix<double, M, N> cp = cf * pf;
+  Eigen::Matrix<double, M, M> sf = cp * cf.transpose();
+  sf.diagonal().array() += r;
+  const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(sf);
+  if (ldlt.info() != Eigen::Success) {
+    throw std::runtime_error("EKF innovation covariance is not positive definite");
+  }
+  *k = ldlt.solve(cp).transpose();
+}
+
+/// Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised.
+template <int M, int N>
+void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, double r,
+                  Eigen::MatrixXd* p) {
+  const Eigen::Matrix<double, N, M> kf = k;
+  Eigen::Matrix<double, N, N> a = -kf * Eigen::Matrix<double, M, N>(c);
+  a.diagonal().array() += 1.0;
+  const Eigen::Matrix<double, N, N> ap = a * Eigen::Matrix<double, N, N>(*p);
+  Eigen::Matrix<double, N, N> pn = ap * a.transpose();
+  pn.noalias() += r * (kf * kf.transpose());
+  *p = 0.5 * (pn + pn.transpose());
+}
+
+}  // namespace
+
+void Ekf::gain() {
+  const Eigen::Index m = c_.rows(), n = c_.cols();
+  if (m == 9 && n == 9) return kalmanGain<9, 9>(c_, p_, measurement_noise_, &k_);
+  if (m == 6 && n == 6) return kalmanGain<6, 6>(c_, p_, measurement_noise_, &k_);
+  if (m == 3 && n == 3) return kalmanGain<3, 3>(c_, p_, measurement_noise_, &k_);
+  kalmanGain<Eigen::Dynamic, Eigen::Dynamic>(c_, p_, measurement_noise_, &k_);
+}
+
+void Ekf::joseph() {
+  const Eigen::Index m = c_.rows(), n = c_.cols();
+  if (m == 9 && n == 9) return josephUpdate<9, 9>(k_, c_, measurement_noise_, &p_);
+  if (m == 6 && n == 6) return josephUpdate<6, 6>(k_, c_, measurement_noise_, &p_);
+  if (m == 3 && n == 3) return josephUpdate<3, 3>(k_, c_, measurement_noise_, &p_);
+  josephUpdate<Eigen::Dynamic, Eigen::Dynamic>(k_, c_, measurement_noise_, &p_);
+}
+
 int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   const int n = numSegments();
   validation::requireSize("EKF measurement", y.size(), 3 * n);
@@ -80,53 +130,56 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   }
   prior_.update(x_);
   innovation_.setZero(3 * n);
-  int m = 0;
-  for (int i = 0; i < n; ++i) m += use[i] ? 1 : 0;
+  rows_.clear();
+  for (int i = 0; i < n; ++i) {
+    if (use[i]) rows_.push_back(i);
+  }
+  const int m = static_cast<int>(rows_.size());
   if (m == 0) {
     posterior_.update(x_);
     return 0;
   }
+  Eigen::Vector3d tip;
+  Eigen::Matrix3Xd jac;
+  for (int i : rows_) {
+    innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - prior_.position(tipOf(i));
+  }
 
-  // C of Eq. 10 at the predicted state; rows of the tips in use only.
-  c_ = prior_.tipJacobian();
-  const Eigen::VectorXd y_prior = prior_.tipPositions();
-  Eigen::VectorXd nu(3 * m);
-  if (m == n) {
-    innovation_ = y - y_prior;
-    nu = innovation_;
-  } else {
-    Eigen::MatrixXd c_used(3 * m, 3 * n);
-    for (int i = 0, r = 0; i < n; ++i) {
-      if (!use[i]) continue;
-      innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - y_prior.segment<3>(3 * i);
-      nu.segment<3>(3 * r) = innovation_.segment<3>(3 * i);
-      c_used.middleRows<3>(3 * r) = c_.middleRows<3>(3 * i);
-      ++r;
+  // Iteration 0 is the EKF of Eq. 8: C of Eq. 10 at the predicted state. Further iterations
+  // (iterated EKF, Gauss-Newton on the same prior) re-linearise g at the latest iterate x_i:
+  // x_{i+1} = x_pred + K_i (y - g(x_i) - C_i (x_pred - x_i)).
+  x_pred_ = x_;
+  nu_.resize(3 * m);
+  c_.resize(3 * m, 3 * n);
+  for (int it = 0; it < iterations_; ++it) {
+    const ChainState& chain = it == 0 ? prior_ : posterior_;
+    for (int r = 0; r < m; ++r) {
+      const int i = rows_[r];
+      chain.positionAndJacobian(tipOf(i), &tip, &jac);
+      nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
+      c_.middleRows<3>(3 * r) = jac;
     }
-    c_.swap(c_used);
+    if (it > 0) nu_.noalias() -= c_ * (x_pred_ - x_);
+    gain();
+    x_prev_ = x_;
+    x_ = x_pred_;
+    x_.noalias() += k_ * nu_;
+    clampState();
+    if (it + 1 == iterations_) break;
+    // A small step leaves a linearisation error of second order in it: stop iterating.
+    if ((x_ - x_prev_).cwiseAbs().maxCoeff() < iteration_tolerance_) break;
+    posterior_.update(x_);
   }
-
-  // K = P C^T S^-1 with S = C P C^T + R, via LDLT of S: K^T = S^-1 (C P).
-  const Eigen::MatrixXd cp = c_ * p_;
-  s_.noalias() = cp * c_.transpose();
-  s_.diagonal().array() += measurement_noise_;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(s_);
-  if (ldlt.info() != Eigen::Success) {
-    throw std::runtime_error("EKF innovation covariance is not positive definite");
-  }
-  k_ = ldlt.solve(cp).transpose();
-
-  x_.noalias() += k_ * nu;
-  // Joseph form: (I - K C) P (I - K C)^T + K R K^T, with R = r I.
-  ikc_ = -k_ * c_;
-  ikc_.diagonal().array() += 1.0;
-  const Eigen::MatrixXd ikcp = ikc_ * p_;
-  p_.noalias() = ikcp * ikc_.transpose();
-  p_.noalias() += measurement_noise_ * (k_ * k_.transpose());
-  p_ = 0.5 * (p_ + p_.transpose()).eval();
-  clampState();
+  joseph();
   posterior_.update(x_);
   return m;
+}
+
+void Ekf::setUpdateIterations(int iterations, double tolerance) {
+  validation::requireIntInRange("estimator.update_iterations", iterations, 1, 100);
+  validation::requireInRange("estimator.iteration_tolerance", tolerance, 0.0, 1.0);
+  iterations_ = iterations;
+  iteration_tolerance_ = tolerance;
 }
 
 Eigen::Matrix3d Ekf::tipCovariance(int i) const {

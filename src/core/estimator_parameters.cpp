@@ -37,6 +37,8 @@ void EstimatorParameters::validate() const {
   requireIntInRange("estimator.activation_window", activation_window, 1, 100000);
   requireInRange("estimator.activation_tip_stddev", activation_tip_stddev, 1e-9, 10.0);
   requireInRange("estimator.state_bound_fraction", state_bound_fraction, 1e-3, 1.0 - 1e-6);
+  requireIntInRange("estimator.update_iterations", update_iterations, 1, 100);
+  requireInRange("estimator.iteration_tolerance", iteration_tolerance, 0.0, 1.0);
   requireInRange("estimator.dt", dt, 1e-6, 1.0);
 }
 

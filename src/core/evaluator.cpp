@@ -63,6 +63,8 @@ void EvaluationConfig::bind(ParameterTable* table) {
   table->bind("estimator.activation_window", &e.activation_window);
   table->bind("estimator.activation_tip_stddev", &e.activation_tip_stddev);
   table->bind("estimator.state_bound_fraction", &e.state_bound_fraction);
+  table->bind("estimator.update_iterations", &e.update_iterations);
+  table->bind("estimator.iteration_tolerance", &e.iteration_tolerance);
   table->bind("estimator.dt", &e.dt);
   table->bind("scenario.duration", &duration);
   table->bind("scenario.convergence_tolerance", &convergence_tolerance);
@@ -196,7 +198,9 @@ void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialRe
       impossible = true;
     }
     truth.update(x);
-    if (estimator.fullyActive()) {
+    // After full activation: from the first update that used all N segments (the step that
+    // activates the last segment still outputs its InitState()).
+    if (n_before == big_n) {
       sq_sum += (estimator.tipPositions() - truth.tipPositions()).squaredNorm();
       sq_samples += big_n;
     }

@@ -23,6 +23,7 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
       ekf_(kinematics, parameters.process_noise, parameters.measurement_noise,
            parameters.state_bound_fraction * kinematics.parameters().segment_length),
       full_chain_(kinematics) {
+  ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
   reset();
 }
 
@@ -43,8 +44,8 @@ void MultiStageEkf::reset(const Eigen::VectorXd& init_state) {
              parameters_.initial_covariance * Eigen::MatrixXd::Identity(3 * n0, 3 * n0));
   activation_step_.assign(num_segments_, -1);
   for (int i = 0; i < n0; ++i) activation_step_[i] = 0;
-  filtered_innovation_.clear();
-  stage_samples_ = 0;
+  innovation_windows_.clear();
+  window_next_.assign(num_segments_, 0);
   rejected_ = 0;
   missing_ = 0;
   steps_ = 0;
@@ -87,7 +88,6 @@ void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
   const std::vector<bool> used_active(used_.begin(), used_.begin() + n);
   ekf_.update(y.head(3 * n), used_active);
   ++steps_;
-  ++stage_samples_;
   if (n < big_n && activationTestPasses(y, used_active)) activateNextSegment();
   refreshOutputs(y, used_);
 }
@@ -105,21 +105,33 @@ bool MultiStageEkf::activationTestPasses(const Eigen::VectorXd& y, const std::ve
       return e.norm() < parameters_.activation_threshold;
     }
     case ActivationCriterion::kFilteredResidual: {
-      const double a = 1.0 / parameters_.activation_window;
-      if (static_cast<int>(filtered_innovation_.size()) < n) {
-        filtered_innovation_.resize(
-            n, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
-      }
+      // Moving average of the prior innovation of every active tip over its last
+      // activation_window readings: the sensor noise averages down by sqrt(window), the
+      // estimation error does not.
+      const int window = parameters_.activation_window;
+      innovation_windows_.resize(n);
       bool all_small = true;
       for (int i = 0; i < n; ++i) {
-        Eigen::Vector3d& f = filtered_innovation_[i];
+        std::vector<Eigen::Vector3d>& w = innovation_windows_[i];
         if (used[i]) {
           const Eigen::Vector3d nu = ekf_.priorInnovation().segment<3>(3 * i);
-          f = f.allFinite() ? Eigen::Vector3d(f + a * (nu - f)) : nu;
+          if (static_cast<int>(w.size()) < window) {
+            w.push_back(nu);
+          } else {
+            w[static_cast<std::size_t>(window_next_[i])] = nu;
+          }
+          window_next_[i] = (window_next_[i] + 1) % window;
         }
-        all_small = all_small && f.allFinite() && f.norm() < parameters_.activation_threshold;
+        if (static_cast<int>(w.size()) < window) {
+          all_small = false;
+          continue;
+        }
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (const Eigen::Vector3d& v : w) mean += v;
+        mean /= window;
+        all_small = all_small && mean.norm() < parameters_.activation_threshold;
       }
-      if (!all_small || stage_samples_ < parameters_.activation_window) return false;
+      if (!all_small) return false;
       const double tip_stddev = std::sqrt(ekf_.tipCovariance(last).trace() / 3.0);
       return tip_stddev < parameters_.activation_tip_stddev;
     }
@@ -133,7 +145,6 @@ void MultiStageEkf::activateNextSegment() {
   ekf_.addSegment(placeholders_.segment<3>(3 * n),
                   parameters_.initial_covariance * Eigen::Matrix3d::Identity());
   activation_step_[n] = static_cast<long>(steps_);
-  stage_samples_ = 0;
 }
 
 Eigen::VectorXd MultiStageEkf::fullState() const {
@@ -143,8 +154,13 @@ Eigen::VectorXd MultiStageEkf::fullState() const {
 }
 
 void MultiStageEkf::refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used) {
-  full_chain_.update(fullState());
-  tip_positions_ = full_chain_.tipPositions();
+  // With all segments active the EKF's posterior chain is the full chain.
+  if (fullyActive()) {
+    tip_positions_ = ekf_.chain().tipPositions();
+  } else {
+    full_chain_.update(fullState());
+    tip_positions_ = full_chain_.tipPositions();
+  }
   estimation_error_ = 0.0;
   for (int i = 0; i < num_segments_; ++i) {
     if (used[i]) {
@@ -160,7 +176,7 @@ Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
                                 " is out of range: expected [0, " +
                                 std::to_string(num_segments_ - 1) + "]");
   }
-  const Eigen::Matrix3Xd j = full_chain_.jacobian(tipOf(i));
+  const Eigen::Matrix3Xd j = (fullyActive() ? ekf_.chain() : full_chain_).jacobian(tipOf(i));
   const Eigen::Index n3 = ekf_.state().size();
   Eigen::Matrix3d cov = j.leftCols(n3) * ekf_.covariance() * j.leftCols(n3).transpose();
   if (j.cols() > n3) {
