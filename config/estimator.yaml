@@ -1,0 +1,15 @@
+# Multi-stage EKF pose estimator (Sec. III-A, Algorithm 1). Table I: Q, R, delta, dt.
+# Read by the estimator node (ROS parameters ~estimator/...) and by `evaluate --config`.
+estimator:
+  process_noise: 1.0e-10         # Q = process_noise I [m^2] (Table I)
+  measurement_noise: 2.5e-5      # R = measurement_noise I [m^2] (Table I, (5 mm)^2)
+  initial_covariance: 1.3333333333333333e-4  # P0 = initial_covariance I [m^2]: (20 mm)^2 / 3
+  init_state: 0.0                # InitState(): every tendon of a new segment [m] (0 = straight)
+  activation_threshold: 5.0e-3   # delta [m] (Table I)
+  activation: filtered_residual  # filtered_residual | single_sample (paper) | all_segments (standard EKF)
+  activation_window: 20          # moving-average length / minimum readings per stage [samples]
+  activation_tip_stddev: 1.0e-3  # last active tip's position std must be below this [m]
+  update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
+  iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
+  state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L
+  dt: 0.025                      # Delta t of Eq. 6 [s] (Table I); the evaluator uses plant.dt

@@ -1,0 +1,21 @@
+# Batch evaluation of the estimator (issue 3, Sec. IV-A): Table I parameters, N = 3, true state
+# and initial estimate uniform in +-20 mm per tendon, 10 s at 40 Hz.
+#   rosrun continuum_navigation evaluate --config config/evaluation.yaml --scenario zero_input
+# The estimator group is config/estimator.yaml (pass both files, or rely on the same defaults).
+plant:
+  dt: 0.025                 # Delta t [s] (Table I, 40 Hz)
+  tendon_min: -0.03         # physical tendon limits of every l_ij [m]; an estimate outside
+  tendon_max: 0.03          #   them counts as a physically impossible state
+tracker:
+  noise_stddev: 5.0e-3      # sigma per axis [m] (Sec. IV)
+  dropout_probability: 0.0  # chance that a sensor gives no reading in a frame [-]
+scenario:
+  duration: 10.0                # simulated time per trial [s]
+  convergence_tolerance: 2.0e-3 # converged: max |x_hat - x| below this at the end [m]
+  initial_state_range: 0.02     # true l_ij uniform in +-range [m]
+  initial_estimate_range: 0.02  # InitState l_ij uniform in +-range [m]
+  # circle scenario only (ignored by the others):
+  circle_radius: 0.015          # [m]
+  circle_period: 5.0            # [s]
+  circle_gain: 2.0              # feedback gain c on the estimated tip error [1/s] (Table I c)
+  circle_settle_time: 1.0       # wait after full activation before the circle starts [s]
