@@ -5,10 +5,11 @@
  *
  * Model: x_{k+1} = x_k + dt u_k (Eq. 6, so A = I, Eq. 9) and y_k = g(x_k), the stacked tip
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
- * The update linearises g at the predicted state, solves with S = C P C^T + R by LDLT (no explicit
- * inverse) and updates P in Joseph form, (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P
- * stays symmetric positive definite over long runs. Sensors are per segment tip; a frame can carry
- * any subset of them.
+ * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
+ * solves with S = C P C^T + R by an LDL^T factorisation (no explicit inverse; unrolled for the
+ * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
+ * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
+ * long runs. Sensors are per segment tip; a frame can carry any subset of them.
  */
 #pragma once
 

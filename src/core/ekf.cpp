@@ -72,6 +72,50 @@ void Ekf::predict(const Eigen::VectorXd& u, double dt) {
 }
 
 namespace {
+/// Small fixed sizes: coefficient-based (unrolled) products; Eigen would otherwise take its
+/// blocked GEMM path for 9 x 9 operands, which dominates the step time.
+template <int N, typename A, typename B>
+auto product(const A& a, const B& b) {
+  if constexpr (N == Eigen::Dynamic) {
+    return a * b;
+  } else {
+    return a.lazyProduct(b);
+  }
+}
+
+/**
+ * X = S^-1 B for a symmetric positive definite M x M matrix S, by S = L D L^T (unit lower L,
+ * diagonal D; no pivoting is needed for S = C P C^T + R with R > 0) and two triangular solves
+ * over all N columns at once. Fixed sizes, so the loops unroll (Eigen's LDLT solves small
+ * fixed-size systems through its generic triangular-solve kernels, several times slower here).
+ */
+template <int M, int N>
+Eigen::Matrix<double, M, N> ldltSolve(const Eigen::Matrix<double, M, M>& s,
+                                      const Eigen::Matrix<double, M, N>& b) {
+  Eigen::Matrix<double, M, M> l = Eigen::Matrix<double, M, M>::Identity();
+  Eigen::Matrix<double, M, 1> d;
+  for (int j = 0; j < M; ++j) {
+    double dj = s(j, j);
+    for (int q = 0; q < j; ++q) dj -= l(j, q) * l(j, q) * d[q];
+    if (!(dj > 0.0)) throw std::runtime_error("EKF innovation covariance is not positive definite");
+    d[j] = dj;
+    for (int i = j + 1; i < M; ++i) {
+      double v = s(i, j);
+      for (int q = 0; q < j; ++q) v -= l(i, q) * l(j, q) * d[q];
+      l(i, j) = v / dj;
+    }
+  }
+  Eigen::Matrix<double, M, N> x = b;
+  for (int i = 1; i < M; ++i) {  // L z = b
+    for (int q = 0; q < i; ++q) x.row(i) -= l(i, q) * x.row(q);
+  }
+  for (int i = 0; i < M; ++i) x.row(i) /= d[i];  // D w = z
+  for (int i = M - 2; i >= 0; --i) {             // L^T x = w
+    for (int q = i + 1; q < M; ++q) x.row(i) -= l(q, i) * x.row(q);
+  }
+  return x;
+}
+
 /**
  * Gain K = P C^T S^-1, S = C P C^T + r I, by LDLT of S (K^T = S^-1 (C P)); with M = 3m rows and
  * N = 3n states known at compile time for the common sizes (no heap, unrolled), else Dynamic.
@@ -80,14 +124,18 @@ template <int M, int N>
 void kalmanGain(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r, Eigen::MatrixXd* k) {
   const Eigen::Matrix<double, M, N> cf = c;
   const Eigen::Matrix<double, N, N> pf = p;
-  const Eigen::Matrix<double, M, N> cp = cf * pf;
-  Eigen::Matrix<double, M, M> sf = cp * cf.transpose();
+  const Eigen::Matrix<double, M, N> cp = product<N>(cf, pf);
+  Eigen::Matrix<double, M, M> sf = product<N>(cp, cf.transpose());
   sf.diagonal().array() += r;
-  const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(sf);
-  if (ldlt.info() != Eigen::Success) {
-    throw std::runtime_error("EKF innovation covariance is not positive definite");
+  if constexpr (M == Eigen::Dynamic) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(sf);
+    if (ldlt.info() != Eigen::Success) {
+      throw std::runtime_error("EKF innovation covariance is not positive definite");
+    }
+    *k = ldlt.solve(cp).transpose();
+  } else {
+    *k = ldltSolve<M, N>(sf, cp).transpose();
   }
-  *k = ldlt.solve(cp).transpose();
 }
 
 /// Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised.
@@ -95,11 +143,13 @@ template <int M, int N>
 void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, double r,
                   Eigen::MatrixXd* p) {
   const Eigen::Matrix<double, N, M> kf = k;
-  Eigen::Matrix<double, N, N> a = -kf * Eigen::Matrix<double, M, N>(c);
+  const Eigen::Matrix<double, M, N> cf = c;
+  const Eigen::Matrix<double, N, N> pf = *p;
+  Eigen::Matrix<double, N, N> a = -product<N>(kf, cf);
   a.diagonal().array() += 1.0;
-  const Eigen::Matrix<double, N, N> ap = a * Eigen::Matrix<double, N, N>(*p);
-  Eigen::Matrix<double, N, N> pn = ap * a.transpose();
-  pn.noalias() += r * (kf * kf.transpose());
+  const Eigen::Matrix<double, N, N> ap = product<N>(a, pf);
+  Eigen::Matrix<double, N, N> pn = product<N>(ap, a.transpose());
+  pn += r * product<N>(kf, kf.transpose());
   *p = 0.5 * (pn + pn.transpose());
 }
 
