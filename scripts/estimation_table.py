@@ -38,19 +38,20 @@ def main():
     print("| scenario | estimator | update | trials | converged_fraction | state_error_max p50 / "
           "p95 [mm] | tip_rmse [mm] | circle: tip_rmse_tracking [mm] | "
           "time_to_full_activation p50 [s] | impossible_state_fraction | "
-          "premature_activation_fraction | wall_time_s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "wrong_state_converged_tip_fraction | premature_activation_fraction | wall_time_s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for stem, scenario, estimator, update in ROWS:
         path = os.path.join(directory, stem + ".json")
         if not os.path.exists(path):
             continue
         with open(path) as f:
             j = json.load(f)
-        print("| %s | %s | %s | %d | %s | %s / %s | %s | %s | %s | %s | %s | %.1f |" % (
+        print("| %s | %s | %s | %d | %s | %s / %s | %s | %s | %s | %s | %s | %s | %.1f |" % (
             scenario, estimator, update, j["trials"], frac(j["converged_fraction"]),
             mm(j["state_error_max_p50"]), mm(j["state_error_max_p95"]), mm(j["tip_rmse"]),
             mm(j.get("tip_rmse_tracking")) if scenario == "circle" else "",
             sec(j["time_to_full_activation_p50"]), frac(j["impossible_state_fraction"]),
+            frac(j["wrong_state_converged_tip_fraction"]),
             frac(j["premature_activation_fraction"]), j["wall_time_s"]))
 
 

@@ -190,7 +190,8 @@ class Scenario {
  * plant.tendon_max]), premature_activations (activations at which an already active segment's
  * max tendon error exceeded convergence_tolerance), activation_time_<i> [s] for segments
  * i = 2..N, final_estimation_error (epsilon of Eq. 15 at the end, measured tips) [m],
- * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m],
+ * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m], tip_converged
+ * (0/1: final_tip_error_max below convergence_tolerance),
  * rejected_measurements, limit_steps (steps at which a tendon limit cut the command).
  */
 void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialResult* result,
@@ -264,6 +265,7 @@ struct EvaluationResult {
  * Summary keys: trials, converged_fraction, state_error_max_p50, state_error_max_p95, tip_rmse
  * (pooled over trials, all tips, after full activation) [m], time_to_full_activation_p50 [s],
  * impossible_state_fraction, premature_activation_fraction (trials with at least one),
+ * tip_converged_fraction, wrong_state_converged_tip_fraction (tips converged, state not),
  * fully_active_fraction, wall_time_s, seed, duration_s, threads; for every other per-trial
  * metric <key>_mean, <key>_p50, <key>_p95; then Scenario::summarize(). Standard keys whose
  * per-trial metric a scenario does not produce are left out.

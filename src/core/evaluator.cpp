@@ -255,6 +255,8 @@ void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialRe
                                     .norm());
   }
   m.set("final_tip_error_max", tip_max);
+  // Sec. IV-A's failure mode: every tip estimate within tolerance, the state not.
+  m.set("tip_converged", tip_max < tol ? 1.0 : 0.0);
   m.set("rejected_measurements", static_cast<double>(estimator.rejectedMeasurements()));
   m.set("limit_steps", limit_steps);
   result->tip_squared_error_sum = sq_sum;
@@ -427,6 +429,16 @@ Metrics summarize(const Scenario& scenario, const std::vector<TrialResult>& tria
   if (has("impossible_state")) {
     s.set("impossible_state_fraction",
           fraction(column(trials, "impossible_state"), [](double v) { return v > 0.5; }));
+  }
+  if (has("tip_converged") && has("converged")) {
+    const std::vector<double> tip = column(trials, "tip_converged");
+    const std::vector<double> state = column(trials, "converged");
+    s.set("tip_converged_fraction", fraction(tip, [](double v) { return v > 0.5; }));
+    long wrong = 0;
+    for (std::size_t i = 0; i < tip.size() && i < state.size(); ++i) {
+      wrong += (tip[i] > 0.5 && state[i] < 0.5) ? 1 : 0;
+    }
+    s.set("wrong_state_converged_tip_fraction", static_cast<double>(wrong) / tip.size());
   }
   if (has("premature_activations")) {
     s.set("premature_activation_fraction",
