@@ -1,0 +1,96 @@
+/**
+ * @file avoidance_controller.hpp
+ * @brief Whole-body obstacle avoidance on the estimated pose (Sec. III-B, Fig. 2, Eq. 12-15).
+ *
+ * One step: forward kinematics of the ESTIMATED state, FCL distance from the estimated body to
+ * every obstacle, the PSP closest to each obstacle, then
+ *   u = J_e^+ w p_dot_pd + sum_obstacles J_a^+ w p_dot_O                   (Eq. 14)
+ * with damped pseudo-inverses, limited so that no tendon is driven beyond its length limit nor
+ * faster than its velocity limit. The controller never sees the true state.
+ */
+#pragma once
+
+#include "continuum_navigation/collision_world.hpp"
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/obstacle.hpp"
+#include "continuum_navigation/potential_field.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+
+/// How one obstacle acts on the manipulator in one step (for markers and logs).
+struct ObstacleInfluence {
+  std::string id;            ///< obstacle id
+  double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
+  bool overlapping = false;  ///< estimated body intersects the obstacle
+  bool active = false;       ///< rho < rho0 and gate open: repulsion applied
+  Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]
+  Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();  ///< nearest obstacle point [m]
+  Eigen::Vector3d gradient = Eigen::Vector3d::UnitX();       ///< d rho / d p, unit
+  BackbonePoint backbone_point;  ///< backbone point closest to the obstacle
+  int psp_index = 0;             ///< index into Kinematics::psps() of the PSP a
+  Eigen::Vector3d psp_position = Eigen::Vector3d::Zero();        ///< p(q_hat, lambda_a) [m]
+  Eigen::Vector3d repulsive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_O of Eq. 13 [m/s]
+  Eigen::VectorXd tendon_velocity;  ///< J_a^+ w p_dot_O, 3 N [m/s] (before limits)
+};
+
+/// Everything computed in one step besides u.
+struct AvoidanceDiagnostics {
+  double epsilon = 0.0;     ///< estimation error epsilon given to the step [m]
+  double gate = 0.0;        ///< w of Eq. 15
+  int active_segments = 0;  ///< segments in the estimated state (gate closed while < N)
+  Eigen::Vector3d tip_position = Eigen::Vector3d::Zero();  ///< estimated tip p(q_hat, chi_N) [m]
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
+  Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_pd of Eq. 12 [m/s]
+  std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
+  Eigen::VectorXd unlimited_command;         ///< Eq. 14 before the limits, 3 N [m/s]
+  potential_field::LimitReport limits;       ///< what the limits did
+};
+
+class AvoidanceController {
+ public:
+  /**
+   * @param kinematics geometry; must outlive the controller.
+   * @throws std::invalid_argument if the parameters are invalid.
+   */
+  AvoidanceController(const Kinematics& kinematics, const AvoidanceParameters& parameters);
+
+  /**
+   * @brief One control step (Eq. 14).
+   * @param estimated_state q_hat, 3 n deviations [m], 1 <= n <= N. While n < N the pose of the
+   *        whole body is not estimated yet, so the gate stays closed and u = 0.
+   * @param epsilon estimation error of Eq. 15 [m], >= 0 (sum over tips of |y_hat_i - y_i|).
+   * @param target p_d, world [m].
+   * @param obstacles the obstacles at the current time (see Obstacle::at / obstaclesAt).
+   * @param diagnostics optional; filled on success.
+   * @return u, 3 N tendon velocities [m/s], within the limits.
+   * @throws std::invalid_argument on a wrong state size, a NaN/inf in the state, epsilon or
+   *         target, or an invalid obstacle.
+   */
+  Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, double epsilon,
+                       const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles,
+                       AvoidanceDiagnostics* diagnostics = nullptr);
+
+  const AvoidanceParameters& parameters() const { return parameters_; }
+  /// The PSPs lambda_i, tip first within each segment (Kinematics::psps()).
+  const std::vector<BackbonePoint>& psps() const { return psps_; }
+  /// The collision world of the estimated body as of the last step.
+  const CollisionWorld& world() const { return world_; }
+
+  /// Index into psps() of the PSP nearest (along the backbone) to a backbone point.
+  int closestPsp(const BackbonePoint& point) const;
+
+ private:
+  const Kinematics* kinematics_;
+  AvoidanceParameters parameters_;
+  std::vector<BackbonePoint> psps_;
+  ChainState chain_;
+  CollisionWorld world_;
+  Eigen::Matrix3Xd jacobian_;
+};
+
+}  // namespace continuum_navigation

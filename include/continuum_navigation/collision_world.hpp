@@ -1,0 +1,112 @@
+/**
+ * @file collision_world.hpp
+ * @brief Distances between the manipulator body and the obstacles with FCL 0.7 (Sec. III-B, rho
+ *        of Eq. 13).
+ *
+ * The body is a chain of capsules of radius body_radius, one between each pair of consecutive
+ * backbone samples (Kinematics::backboneSamples(), M per segment). FCL objects are built once;
+ * update() only moves and resizes them (setTransform + computeAABB). FCL's quirks are handled
+ * here and nowhere else: sphere-capsule distance returns -1 on overlap (not a signed distance),
+ * DistanceResult keeps the minimum so it is cleared before every query.
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/obstacle.hpp"
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <vector>
+
+namespace continuum_navigation {
+
+/// Result of one body-obstacle distance query.
+struct BodyDistance {
+  /**
+   * @brief Body surface to obstacle surface [m]. > 0: separated (exact, from FCL).
+   *        <= 0: overlapping; then it is an estimate of minus the penetration depth: exact for a
+   *        sphere obstacle, otherwise (axis distance - body_radius), or -body_radius if the
+   *        obstacle even reaches the backbone axis.
+   */
+  double distance = 0.0;
+  bool overlapping = false;        ///< the body capsules and the obstacle intersect
+  Eigen::Vector3d body_point;      ///< nearest point on the body surface, world [m]
+  Eigen::Vector3d obstacle_point;  ///< nearest point on the obstacle surface, world [m]
+  /// d rho / d p: unit vector pointing from the obstacle toward the body (the direction in which
+  /// the body point must move to increase the distance); always finite and of unit length.
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();
+  BackbonePoint backbone_point;       ///< backbone point closest to the obstacle
+  Eigen::Vector3d backbone_position;  ///< its position, world [m]
+  int capsule_index = 0;              ///< capsule (between samples k and k+1) that is closest
+};
+
+/**
+ * @brief FCL collision objects of one manipulator body and a set of obstacles.
+ *
+ * Use one instance per body: the controller's on the ESTIMATED state, the evaluator's on the TRUE
+ * state (for clearance and collision metrics). Not thread-safe; copy-free (owns FCL objects).
+ */
+class CollisionWorld {
+ public:
+  /**
+   * @param kinematics geometry (samples_per_segment sets the number of capsules); must outlive
+   *        this object.
+   * @param body_radius radius of the body capsules [m], > 0.
+   * @throws std::invalid_argument on a bad radius.
+   */
+  CollisionWorld(const Kinematics& kinematics, double body_radius);
+  ~CollisionWorld();
+  CollisionWorld(const CollisionWorld&) = delete;
+  CollisionWorld& operator=(const CollisionWorld&) = delete;
+
+  /**
+   * @brief Moves the body to the chain's state (which must hold all N segments).
+   * @throws std::invalid_argument if the chain holds fewer than N segments.
+   */
+  void updateBody(const ChainState& chain);
+
+  /**
+   * @brief Sets the obstacles (validated). FCL shapes are rebuilt only for obstacles whose shape
+   *        or dimensions changed; otherwise they are only moved.
+   * @throws std::invalid_argument on an invalid obstacle (see Obstacle::validate).
+   */
+  void setObstacles(const std::vector<Obstacle>& obstacles);
+
+  std::size_t numObstacles() const;
+  int numCapsules() const;
+  double bodyRadius() const { return body_radius_; }
+
+  /**
+   * @brief Distance from the body (as of the last updateBody) to obstacle i, with nearest points,
+   *        the gradient direction and the closest backbone point. Never NaN.
+   * @throws std::out_of_range if i >= numObstacles(); std::logic_error before updateBody().
+   */
+  BodyDistance distance(std::size_t i) const;
+
+  /// Distance to every obstacle.
+  std::vector<BodyDistance> distances() const;
+
+  /**
+   * @brief Body surface to obstacle surface clearance [m] of obstacle i: distance(i).distance.
+   *        <= 0 means the body touches the obstacle (collision metric of the evaluator).
+   */
+  double clearance(std::size_t i) const;
+
+  /// Smallest clearance over all obstacles [m]; +inf without obstacles.
+  double minClearance() const;
+
+  /// Capsule end points (the backbone samples) as of the last updateBody(), world [m].
+  const std::vector<Eigen::Vector3d>& samplePositions() const { return samples_; }
+
+ private:
+  struct Impl;
+  const Kinematics* kinematics_;
+  double body_radius_;
+  std::vector<BackbonePoint> sample_points_;
+  std::vector<Eigen::Vector3d> samples_;
+  bool body_set_ = false;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace continuum_navigation

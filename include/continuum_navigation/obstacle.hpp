@@ -1,0 +1,79 @@
+/**
+ * @file obstacle.hpp
+ * @brief Obstacles of the environment (Sec. IV-B): FCL-representable shapes moving at constant
+ *        linear and angular velocity. Shapes and dimensions follow msg/Obstacle.msg.
+ */
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+
+/// Shape codes, equal to the constants of msg/Obstacle.msg.
+enum class ObstacleShape : std::uint8_t { SPHERE = 0, BOX = 1, CYLINDER = 2, CAPSULE = 3 };
+
+/// "sphere", "box", "cylinder", "capsule".
+const char* shapeName(ObstacleShape shape);
+
+/// @throws std::invalid_argument if code is not one of the msg/Obstacle.msg constants.
+ObstacleShape shapeFromCode(int code);
+
+/// @throws std::invalid_argument if name is not sphere, box, cylinder or capsule.
+ObstacleShape shapeFromName(const std::string& name);
+
+/// Number of dimensions a shape takes: sphere 1, box 3, cylinder 2, capsule 2.
+std::size_t dimensionCount(ObstacleShape shape);
+
+/**
+ * @brief One obstacle. Its pose holds at reference_time; between updates it moves at constant
+ *        velocity (the paper's obstacle moves at constant speed).
+ *
+ * Dimensions [m] by shape (msg/Obstacle.msg):
+ * - SPHERE:   [radius]
+ * - BOX:      [size_x, size_y, size_z] (full edge lengths, centred on the origin)
+ * - CYLINDER: [radius, length] (axis on local z, centred on the origin)
+ * - CAPSULE:  [radius, length] (length of the cylindrical part, axis on local z, centred)
+ */
+struct Obstacle {
+  std::string id;                               ///< name used in messages and errors
+  ObstacleShape shape = ObstacleShape::SPHERE;  ///< FCL shape
+  std::vector<double> dimensions{0.01};         ///< [m], see above (default: 1 cm sphere)
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< world <- obstacle at reference_time
+  Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();   ///< of the origin, world [m/s]
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  ///< world frame [rad/s]
+  double reference_time = 0.0;                                 ///< time at which pose holds [s]
+
+  /**
+   * @brief Checks shape, dimension count, dimensions (finite, > 0; cylinder/capsule length may
+   *        be 0 only for a capsule), pose and velocities (finite, rotation orthonormal).
+   * @throws std::invalid_argument naming the obstacle id, the field, its value and the range.
+   */
+  void validate() const;
+
+  /// Pose at time t [s]: translation + (t - t_ref) v, rotation exp((t - t_ref) omega) R.
+  Eigen::Isometry3d poseAt(double t) const;
+
+  /// Copy moved to time t [s] (pose = poseAt(t), reference_time = t).
+  Obstacle at(double t) const;
+
+  /// Radius of the smallest sphere about the origin that contains the shape [m].
+  double boundingRadius() const;
+
+  /// A sphere of radius [m] centred at centre [m] moving at velocity [m/s] from time t0 [s].
+  static Obstacle sphere(const std::string& id, double radius, const Eigen::Vector3d& centre,
+                         const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero(),
+                         double t0 = 0.0);
+};
+
+/// Validates every obstacle (see Obstacle::validate) and that ids are unique if non-empty.
+void validateObstacles(const std::vector<Obstacle>& obstacles);
+
+/// Every obstacle moved to time t [s].
+std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double t);
+
+}  // namespace continuum_navigation

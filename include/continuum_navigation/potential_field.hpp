@@ -1,0 +1,100 @@
+/**
+ * @file potential_field.hpp
+ * @brief The reactive potential field of Sec. III-B: attraction of the tip (Eq. 12), repulsion
+ *        of the PSP closest to an obstacle (Eq. 13), the gate w (Eq. 15), the damped
+ *        pseudo-inverse used in Eq. 14, and the tendon-length / tendon-velocity limits.
+ */
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+
+/**
+ * @brief Parameters of the avoidance controller (group `avoidance`). Defaults: Table I for c,
+ *        eta, rho0, Omega; the others are this package's choices (see docs/avoidance.md).
+ *        PSPs per segment come from ManipulatorParameters::psps_per_segment.
+ */
+struct AvoidanceParameters {
+  double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
+  double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
+                        ///< 0 disables avoidance, for comparisons)
+  double rho0 = 0.07;   ///< range of influence rho_0 of Eq. 13 [m], > 0 (Table I: 0.07)
+  double omega = 0.06;  ///< gate threshold Omega of Eq. 15 on epsilon [m], > 0 (Table I: 0.06)
+  double body_radius = 0.015;  ///< radius of the body capsules [m], > 0 (rho is measured from
+                               ///< the body surface)
+  double min_distance = 1e-3;  ///< floor of rho in Eq. 13 [m], in (0, rho0): used on overlap,
+                               ///< where it gives the strongest push out
+  double damping = 0.02;       ///< lambda of J^T (J J^T + lambda^2 I)^-1 [-], > 0
+  double tendon_min = -0.03;   ///< lower limit of every l_ij [m] (as PlantParameters)
+  double tendon_max = 0.03;    ///< upper limit of every l_ij [m], > tendon_min
+  double tendon_velocity_max = 0.05;  ///< limit of every |dl_ij/dt| [m/s], > 0
+  double dt = 0.025;  ///< control period Delta t [s] (Table I), used by the length limit
+
+  /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
+  void validate() const;
+
+  /// Names of the numeric fields, as written in YAML and in `--set avoidance.<field>=value`.
+  static std::vector<std::string> fieldNames();
+  /// Sets a field by name. @throws std::invalid_argument on an unknown name.
+  void set(const std::string& field, double value);
+  /// Reads a field by name. @throws std::invalid_argument on an unknown name.
+  double get(const std::string& field) const;
+
+  /**
+   * @brief Reads the `avoidance:` group of a YAML file (e.g. config/avoidance.yaml); missing
+   *        fields keep their defaults, unknown fields are rejected. The result is validated.
+   * @throws std::invalid_argument on a bad file, an unknown field or a bad value.
+   */
+  static AvoidanceParameters fromYamlFile(const std::string& path);
+};
+
+namespace potential_field {
+
+/// Eq. 12: p_dot = -c (p - p_d) [m/s], scaled by the gate w.
+Eigen::Vector3d attractiveVelocity(const Eigen::Vector3d& p, const Eigen::Vector3d& p_d, double c,
+                                   double w = 1.0);
+
+/**
+ * @brief Magnitude of Eq. 13: eta (1/rho - 1/rho0) / rho^2 for rho < rho0, else 0 [m/s].
+ *        rho is floored at min_distance (overlap gives the largest value, never inf/NaN).
+ */
+double repulsiveMagnitude(double rho, double eta, double rho0, double min_distance);
+
+/// Eq. 13 as a vector: repulsiveMagnitude(...) * w * gradient, gradient = d rho / d p (unit).
+Eigen::Vector3d repulsiveVelocity(double rho, const Eigen::Vector3d& gradient, double eta,
+                                  double rho0, double min_distance, double w = 1.0);
+
+/// Eq. 15: w = 1 if epsilon < Omega, else 0 (also 0 for a NaN epsilon).
+double gate(double epsilon, double omega);
+
+/**
+ * @brief Damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1 of a 3 x m Jacobian (Eq. 3, 14).
+ *        Its gain is bounded by 1 / (2 lambda) whatever the configuration (a straight arm too).
+ */
+Eigen::MatrixXd dampedPseudoInverse(const Eigen::Matrix3Xd& jacobian, double damping);
+
+/// J^+ v with the damped pseudo-inverse, without forming J^+ (one 3 x 3 solve) [m/s].
+Eigen::VectorXd dampedInverseTimes(const Eigen::Matrix3Xd& jacobian, const Eigen::Vector3d& v,
+                                   double damping);
+
+/// What limitCommand() did.
+struct LimitReport {
+  double velocity_scale = 1.0;  ///< factor applied to the whole command (<= 1)
+  int length_limited = 0;       ///< tendons whose command was cut at a length limit
+};
+
+/**
+ * @brief Limits a tendon command: first scales the whole vector (keeping its direction) so that
+ *        every |u_j| <= tendon_velocity_max, then cuts each u_j so that q_j + dt u_j stays in
+ *        [tendon_min, tendon_max] (a tendon already outside is only allowed to move back in).
+ * @param q current (estimated) state [m]; @param u command [m/s], same size.
+ */
+Eigen::VectorXd limitCommand(const Eigen::VectorXd& q, const Eigen::VectorXd& u,
+                             const AvoidanceParameters& parameters, LimitReport* report = nullptr);
+
+}  // namespace potential_field
+}  // namespace continuum_navigation
