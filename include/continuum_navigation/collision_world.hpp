@@ -30,15 +30,17 @@ struct BodyDistance {
    *        obstacle even reaches the backbone axis.
    */
   double distance = 0.0;
-  bool overlapping = false;        ///< the body capsules and the obstacle intersect
-  Eigen::Vector3d body_point;      ///< nearest point on the body surface, world [m]
-  Eigen::Vector3d obstacle_point;  ///< nearest point on the obstacle surface, world [m]
+  bool overlapping = false;  ///< the body capsules and the obstacle intersect
+  Eigen::Vector3d body_point =
+      Eigen::Vector3d::Zero();  ///< nearest point on the body surface, world [m]
+  Eigen::Vector3d obstacle_point =
+      Eigen::Vector3d::Zero();  ///< nearest point on the obstacle surface, world [m]
   /// d rho / d p: unit vector pointing from the obstacle toward the body (the direction in which
   /// the body point must move to increase the distance); always finite and of unit length.
   Eigen::Vector3d normal = Eigen::Vector3d::UnitX();
-  BackbonePoint backbone_point;       ///< backbone point closest to the obstacle
-  Eigen::Vector3d backbone_position;  ///< its position, world [m]
-  int capsule_index = 0;              ///< capsule (between samples k and k+1) that is closest
+  BackbonePoint backbone_point;  ///< backbone point closest to the obstacle
+  Eigen::Vector3d backbone_position = Eigen::Vector3d::Zero();  ///< its position, world [m]
+  int capsule_index = 0;  ///< capsule (between samples k and k+1) that is closest
 };
 
 /**

@@ -1,0 +1,296 @@
+#include "continuum_navigation/collision_world.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace continuum_navigation {
+
+namespace {
+
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Obstacle& o) {
+  const std::vector<double>& d = o.dimensions;
+  switch (o.shape) {
+    case ObstacleShape::SPHERE:
+      return std::make_shared<fcl::Sphered>(d[0]);
+    case ObstacleShape::BOX:
+      return std::make_shared<fcl::Boxd>(d[0], d[1], d[2]);
+    case ObstacleShape::CYLINDER:
+      return std::make_shared<fcl::Cylinderd>(d[0], d[1]);
+    case ObstacleShape::CAPSULE:
+      return std::make_shared<fcl::Capsuled>(d[0], d[1]);
+  }
+  throw std::invalid_argument("obstacle shape is unknown");
+}
+
+fcl::Transform3d toFcl(const Eigen::Isometry3d& pose) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.linear() = pose.linear();
+  t.translation() = pose.translation();
+  return t;
+}
+
+/// Closest point of segment [a, b] to x, as the parameter t in [0, 1].
+double closestParameter(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                        const Eigen::Vector3d& x) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  if (len2 <= 0.0) return 0.0;
+  return std::clamp((x - a).dot(ab) / len2, 0.0, 1.0);
+}
+
+/// A unit vector perpendicular to axis (any, deterministic).
+Eigen::Vector3d perpendicular(const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d a = axis.norm() > 0.0 ? axis.normalized() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d helper =
+      std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return a.cross(helper).normalized();
+}
+
+/// One FCL distance query; returns FCL's value (-1 on overlap for the analytic sphere paths).
+double fclDistance(const fcl::CollisionObjectd& body, const fcl::CollisionObjectd& obstacle,
+                   Eigen::Vector3d* body_point, Eigen::Vector3d* obstacle_point) {
+  fcl::DistanceRequestd request(true);
+  fcl::DistanceResultd result;  // fresh: update() keeps the smaller of old and new
+  fcl::distance(&body, &obstacle, request, result);
+  *body_point = result.nearest_points[0];
+  *obstacle_point = result.nearest_points[1];
+  return result.min_distance;
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  // Body capsules of the body radius and radius-0 "axis" capsules (the backbone polyline); the
+  // latter measure penetration once the body capsules overlap an obstacle.
+  std::vector<std::shared_ptr<fcl::Capsuled>> body_shapes;
+  std::vector<std::shared_ptr<fcl::Capsuled>> axis_shapes;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> body;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> axis;
+
+  struct Entry {
+    Obstacle obstacle;
+    std::unique_ptr<fcl::CollisionObjectd> object;
+  };
+  std::vector<Entry> obstacles;
+};
+
+CollisionWorld::CollisionWorld(const Kinematics& kinematics, double body_radius)
+    : kinematics_(&kinematics), body_radius_(body_radius), impl_(std::make_unique<Impl>()) {
+  validation::requirePositive("avoidance.body_radius", body_radius);
+  sample_points_ = kinematics.backboneSamples();
+  samples_.assign(sample_points_.size(), Eigen::Vector3d::Zero());
+  const int capsules = static_cast<int>(sample_points_.size()) - 1;
+  for (int k = 0; k < capsules; ++k) {
+    impl_->body_shapes.push_back(std::make_shared<fcl::Capsuled>(body_radius, 1e-3));
+    impl_->axis_shapes.push_back(std::make_shared<fcl::Capsuled>(0.0, 1e-3));
+    impl_->body.push_back(std::make_unique<fcl::CollisionObjectd>(impl_->body_shapes.back()));
+    impl_->axis.push_back(std::make_unique<fcl::CollisionObjectd>(impl_->axis_shapes.back()));
+  }
+}
+
+CollisionWorld::~CollisionWorld() = default;
+
+std::size_t CollisionWorld::numObstacles() const { return impl_->obstacles.size(); }
+int CollisionWorld::numCapsules() const { return static_cast<int>(impl_->body.size()); }
+
+void CollisionWorld::updateBody(const ChainState& chain) {
+  if (chain.numSegments() != kinematics_->numSegments()) {
+    throw std::invalid_argument(
+        "collision body needs all " + std::to_string(kinematics_->numSegments()) +
+        " segments, the chain holds " + std::to_string(chain.numSegments()));
+  }
+  for (std::size_t k = 0; k < sample_points_.size(); ++k) {
+    samples_[k] = chain.position(sample_points_[k]);
+  }
+  for (int k = 0; k < numCapsules(); ++k) {
+    const Eigen::Vector3d& a = samples_[k];
+    const Eigen::Vector3d& b = samples_[k + 1];
+    const double length = (b - a).norm();
+    fcl::Transform3d t = fcl::Transform3d::Identity();
+    t.translation() = 0.5 * (a + b);
+    if (length > 0.0) {
+      t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), (b - a) / length)
+                       .toRotationMatrix();
+    }
+    // Arc lengths change with the tendons, so the capsules are resized, not only moved.
+    impl_->body_shapes[k]->lz = length;
+    impl_->axis_shapes[k]->lz = length;
+    impl_->body_shapes[k]->computeLocalAABB();
+    impl_->axis_shapes[k]->computeLocalAABB();
+    impl_->body[k]->setTransform(t);
+    impl_->axis[k]->setTransform(t);
+    impl_->body[k]->computeAABB();
+    impl_->axis[k]->computeAABB();
+  }
+  body_set_ = true;
+}
+
+void CollisionWorld::setObstacles(const std::vector<Obstacle>& obstacles) {
+  validateObstacles(obstacles);
+  auto& entries = impl_->obstacles;
+  entries.resize(obstacles.size());
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    Impl::Entry& e = entries[i];
+    const Obstacle& o = obstacles[i];
+    const bool same_geometry =
+        e.object && e.obstacle.shape == o.shape && e.obstacle.dimensions == o.dimensions;
+    if (!same_geometry) e.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(o));
+    e.obstacle = o;
+    e.object->setTransform(toFcl(o.pose));
+    e.object->computeAABB();
+  }
+}
+
+BodyDistance CollisionWorld::distance(std::size_t i) const {
+  if (!body_set_) throw std::logic_error("CollisionWorld::distance() called before updateBody()");
+  if (i >= impl_->obstacles.size()) {
+    throw std::out_of_range("obstacle index " + std::to_string(i) +
+                            " >= " + std::to_string(impl_->obstacles.size()));
+  }
+  const Impl::Entry& entry = impl_->obstacles[i];
+  const Obstacle& obstacle = entry.obstacle;
+  const Eigen::Vector3d centre = obstacle.pose.translation();
+  const double bound = obstacle.boundingRadius();
+  const int capsules = numCapsules();
+
+  // Lower bounds from the obstacle's bounding sphere order the FCL queries and prune them: the
+  // capsule closest to the centre is exact for a sphere, so one FCL call usually suffices.
+  std::vector<double> lower(capsules);
+  std::vector<double> axis_distance(capsules);
+  for (int k = 0; k < capsules; ++k) {
+    const double t = closestParameter(samples_[k], samples_[k + 1], centre);
+    axis_distance[k] = (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm();
+    lower[k] = axis_distance[k] - bound - body_radius_;
+  }
+  std::vector<int> order(capsules);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return lower[a] < lower[b]; });
+
+  BodyDistance best;
+  best.distance = std::numeric_limits<double>::infinity();
+  bool overlap = false;
+  for (int k : order) {
+    if (lower[k] >= best.distance) break;
+    Eigen::Vector3d pb, po;
+    const double d = fclDistance(*impl_->body[k], *entry.object, &pb, &po);
+    if (d <= 0.0) {
+      overlap = true;
+      best.capsule_index = k;
+      break;
+    }
+    if (d < best.distance) {
+      best.distance = d;
+      best.body_point = pb;
+      best.obstacle_point = po;
+      best.capsule_index = k;
+    }
+  }
+
+  if (!overlap) {
+    const Eigen::Vector3d gap = best.body_point - best.obstacle_point;
+    // The nearest points define d rho / d p; below 1e-9 m their difference is numerical noise, so
+    // the backbone direction is used instead (it is the same direction for convex shapes).
+    const int k = best.capsule_index;
+    const double t = closestParameter(samples_[k], samples_[k + 1], best.body_point);
+    best.backbone_position = samples_[k] + t * (samples_[k + 1] - samples_[k]);
+    if (gap.norm() > 1e-9) {
+      best.normal = gap.normalized();
+    } else {
+      const Eigen::Vector3d out = best.backbone_position - best.body_point;
+      best.normal =
+          out.norm() > 0.0 ? out.normalized() : perpendicular(samples_[k + 1] - samples_[k]);
+    }
+  } else {
+    // FCL gives -1 without points on overlap. Measure the backbone polyline (radius-0 capsules)
+    // instead: body distance = axis distance - body radius (the capsules are its Minkowski sum).
+    best.overlapping = true;
+    double axis_best = std::numeric_limits<double>::infinity();
+    bool axis_overlap = false;
+    Eigen::Vector3d axis_point = Eigen::Vector3d::Zero();
+    Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();
+    int axis_k = best.capsule_index;
+    for (int k : order) {
+      if (lower[k] + body_radius_ >= axis_best) break;
+      Eigen::Vector3d pa, po;
+      const double d = fclDistance(*impl_->axis[k], *entry.object, &pa, &po);
+      if (d <= 0.0) {
+        axis_overlap = true;
+        axis_k = k;
+        break;
+      }
+      if (d < axis_best) {
+        axis_best = d;
+        axis_point = pa;
+        obstacle_point = po;
+        axis_k = k;
+      }
+    }
+    best.capsule_index = axis_k;
+    if (!axis_overlap && (axis_point - obstacle_point).norm() > 1e-9) {
+      best.normal = (axis_point - obstacle_point).normalized();
+      best.distance = std::min(axis_best - body_radius_, 0.0);
+      best.backbone_position = axis_point;
+      best.obstacle_point = obstacle_point;
+    } else {
+      // The obstacle reaches the backbone: push away from its centre. For a sphere the depth is
+      // exact; for other shapes -body_radius is reported.
+      int kc = 0;
+      for (int k = 1; k < capsules; ++k) {
+        if (axis_distance[k] < axis_distance[kc]) kc = k;
+      }
+      best.capsule_index = kc;
+      const Eigen::Vector3d& ac = samples_[kc];
+      const Eigen::Vector3d& bc = samples_[kc + 1];
+      best.backbone_position = ac + closestParameter(ac, bc, centre) * (bc - ac);
+      const Eigen::Vector3d out = best.backbone_position - centre;
+      best.normal = out.norm() > 1e-12 ? out.normalized() : perpendicular(bc - ac);
+      if (obstacle.shape == ObstacleShape::SPHERE) {
+        best.distance = out.norm() - obstacle.dimensions[0] - body_radius_;
+        best.obstacle_point = centre + obstacle.dimensions[0] * best.normal;
+      } else {
+        best.distance = -body_radius_;
+        best.obstacle_point = best.backbone_position;
+      }
+    }
+    best.body_point = best.backbone_position - body_radius_ * best.normal;
+  }
+
+  const int k = best.capsule_index;
+  const double t = closestParameter(samples_[k], samples_[k + 1], best.backbone_position);
+  const BackbonePoint start = sample_points_[k];
+  const BackbonePoint end = sample_points_[k + 1];
+  // Sample k + 1 is always inside the capsule's segment; sample k may be the previous segment's
+  // tip.
+  best.backbone_point.segment = end.segment;
+  const double f0 = start.segment == end.segment ? start.fraction : 0.0;
+  best.backbone_point.fraction = std::clamp(f0 + t * (end.fraction - f0), 0.0, 1.0);
+  return best;
+}
+
+std::vector<BodyDistance> CollisionWorld::distances() const {
+  std::vector<BodyDistance> all;
+  all.reserve(numObstacles());
+  for (std::size_t i = 0; i < numObstacles(); ++i) all.push_back(distance(i));
+  return all;
+}
+
+double CollisionWorld::clearance(std::size_t i) const { return distance(i).distance; }
+
+double CollisionWorld::minClearance() const {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < numObstacles(); ++i) best = std::min(best, clearance(i));
+  return best;
+}
+
+}  // namespace continuum_navigation

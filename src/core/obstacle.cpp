@@ -1,0 +1,154 @@
+#include "continuum_navigation/obstacle.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+namespace continuum_navigation {
+
+const char* shapeName(ObstacleShape shape) {
+  switch (shape) {
+    case ObstacleShape::SPHERE:
+      return "sphere";
+    case ObstacleShape::BOX:
+      return "box";
+    case ObstacleShape::CYLINDER:
+      return "cylinder";
+    case ObstacleShape::CAPSULE:
+      return "capsule";
+  }
+  return "unknown";
+}
+
+ObstacleShape shapeFromCode(int code) {
+  if (code < 0 || code > 3) {
+    throw std::invalid_argument("obstacle shape code " + std::to_string(code) +
+                                " is out of range: expected 0 (SPHERE), 1 (BOX), 2 (CYLINDER) or "
+                                "3 (CAPSULE)");
+  }
+  return static_cast<ObstacleShape>(code);
+}
+
+ObstacleShape shapeFromName(const std::string& name) {
+  for (int code = 0; code <= 3; ++code) {
+    if (name == shapeName(static_cast<ObstacleShape>(code)))
+      return static_cast<ObstacleShape>(code);
+  }
+  throw std::invalid_argument("obstacle shape '" + name +
+                              "' is unknown: expected sphere, box, cylinder or capsule");
+}
+
+std::size_t dimensionCount(ObstacleShape shape) {
+  switch (shape) {
+    case ObstacleShape::SPHERE:
+      return 1;
+    case ObstacleShape::BOX:
+      return 3;
+    case ObstacleShape::CYLINDER:
+    case ObstacleShape::CAPSULE:
+      return 2;
+  }
+  return 0;
+}
+
+void Obstacle::validate() const {
+  using namespace validation;
+  const std::string name = "obstacle '" + id + "'";
+  const int code = static_cast<int>(shape);
+  shapeFromCode(code);
+  if (dimensions.size() != dimensionCount(shape)) {
+    throw std::invalid_argument(name + " (" + shapeName(shape) + ") has " +
+                                std::to_string(dimensions.size()) + " dimensions, expected " +
+                                std::to_string(dimensionCount(shape)));
+  }
+  for (std::size_t k = 0; k < dimensions.size(); ++k) {
+    const std::string field = name + ".dimensions[" + std::to_string(k) + "]";
+    // A capsule's cylindrical part may vanish (it is then a sphere); everything else is solid.
+    if (shape == ObstacleShape::CAPSULE && k == 1) {
+      requireNonNegative(field, dimensions[k]);
+    } else {
+      requirePositive(field, dimensions[k]);
+    }
+  }
+  requireFinite(name + ".pose.translation", pose.translation());
+  requireFinite(name + ".pose.rotation", Eigen::Matrix3d(pose.linear()));
+  const double orthogonality =
+      (pose.linear() * pose.linear().transpose() - Eigen::Matrix3d::Identity()).norm();
+  if (!(orthogonality < 1e-6) || pose.linear().determinant() < 0.0) {
+    throw std::invalid_argument(name + ".pose.rotation is not a rotation (|R R^T - I| = " +
+                                formatValue(orthogonality) + ")");
+  }
+  requireFinite(name + ".linear_velocity", linear_velocity);
+  requireFinite(name + ".angular_velocity", angular_velocity);
+  if (!std::isfinite(reference_time)) {
+    throw std::invalid_argument(name + ".reference_time = " + formatValue(reference_time) +
+                                " is not finite");
+  }
+}
+
+Eigen::Isometry3d Obstacle::poseAt(double t) const {
+  const double tau = t - reference_time;
+  Eigen::Isometry3d result = pose;
+  result.translation() += tau * linear_velocity;
+  const double angle = tau * angular_velocity.norm();
+  if (angle != 0.0) {
+    result.linear() =
+        Eigen::AngleAxisd(angle, angular_velocity.normalized()).toRotationMatrix() * pose.linear();
+  }
+  return result;
+}
+
+Obstacle Obstacle::at(double t) const {
+  Obstacle moved = *this;
+  moved.pose = poseAt(t);
+  moved.reference_time = t;
+  return moved;
+}
+
+double Obstacle::boundingRadius() const {
+  switch (shape) {
+    case ObstacleShape::SPHERE:
+      return dimensions.at(0);
+    case ObstacleShape::BOX:
+      return 0.5 * Eigen::Vector3d(dimensions.at(0), dimensions.at(1), dimensions.at(2)).norm();
+    case ObstacleShape::CYLINDER:
+      return std::hypot(dimensions.at(0), 0.5 * dimensions.at(1));
+    case ObstacleShape::CAPSULE:
+      return dimensions.at(0) + 0.5 * dimensions.at(1);
+  }
+  return 0.0;
+}
+
+Obstacle Obstacle::sphere(const std::string& id, double radius, const Eigen::Vector3d& centre,
+                          const Eigen::Vector3d& velocity, double t0) {
+  Obstacle o;
+  o.id = id;
+  o.shape = ObstacleShape::SPHERE;
+  o.dimensions = {radius};
+  o.pose = Eigen::Isometry3d::Identity();
+  o.pose.translation() = centre;
+  o.linear_velocity = velocity;
+  o.reference_time = t0;
+  return o;
+}
+
+void validateObstacles(const std::vector<Obstacle>& obstacles) {
+  std::set<std::string> ids;
+  for (const Obstacle& o : obstacles) {
+    o.validate();
+    if (!o.id.empty() && !ids.insert(o.id).second) {
+      throw std::invalid_argument("obstacle id '" + o.id + "' is used twice");
+    }
+  }
+}
+
+std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double t) {
+  std::vector<Obstacle> moved;
+  moved.reserve(obstacles.size());
+  for (const Obstacle& o : obstacles) moved.push_back(o.at(t));
+  return moved;
+}
+
+}  // namespace continuum_navigation

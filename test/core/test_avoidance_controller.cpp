@@ -1,0 +1,216 @@
+// The avoidance controller (Eq. 14) on the estimated state: gate, attraction, repulsion through
+// the closest PSP of each obstacle, limits, overlap and bad inputs.
+#include "continuum_navigation/avoidance_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace continuum_navigation;
+
+namespace {
+Eigen::VectorXd state() {
+  Eigen::VectorXd q(9);
+  q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
+  return q;
+}
+
+AvoidanceParameters unlimited() {
+  AvoidanceParameters p;
+  p.tendon_velocity_max = 10.0;
+  p.tendon_min = -1.0;
+  p.tendon_max = 1.0;
+  return p;
+}
+}  // namespace
+
+TEST(AvoidanceController, GateClosedOrPartialEstimateGivesZero) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  const Eigen::Vector3d target(0.05, 0.05, 0.3);
+  const std::vector<Obstacle> obstacles = {Obstacle::sphere("s", 0.01, {0.03, 0.0, 0.1})};
+  AvoidanceDiagnostics diag;
+  Eigen::VectorXd u = controller.step(state(), 0.06, target, obstacles, &diag);
+  EXPECT_EQ(u.size(), 9);
+  EXPECT_EQ(u.norm(), 0.0);
+  EXPECT_EQ(diag.gate, 0.0);
+  ASSERT_EQ(diag.obstacles.size(), 1u);
+  EXPECT_FALSE(diag.obstacles[0].active);
+  EXPECT_GT(diag.obstacles[0].rho, 0.0);  // distances still reported for markers
+  // Only two segments estimated (multi-stage EKF, stage 2): no command at all.
+  u = controller.step(state().head(6), 0.0, target, obstacles, &diag);
+  EXPECT_EQ(u.size(), 9);
+  EXPECT_EQ(u.norm(), 0.0);
+  EXPECT_EQ(diag.active_segments, 2);
+  EXPECT_EQ(diag.gate, 0.0);
+}
+
+TEST(AvoidanceController, AttractionAloneIsDampedInverseOfEquationTwelve) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const AvoidanceParameters p = unlimited();
+  AvoidanceController controller(kinematics, p);
+  const Eigen::Vector3d target(0.05, 0.02, 0.32);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = controller.step(state(), 0.01, target, {}, &diag);
+  const ChainState chain(kinematics, state());
+  const Eigen::Vector3d tip = chain.position(tipOf(2));
+  const Eigen::VectorXd expected = potential_field::dampedInverseTimes(
+      chain.jacobian(tipOf(2)), 2.0 * (target - tip), p.damping);
+  EXPECT_LT((u - expected).norm(), 1e-12);
+  EXPECT_EQ(diag.gate, 1.0);
+  EXPECT_LT((diag.attractive_velocity - 2.0 * (target - tip)).norm(), 1e-15);
+  // An obstacle beyond rho0 changes nothing.
+  const Eigen::VectorXd far =
+      controller.step(state(), 0.01, target, {Obstacle::sphere("s", 0.01, {0.3, 0.0, 0.1})});
+  EXPECT_EQ((far - u).norm(), 0.0);
+}
+
+TEST(AvoidanceController, ClosedLoopReachesTarget) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  const ChainState goal(kinematics, state());
+  const Eigen::Vector3d target = goal.position(tipOf(2));  // reachable
+  for (int k = 0; k < 800; ++k) q += 0.025 * controller.step(q, 0.0, target, {});
+  EXPECT_LT((ChainState(kinematics, q).position(tipOf(2)) - target).norm(), 1e-3);
+}
+
+TEST(AvoidanceController, RepulsionActsThroughTheClosestPsp) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.c = 0.0;  // repulsion only
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  // Obstacle beside the middle of segment 2 (index 1), 2 cm from the body surface.
+  const Obstacle o = Obstacle::sphere("s", 0.01, {0.045, 0.0, 0.174});
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = controller.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  ASSERT_EQ(diag.obstacles.size(), 1u);
+  const ObstacleInfluence& inf = diag.obstacles[0];
+  EXPECT_TRUE(inf.active);
+  EXPECT_NEAR(inf.rho, 0.02, 1e-9);
+  const BackbonePoint a = controller.psps()[inf.psp_index];
+  EXPECT_EQ(a.segment, 1);
+  EXPECT_NEAR(a.fraction, 0.4, 1e-12);  // PSPs at 1, 0.8, ..., 0.2; backbone point at 0.45
+  const double magnitude = 2e-7 * (1.0 / 0.02 - 1.0 / 0.07) / (0.02 * 0.02);
+  EXPECT_LT((inf.repulsive_velocity - magnitude * Eigen::Vector3d(-1, 0, 0)).norm(), 1e-9);
+  // Moving along u increases the distance, and the PSP moves away from the obstacle.
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d psp_velocity = chain.jacobian(a) * u;
+  EXPECT_LT(psp_velocity.x(), 0.0);
+  CollisionWorld world(kinematics, p.body_radius);
+  world.setObstacles({o});
+  world.updateBody(ChainState(kinematics, q + 0.025 * u));
+  EXPECT_GT(world.distance(0).distance, 0.02);
+}
+
+TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0, 0);
+  const Eigen::Vector3d b0 = chain.position({0, 0.5}), b2 = chain.position({2, 0.9});
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("low", 0.01, b0 + Eigen::Vector3d(0.045, 0.0, 0.0)),
+      Obstacle::sphere("high", 0.01, b2 + Eigen::Vector3d(0.0, -0.05, 0.0))};
+  AvoidanceDiagnostics both;
+  const Eigen::VectorXd u = controller.step(q, 0.0, target, obstacles, &both);
+  ASSERT_EQ(both.obstacles.size(), 2u);
+  EXPECT_EQ(controller.psps()[both.obstacles[0].psp_index].segment, 0);
+  EXPECT_EQ(controller.psps()[both.obstacles[1].psp_index].segment, 2);
+  EXPECT_TRUE(both.obstacles[0].active && both.obstacles[1].active);
+  // Eq. 14 sums the terms: u = u(attraction) + u(low) + u(high).
+  AvoidanceDiagnostics low, high;
+  const Eigen::VectorXd u0 = controller.step(q, 0.0, target, {});
+  controller.step(q, 0.0, target, {obstacles[0]}, &low);
+  controller.step(q, 0.0, target, {obstacles[1]}, &high);
+  const Eigen::VectorXd sum =
+      u0 + low.obstacles[0].tendon_velocity + high.obstacles[0].tendon_velocity;
+  EXPECT_LT((u - sum).norm(), 1e-12);
+  EXPECT_EQ(both.obstacles[0].psp_index, low.obstacles[0].psp_index);
+  EXPECT_EQ(both.obstacles[1].psp_index, high.obstacles[0].psp_index);
+}
+
+TEST(AvoidanceController, OverlapPushesOutWithoutNaN) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d b = chain.position({1, 0.5});
+  for (double offset : {0.018, 0.0}) {  // surfaces overlap; sphere on the backbone itself
+    const Obstacle o = Obstacle::sphere("s", 0.01, b + Eigen::Vector3d(0.0, offset, 0.0));
+    AvoidanceDiagnostics diag;
+    const Eigen::VectorXd u = controller.step(q, 0.0, chain.position(tipOf(2)), {o}, &diag);
+    ASSERT_TRUE(u.allFinite());
+    EXPECT_TRUE(diag.obstacles[0].overlapping);
+    EXPECT_LE(diag.obstacles[0].rho, 0.0);
+    EXPECT_NEAR(u.cwiseAbs().maxCoeff(), controller.parameters().tendon_velocity_max, 1e-12);
+    CollisionWorld world(kinematics, controller.parameters().body_radius);
+    world.setObstacles({o});
+    world.updateBody(ChainState(kinematics, q + 0.025 * u));
+    EXPECT_GT(world.distance(0).distance, diag.obstacles[0].rho);
+  }
+}
+
+TEST(AvoidanceController, ClosedLoopNeverExceedsLimits) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  p.tendon_min = -0.012;
+  p.tendon_max = 0.012;
+  p.tendon_velocity_max = 0.03;
+  AvoidanceController controller(kinematics, p);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  for (int k = 0; k < 600; ++k) {
+    if (k % 100 == 0) q.setZero();
+    // Unreachable targets and obstacles close to the body push every tendon to its limits.
+    const Eigen::Vector3d target(0.3 * uni(rng), 0.3 * uni(rng), 0.2 + 0.1 * uni(rng));
+    const ChainState chain(kinematics, q);
+    const Eigen::Vector3d b = chain.position({k % 3, 0.5});
+    const Obstacle o =
+        Obstacle::sphere("s", 0.01, b + 0.03 * Eigen::Vector3d(uni(rng), uni(rng), 0));
+    const Eigen::VectorXd u = controller.step(q, 0.0, target, {o});
+    ASSERT_LE(u.cwiseAbs().maxCoeff(), p.tendon_velocity_max);
+    q += p.dt * u;
+    ASSERT_LE(q.maxCoeff(), p.tendon_max);
+    ASSERT_GE(q.minCoeff(), p.tendon_min);
+  }
+}
+
+TEST(AvoidanceController, RejectsBadInputs) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters bad;
+  bad.rho0 = -1.0;
+  EXPECT_THROW(AvoidanceController(kinematics, bad), std::invalid_argument);
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  const Eigen::Vector3d target(0.0, 0.0, 0.3);
+  const std::vector<Obstacle> none;
+  Eigen::VectorXd q = state();
+  EXPECT_THROW(controller.step(Eigen::VectorXd::Zero(8), 0.0, target, none), std::invalid_argument);
+  EXPECT_THROW(controller.step(Eigen::VectorXd::Zero(12), 0.0, target, none),
+               std::invalid_argument);
+  EXPECT_THROW(controller.step(Eigen::VectorXd(), 0.0, target, none), std::invalid_argument);
+  q[4] = std::nan("");
+  EXPECT_THROW(controller.step(q, 0.0, target, none), std::invalid_argument);
+  q = state();
+  EXPECT_THROW(controller.step(q, std::nan(""), target, none), std::invalid_argument);
+  EXPECT_THROW(controller.step(q, -0.1, target, none), std::invalid_argument);
+  EXPECT_THROW(controller.step(q, 0.0, Eigen::Vector3d(0, std::nan(""), 0), none),
+               std::invalid_argument);
+  Obstacle o = Obstacle::sphere("s", 0.01, {0.03, 0.0, 0.1});
+  o.dimensions = {0.01, 0.02};
+  EXPECT_THROW(controller.step(q, 0.0, target, {o}), std::invalid_argument);
+  o = Obstacle::sphere("s", -0.01, {0.03, 0.0, 0.1});
+  EXPECT_THROW(controller.step(q, 0.0, target, {o}), std::invalid_argument);
+  o = Obstacle::sphere("s", 0.01, {std::nan(""), 0.0, 0.1});
+  EXPECT_THROW(controller.step(q, 0.0, target, {o}), std::invalid_argument);
+  try {
+    controller.step(Eigen::VectorXd::Zero(8), 0.0, target, none);
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimated state has 8 entries"), std::string::npos);
+  }
+}

@@ -1,0 +1,192 @@
+// Body-obstacle distances with FCL: closed forms at a straight arm, gradient against finite
+// differences, overlap handling, several shapes and obstacles, bad inputs.
+#include "continuum_navigation/collision_world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace continuum_navigation;
+
+namespace {
+constexpr double kBody = 0.015;
+
+struct Fixture {
+  Kinematics kinematics{ManipulatorParameters{}};
+  CollisionWorld world{kinematics, kBody};
+  ChainState chain{kinematics};
+
+  void setState(const Eigen::VectorXd& q) {
+    chain.update(q);
+    world.updateBody(chain);
+  }
+};
+
+Eigen::VectorXd bentState() {
+  Eigen::VectorXd q(9);
+  q << 0.006, -0.004, -0.002, -0.003, 0.005, -0.002, 0.002, 0.002, -0.004;
+  return q;
+}
+}  // namespace
+
+TEST(CollisionWorld, SphereBesideStraightArmMatchesClosedForm) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, {0.05, 0.0, 0.18})});
+  const BodyDistance d = f.world.distance(0);
+  EXPECT_FALSE(d.overlapping);
+  EXPECT_NEAR(d.distance, 0.05 - 0.01 - kBody, 1e-9);
+  EXPECT_LT((d.body_point - Eigen::Vector3d(kBody, 0.0, 0.18)).norm(), 1e-9);
+  EXPECT_LT((d.obstacle_point - Eigen::Vector3d(0.04, 0.0, 0.18)).norm(), 1e-9);
+  EXPECT_LT((d.normal - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-9);
+  EXPECT_EQ(d.backbone_point.segment, 1);
+  EXPECT_NEAR(d.backbone_point.fraction, 0.5, 1e-9);
+  EXPECT_LT((d.backbone_position - Eigen::Vector3d(0.0, 0.0, 0.18)).norm(), 1e-9);
+  EXPECT_NEAR(f.world.clearance(0), d.distance, 0.0);
+}
+
+TEST(CollisionWorld, BoxCylinderCapsuleBesideStraightArm) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.04, 0.04};
+  box.pose.translation() = Eigen::Vector3d(0.06, 0.0, 0.1);  // near face at x = 0.05
+  Obstacle cyl = box;
+  cyl.id = "cyl";
+  cyl.shape = ObstacleShape::CYLINDER;
+  cyl.dimensions = {0.01, 0.05};
+  cyl.pose.translation() = Eigen::Vector3d(0.0, -0.07, 0.25);  // surface at y = -0.06
+  Obstacle cap = cyl;
+  cap.id = "cap";
+  cap.shape = ObstacleShape::CAPSULE;
+  cap.pose.translation() = Eigen::Vector3d(0.0, 0.0, 0.45);  // lower end at z = 0.415
+  f.world.setObstacles({box, cyl, cap});
+  EXPECT_NEAR(f.world.distance(0).distance, 0.05 - kBody, 1e-6);
+  EXPECT_NEAR(f.world.distance(1).distance, 0.06 - kBody, 1e-6);
+  EXPECT_NEAR(f.world.distance(2).distance, 0.45 - 0.025 - 0.01 - 0.36 - kBody, 1e-6);
+  EXPECT_NEAR(f.world.minClearance(), 0.05 - kBody, 1e-6);
+}
+
+TEST(CollisionWorld, DistanceAgreesWithDenseBackboneSamplingOnCurvedArm) {
+  Fixture f;
+  f.setState(bentState());
+  const Eigen::Vector3d c(0.03, 0.04, 0.2);
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, c)});
+  double brute = INFINITY;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k <= 2000; ++k) {
+      brute = std::min(brute, (f.chain.position({i, k / 2000.0}) - c).norm());
+    }
+  }
+  // The capsules follow chords of the arc: with 10 samples per segment the difference is tiny.
+  EXPECT_NEAR(f.world.distance(0).distance, brute - 0.01 - kBody, 2e-5);
+}
+
+TEST(CollisionWorld, GradientMatchesFiniteDifferences) {
+  Fixture f;
+  const Eigen::VectorXd q = bentState();
+  f.setState(q);
+  const Eigen::Vector3d c(0.035, -0.02, 0.15);
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, c)});
+  const BodyDistance d0 = f.world.distance(0);
+  ASSERT_GT(d0.distance, 0.0);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gauss;
+  const double h = 1e-6;
+  for (int trial = 0; trial < 10; ++trial) {
+    // Moving the obstacle by e changes rho by -normal . e.
+    const Eigen::Vector3d e = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)).normalized();
+    f.world.setObstacles({Obstacle::sphere("s", 0.01, c + h * e)});
+    const double plus = f.world.distance(0).distance;
+    f.world.setObstacles({Obstacle::sphere("s", 0.01, c - h * e)});
+    const double minus = f.world.distance(0).distance;
+    EXPECT_NEAR((plus - minus) / (2 * h), -d0.normal.dot(e), 1e-5);
+  }
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, c)});
+  // Moving the body by dq changes rho by normal . (J(backbone point) dq) (d rho / d p).
+  const Eigen::Matrix3Xd jac = f.chain.jacobian(d0.backbone_point);
+  for (int trial = 0; trial < 10; ++trial) {
+    Eigen::VectorXd dq(9);
+    for (int i = 0; i < 9; ++i) dq[i] = gauss(rng);
+    dq.normalize();
+    f.setState(q + h * dq);
+    const double plus = f.world.distance(0).distance;
+    f.setState(q - h * dq);
+    const double minus = f.world.distance(0).distance;
+    const double predicted = d0.normal.dot(jac * dq);
+    EXPECT_NEAR((plus - minus) / (2 * h), predicted, 2e-2 * std::abs(predicted) + 2e-4);
+  }
+}
+
+TEST(CollisionWorld, OverlapGivesSignedDepthAndFiniteDirection) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  // Sphere surface 5 mm inside the body surface, backbone not reached.
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, {0.0, 0.02, 0.1})});
+  BodyDistance d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_NEAR(d.distance, 0.02 - 0.01 - kBody, 1e-9);
+  EXPECT_LT((d.normal - Eigen::Vector3d(0.0, -1.0, 0.0)).norm(), 1e-9);
+  EXPECT_EQ(d.backbone_point.segment, 0);
+  EXPECT_NEAR(d.backbone_point.fraction, 0.1 / 0.12, 1e-9);
+  // Sphere centred on the backbone: the deepest overlap; still a unit normal, no NaN.
+  f.world.setObstacles({Obstacle::sphere("s", 0.01, {0.0, 0.0, 0.2})});
+  d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_NEAR(d.distance, -0.01 - kBody, 1e-9);
+  EXPECT_TRUE(d.normal.allFinite());
+  EXPECT_NEAR(d.normal.norm(), 1.0, 1e-12);
+  EXPECT_TRUE(d.body_point.allFinite());
+  // A box overlapping the body but not the backbone: axis distance - body radius.
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.02, 0.02};
+  box.pose.translation() = Eigen::Vector3d(0.02, 0.0, 0.3);  // near face at x = 0.01
+  f.world.setObstacles({box});
+  d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_NEAR(d.distance, 0.01 - kBody, 1e-6);
+  EXPECT_LT((d.normal - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
+}
+
+TEST(CollisionWorld, ObjectsAreMovedAndRebuiltOnlyWhenNeeded) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  f.world.setObstacles({Obstacle::sphere("a", 0.01, {0.05, 0.0, 0.1}),
+                        Obstacle::sphere("b", 0.01, {0.0, 0.06, 0.3})});
+  EXPECT_EQ(f.world.numObstacles(), 2u);
+  EXPECT_EQ(f.world.numCapsules(), 30);
+  EXPECT_NEAR(f.world.distance(1).distance, 0.06 - 0.01 - kBody, 1e-9);
+  // New radius of b (rebuild), new position of a (move).
+  f.world.setObstacles({Obstacle::sphere("a", 0.01, {0.07, 0.0, 0.1}),
+                        Obstacle::sphere("b", 0.02, {0.0, 0.06, 0.3})});
+  EXPECT_NEAR(f.world.distance(0).distance, 0.07 - 0.01 - kBody, 1e-9);
+  EXPECT_NEAR(f.world.distance(1).distance, 0.06 - 0.02 - kBody, 1e-9);
+  // Body moved: bending pushes the tip away in some direction; distances follow the new pose.
+  f.setState(bentState());
+  const Eigen::Vector3d tip = f.chain.position(tipOf(2));
+  f.world.setObstacles({Obstacle::sphere("a", 0.01, tip + Eigen::Vector3d(0.0, 0.0, 0.05))});
+  EXPECT_NEAR(f.world.distance(0).distance, 0.05 - 0.01 - kBody, 1e-6);
+  f.world.setObstacles({});
+  EXPECT_EQ(f.world.numObstacles(), 0u);
+  EXPECT_TRUE(std::isinf(f.world.minClearance()));
+}
+
+TEST(CollisionWorld, RejectsBadInputs) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  EXPECT_THROW(CollisionWorld(kinematics, 0.0), std::invalid_argument);
+  EXPECT_THROW(CollisionWorld(kinematics, std::nan("")), std::invalid_argument);
+  CollisionWorld world(kinematics, kBody);
+  world.setObstacles({Obstacle::sphere("s", 0.01, Eigen::Vector3d::Zero())});
+  EXPECT_THROW(world.distance(0), std::logic_error);
+  const ChainState partial(kinematics, Eigen::VectorXd::Zero(6));
+  EXPECT_THROW(world.updateBody(partial), std::invalid_argument);
+  world.updateBody(ChainState(kinematics, Eigen::VectorXd::Zero(9)));
+  EXPECT_THROW(world.distance(1), std::out_of_range);
+  EXPECT_THROW(world.setObstacles({Obstacle::sphere("s", -0.01, Eigen::Vector3d::Zero())}),
+               std::invalid_argument);
+}
