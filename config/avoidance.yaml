@@ -11,3 +11,4 @@ avoidance:
   tendon_max: 0.03            # upper limit of every tendon deviation l_ij [m]
   tendon_velocity_max: 0.05   # limit of every |dl_ij/dt| [m/s]
   dt: 0.025                   # control period [s]
+  centering_gain: 0.5         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)

@@ -6,7 +6,10 @@
  * every obstacle, the PSP closest to each obstacle, then
  *   u = J_e^+ w p_dot_pd + sum_obstacles J_a^+ w p_dot_O                   (Eq. 14)
  * with damped pseudo-inverses, limited so that no tendon is driven beyond its length limit nor
- * faster than its velocity limit. The controller never sees the true state.
+ * faster than its velocity limit: a tendon that would cross its length limit is held at the
+ * limit and its column removed from every Jacobian, and Eq. 14 is solved again with the remaining
+ * tendons (so that they still realise the task velocities); then the whole command is scaled to
+ * the velocity limit. The controller never sees the true state.
  */
 #pragma once
 
@@ -35,7 +38,8 @@ struct ObstacleInfluence {
   int psp_index = 0;             ///< index into Kinematics::psps() of the PSP a
   Eigen::Vector3d psp_position = Eigen::Vector3d::Zero();        ///< p(q_hat, lambda_a) [m]
   Eigen::Vector3d repulsive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_O of Eq. 13 [m/s]
-  Eigen::VectorXd tendon_velocity;  ///< J_a^+ w p_dot_O, 3 N [m/s] (before limits)
+  Eigen::VectorXd tendon_velocity;  ///< J_a^+ w p_dot_O, 3 N [m/s] (saturated columns removed,
+                                    ///< before the velocity limit)
 };
 
 /// Everything computed in one step besides u.
@@ -47,8 +51,9 @@ struct AvoidanceDiagnostics {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
   Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_pd of Eq. 12 [m/s]
   std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
-  Eigen::VectorXd unlimited_command;         ///< Eq. 14 before the limits, 3 N [m/s]
-  potential_field::LimitReport limits;       ///< what the limits did
+  Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
+                                        ///< limit, 3 N [m/s]
+  potential_field::LimitReport limits;  ///< what the limits did
 };
 
 class AvoidanceController {
@@ -91,6 +96,9 @@ class AvoidanceController {
   ChainState chain_;
   CollisionWorld world_;
   Eigen::Matrix3Xd jacobian_;
+  // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.
+  std::vector<Eigen::Matrix3Xd> term_jacobians_;
+  std::vector<Eigen::Vector3d> term_velocities_;
 };
 
 }  // namespace continuum_navigation

@@ -33,6 +33,11 @@ struct AvoidanceParameters {
   double tendon_max = 0.03;    ///< upper limit of every l_ij [m], > tendon_min
   double tendon_velocity_max = 0.05;  ///< limit of every |dl_ij/dt| [m/s], > 0
   double dt = 0.025;  ///< control period Delta t [s] (Table I), used by the length limit
+  /// Gain of a secondary task, not in the paper, that pulls the tendons toward the middle of
+  /// their range in the null space of the tip Jacobian [1/s], >= 0 (0: Eq. 14 exactly). It keeps
+  /// the redundant arm away from its tendon limits, so that it can still dodge and, once an
+  /// obstacle has passed, return to the target instead of stalling at the limits.
+  double centering_gain = 0.5;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;
@@ -85,6 +90,7 @@ Eigen::VectorXd dampedInverseTimes(const Eigen::Matrix3Xd& jacobian, const Eigen
 struct LimitReport {
   double velocity_scale = 1.0;  ///< factor applied to the whole command (<= 1)
   int length_limited = 0;       ///< tendons whose command was cut at a length limit
+  int saturated = 0;            ///< tendons held at a limit and removed from Eq. 14 (controller)
 };
 
 /**

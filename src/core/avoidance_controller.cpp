@@ -86,14 +86,16 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   const double w = potential_field::gate(epsilon, p.omega);
   diag.gate = w;
 
-  // Eq. 12 at the tip, mapped by J_e^+ (first term of Eq. 14).
+  // Eq. 12 at the tip (first term of Eq. 14).
+  term_jacobians_.resize(1 + obstacles.size());
+  term_velocities_.resize(1 + obstacles.size());
   Eigen::Vector3d tip;
-  chain_.positionAndJacobian(tipOf(big_n - 1), &tip, &jacobian_);
+  chain_.positionAndJacobian(tipOf(big_n - 1), &tip, &term_jacobians_[0]);
   diag.tip_position = tip;
   diag.attractive_velocity = potential_field::attractiveVelocity(tip, target, p.c, w);
-  u += potential_field::dampedInverseTimes(jacobian_, diag.attractive_velocity, p.damping);
+  term_velocities_[0] = diag.attractive_velocity;
 
-  // Eq. 13 at the PSP closest to each obstacle, mapped by J_a^+ (second term of Eq. 14).
+  // Eq. 13 at the PSP closest to each obstacle (second term of Eq. 14).
   world_.updateBody(chain_);
   world_.setObstacles(obstacles);
   diag.obstacles.reserve(obstacles.size());
@@ -109,19 +111,71 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     inf.backbone_point = d.backbone_point;
     inf.psp_index = closestPsp(d.backbone_point);
     Eigen::Vector3d psp;
-    chain_.positionAndJacobian(psps_[inf.psp_index], &psp, &jacobian_);
+    chain_.positionAndJacobian(psps_[inf.psp_index], &psp, &term_jacobians_[1 + i]);
     inf.psp_position = psp;
     inf.repulsive_velocity =
         potential_field::repulsiveVelocity(d.distance, d.normal, p.eta, p.rho0, p.min_distance, w);
     inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
-    inf.tendon_velocity =
-        potential_field::dampedInverseTimes(jacobian_, inf.repulsive_velocity, p.damping);
-    u += inf.tendon_velocity;
+    term_velocities_[1 + i] = inf.repulsive_velocity;
     diag.obstacles.push_back(std::move(inf));
   }
 
+  // Eq. 14 with damped pseudo-inverses. A tendon that would cross a length limit is held there
+  // (moved at most up to the limit) and removed from every Jacobian; the others are re-solved so
+  // that they still realise the task velocities instead of being cut afterwards.
+  const Eigen::Index m = estimated_state.size();
+  Eigen::VectorXd held = Eigen::VectorXd::Zero(m);  // commands of the held tendons
+  std::vector<bool> free(m, true);
+  for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
+    u = held;
+    for (std::size_t k = 0; k < term_jacobians_.size(); ++k) {
+      jacobian_ = term_jacobians_[k];
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) jacobian_.col(j).setZero();
+      }
+      const Eigen::VectorXd uk =
+          potential_field::dampedInverseTimes(jacobian_, term_velocities_[k], p.damping);
+      u += uk;
+      if (k > 0) diag.obstacles[k - 1].tendon_velocity = uk;
+    }
+    if (p.centering_gain > 0.0 && w > 0.0) {
+      // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
+      jacobian_ = term_jacobians_[0];
+      Eigen::VectorXd centre =
+          w * p.centering_gain *
+          (Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max)) - estimated_state);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) {
+          jacobian_.col(j).setZero();
+          centre[j] = 0.0;
+        }
+      }
+      const Eigen::Vector3d task = jacobian_ * centre;
+      u += centre - potential_field::dampedInverseTimes(jacobian_, task, p.damping);
+    }
+    bool changed = false;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (!free[j]) continue;
+      const double next = estimated_state[j] + p.dt * u[j];
+      const bool above = next > p.tendon_max && u[j] > 0.0;
+      const bool below = next < p.tendon_min && u[j] < 0.0;
+      if (above || below) {
+        const double limit = above ? p.tendon_max : p.tendon_min;
+        const double allowed = (limit - estimated_state[j]) / p.dt;
+        // Toward the limit: travel up to it; already beyond it: stay.
+        held[j] = allowed * u[j] > 0.0 ? allowed : 0.0;
+        free[j] = false;
+        ++diag.limits.saturated;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
   diag.unlimited_command = u;
+  const int saturated = diag.limits.saturated;
+  // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
   u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
+  diag.limits.saturated = saturated;
   if (diagnostics) *diagnostics = std::move(diag);
   return u;
 }

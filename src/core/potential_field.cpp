@@ -31,6 +31,7 @@ const Field kFields[] = {
     {"tendon_max", &AvoidanceParameters::tendon_max},
     {"tendon_velocity_max", &AvoidanceParameters::tendon_velocity_max},
     {"dt", &AvoidanceParameters::dt},
+    {"centering_gain", &AvoidanceParameters::centering_gain},
 };
 
 const Field& findField(const std::string& name) {
@@ -57,6 +58,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.tendon_max", tendon_max, std::nextafter(tendon_min, kInf), 10.0);
   requireInRange("avoidance.tendon_velocity_max", tendon_velocity_max, 1e-9, 10.0);
   requireInRange("avoidance.dt", dt, 1e-6, 1.0);
+  requireInRange("avoidance.centering_gain", centering_gain, 0.0, 1e3);
 }
 
 std::vector<std::string> AvoidanceParameters::fieldNames() {

@@ -21,6 +21,7 @@ AvoidanceParameters unlimited() {
   p.tendon_velocity_max = 10.0;
   p.tendon_min = -1.0;
   p.tendon_max = 1.0;
+  p.centering_gain = 0.0;  // Eq. 14 exactly
   return p;
 }
 }  // namespace
@@ -64,6 +65,22 @@ TEST(AvoidanceController, AttractionAloneIsDampedInverseOfEquationTwelve) {
   const Eigen::VectorXd far =
       controller.step(state(), 0.01, target, {Obstacle::sphere("s", 0.01, {0.3, 0.0, 0.1})});
   EXPECT_EQ((far - u).norm(), 0.0);
+}
+
+TEST(AvoidanceController, CenteringActsInTheNullSpaceOfTheTip) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  p.c = 0.0;
+  p.damping = 1e-4;
+  AvoidanceController controller(kinematics, p);
+  const ChainState chain(kinematics, state());
+  const Eigen::VectorXd u = controller.step(state(), 0.0, chain.position(tipOf(2)), {});
+  ASSERT_GT(u.norm(), 0.0);
+  EXPECT_LT((chain.jacobian(tipOf(2)) * u).norm(), 1e-6 * u.norm());  // tip does not move
+  EXPECT_LT(u.dot(state()), 0.0);                                     // toward mid-range (0)
+  p.centering_gain = 0.0;
+  AvoidanceController plain(kinematics, p);
+  EXPECT_EQ(plain.step(state(), 0.0, chain.position(tipOf(2)), {}).norm(), 0.0);
 }
 
 TEST(AvoidanceController, ClosedLoopReachesTarget) {
