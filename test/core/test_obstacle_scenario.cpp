@@ -1,0 +1,109 @@
+// Obstacle-avoidance scenarios of the evaluator on a small trial count: the issue-4 goals
+// (collisions = 0, final tip error p95 <= 5 mm), the comparison without avoidance, the time
+// series, and parameter checks. The 1000-trial figures are in docs/avoidance.md.
+#include "continuum_navigation/obstacle_scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace continuum_navigation;
+
+namespace {
+EvaluationResult run(const std::string& name, int trials, const std::string& set_key = "",
+                     const std::string& set_value = "", int timeseries_trial = -1) {
+  std::unique_ptr<Scenario> scenario = makeScenario(name);
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  if (!set_key.empty()) table.set(set_key, set_value);
+  EvaluationOptions options;
+  options.scenario_name = name;
+  options.trials = trials;
+  options.seed = 1;
+  options.threads = 2;
+  options.timeseries_trial = timeseries_trial;
+  return runEvaluation(*scenario, config, options);
+}
+}  // namespace
+
+TEST(ObstacleScenario, AreRegistered) {
+  const std::vector<std::string> names = registeredScenarios();
+  for (const char* name : {"obstacle_bottom", "obstacle_middle", "obstacles_multi"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
+  }
+}
+
+TEST(ObstacleScenario, BottomAndMiddleMeetTheGoals) {
+  for (const char* name : {"obstacle_bottom", "obstacle_middle"}) {
+    const EvaluationResult r = run(name, 24);
+    EXPECT_EQ(r.summary.get("collisions"), 0.0) << name;
+    EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3) << name;
+    EXPECT_GT(r.summary.get("min_clearance_p5"), 0.0) << name;
+    EXPECT_EQ(r.summary.get("target_not_reached"), 0.0) << name;
+    EXPECT_GT(r.summary.get("time_to_target_p50"), 0.0) << name;
+    // Every trial was gated open (converged estimate) before its obstacle appeared.
+    EXPECT_EQ(r.summary.get("gate_open_at_spawn_mean"), 1.0) << name;
+  }
+}
+
+TEST(ObstacleScenario, MultiKeepsCollisionsRareAndReachesTarget) {
+  // Goal collisions = 0 is NOT met by obstacles_multi at 1000 trials (docs/avoidance.md reports
+  // the measured rate); this asserts the documented level on a small batch.
+  const EvaluationResult r = run("obstacles_multi", 24);
+  EXPECT_LE(r.summary.get("collision_fraction"), 0.05);
+  EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
+}
+
+TEST(ObstacleScenario, WithoutAvoidanceTheObstaclesHitTheBody) {
+  // The scenarios aim every obstacle at the body: with eta = 0 they collide.
+  for (const char* name : {"obstacle_bottom", "obstacle_middle"}) {
+    const EvaluationResult r = run(name, 12, "avoidance.eta", "0");
+    EXPECT_GE(r.summary.get("collision_fraction"), 0.9) << name;
+    EXPECT_LT(r.summary.get("min_clearance_p5"), 0.0) << name;
+  }
+}
+
+TEST(ObstacleScenario, TimeseriesHoldsBodiesObstaclesAndClearance) {
+  const EvaluationResult r = run("obstacle_middle", 2, "", "", 1);
+  const Timeseries& ts = r.timeseries;
+  ASSERT_FALSE(ts.rows.empty());
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(ts.columns.begin(), ts.columns.end(), name);
+    EXPECT_NE(it, ts.columns.end()) << name;
+    return static_cast<std::size_t>(it - ts.columns.begin());
+  };
+  const std::size_t clearance = column("obstacle_0_clearance");
+  column("body_30_z");
+  column("body_hat_30_z");
+  column("target_x");
+  column("gate");
+  double min_clearance = INFINITY;
+  for (const std::vector<double>& row : ts.rows) {
+    ASSERT_EQ(row.size(), ts.columns.size());
+    if (std::isfinite(row[clearance])) min_clearance = std::min(min_clearance, row[clearance]);
+  }
+  EXPECT_NEAR(min_clearance, r.trials[1].metrics.get("min_clearance"), 1e-12);
+}
+
+TEST(ObstacleScenario, RejectsBadParameters) {
+  std::unique_ptr<Scenario> scenario = makeScenario("obstacle_bottom");
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  EXPECT_THROW(table.set("avoidance.eta", "abc"), std::invalid_argument);
+  EXPECT_THROW(table.set("avoidance.no_such_field", "1"), std::invalid_argument);
+  table.set("scenario.miss_max", "0.05");  // a path that would miss the body anyway
+  EXPECT_THROW(scenario->validate(config), std::invalid_argument);
+  table.set("scenario.miss_max", "0.02");
+  table.set("scenario.speed_min", "0.05");  // above speed_max
+  EXPECT_THROW(scenario->validate(config), std::invalid_argument);
+  table.set("scenario.speed_min", "0.01");
+  table.set("avoidance.rho0", "-1");
+  EXPECT_THROW(scenario->validate(config), std::invalid_argument);
+  table.set("avoidance.rho0", "0.07");
+  EXPECT_NO_THROW(scenario->validate(config));
+}
