@@ -1,0 +1,183 @@
+#include "continuum_navigation/avoidance_controller.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace continuum_navigation {
+
+namespace {
+const AvoidanceParameters& validated(const AvoidanceParameters& p) {
+  p.validate();
+  return p;
+}
+}  // namespace
+
+AvoidanceController::AvoidanceController(const Kinematics& kinematics,
+                                         const AvoidanceParameters& parameters)
+    : kinematics_(&kinematics),
+      parameters_(validated(parameters)),
+      psps_(kinematics.psps()),
+      chain_(kinematics),
+      world_(kinematics, parameters.body_radius),
+      jacobian_(3, kinematics.stateSize()) {}
+
+int AvoidanceController::closestPsp(const BackbonePoint& point) const {
+  // Position along the backbone in segments: segment index + fraction.
+  const double g = point.segment + point.fraction;
+  int best = 0;
+  double best_gap = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < psps_.size(); ++a) {
+    const double gap = std::abs(psps_[a].segment + psps_[a].fraction - g);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = static_cast<int>(a);
+    }
+  }
+  return best;
+}
+
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const std::vector<Obstacle>& obstacles,
+                                          AvoidanceDiagnostics* diagnostics) {
+  const int big_n = kinematics_->numSegments();
+  if (estimated_state.size() == 0 || estimated_state.size() % 3 != 0 ||
+      estimated_state.size() > 3 * big_n) {
+    throw std::invalid_argument("estimated state has " + std::to_string(estimated_state.size()) +
+                                " entries, expected 3 n with 1 <= n <= " + std::to_string(big_n));
+  }
+  validation::requireFinite("estimated state", estimated_state);
+  if (!std::isfinite(epsilon) || epsilon < 0.0) {
+    throw std::invalid_argument("estimation error epsilon = " + validation::formatValue(epsilon) +
+                                " is out of range: expected [0, inf)");
+  }
+  validation::requireFinite("target", target);
+  validateObstacles(obstacles);
+
+  const AvoidanceParameters& p = parameters_;
+  const int n = static_cast<int>(estimated_state.size() / 3);
+  AvoidanceDiagnostics diag;
+  diag.epsilon = epsilon;
+  diag.active_segments = n;
+  diag.target = target;
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * big_n);
+
+  if (n < big_n) {
+    // Only part of the body is estimated: neither its tip nor its distances are known (Eq. 15).
+    diag.gate = 0.0;
+    chain_.update(estimated_state);
+    diag.tip_position = chain_.position(tipOf(n - 1));
+    for (const Obstacle& o : obstacles) {
+      ObstacleInfluence inf;
+      inf.id = o.id;
+      inf.rho = std::numeric_limits<double>::infinity();
+      inf.tendon_velocity = Eigen::VectorXd::Zero(3 * big_n);
+      diag.obstacles.push_back(inf);
+    }
+    diag.unlimited_command = u;
+    if (diagnostics) *diagnostics = std::move(diag);
+    return u;
+  }
+
+  chain_.update(estimated_state);
+  const double w = potential_field::gate(epsilon, p.omega);
+  diag.gate = w;
+
+  // Eq. 12 at the tip (first term of Eq. 14).
+  term_jacobians_.resize(1 + obstacles.size());
+  term_velocities_.resize(1 + obstacles.size());
+  Eigen::Vector3d tip;
+  chain_.positionAndJacobian(tipOf(big_n - 1), &tip, &term_jacobians_[0]);
+  diag.tip_position = tip;
+  diag.attractive_velocity = potential_field::attractiveVelocity(tip, target, p.c, w);
+  term_velocities_[0] = diag.attractive_velocity;
+
+  // Eq. 13 at the PSP closest to each obstacle (second term of Eq. 14).
+  world_.updateBody(chain_);
+  world_.setObstacles(obstacles);
+  diag.obstacles.reserve(obstacles.size());
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const BodyDistance d = world_.distance(i);
+    ObstacleInfluence inf;
+    inf.id = obstacles[i].id;
+    inf.rho = d.distance;
+    inf.overlapping = d.overlapping;
+    inf.body_point = d.body_point;
+    inf.obstacle_point = d.obstacle_point;
+    inf.gradient = d.normal;
+    inf.backbone_point = d.backbone_point;
+    inf.psp_index = closestPsp(d.backbone_point);
+    Eigen::Vector3d psp;
+    chain_.positionAndJacobian(psps_[inf.psp_index], &psp, &term_jacobians_[1 + i]);
+    inf.psp_position = psp;
+    inf.repulsive_velocity =
+        potential_field::repulsiveVelocity(d.distance, d.normal, p.eta, p.rho0, p.min_distance, w);
+    inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
+    term_velocities_[1 + i] = inf.repulsive_velocity;
+    diag.obstacles.push_back(std::move(inf));
+  }
+
+  // Eq. 14 with damped pseudo-inverses. A tendon that would cross a length limit is held there
+  // (moved at most up to the limit) and removed from every Jacobian; the others are re-solved so
+  // that they still realise the task velocities instead of being cut afterwards.
+  const Eigen::Index m = estimated_state.size();
+  Eigen::VectorXd held = Eigen::VectorXd::Zero(m);  // commands of the held tendons
+  std::vector<bool> free(m, true);
+  for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
+    u = held;
+    for (std::size_t k = 0; k < term_jacobians_.size(); ++k) {
+      jacobian_ = term_jacobians_[k];
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) jacobian_.col(j).setZero();
+      }
+      const Eigen::VectorXd uk =
+          potential_field::dampedInverseTimes(jacobian_, term_velocities_[k], p.damping);
+      u += uk;
+      if (k > 0) diag.obstacles[k - 1].tendon_velocity = uk;
+    }
+    if (p.centering_gain > 0.0 && w > 0.0) {
+      // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
+      jacobian_ = term_jacobians_[0];
+      Eigen::VectorXd centre =
+          w * p.centering_gain *
+          (Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max)) - estimated_state);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) {
+          jacobian_.col(j).setZero();
+          centre[j] = 0.0;
+        }
+      }
+      const Eigen::Vector3d task = jacobian_ * centre;
+      u += centre - potential_field::dampedInverseTimes(jacobian_, task, p.damping);
+    }
+    bool changed = false;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (!free[j]) continue;
+      const double next = estimated_state[j] + p.dt * u[j];
+      const bool above = next > p.tendon_max && u[j] > 0.0;
+      const bool below = next < p.tendon_min && u[j] < 0.0;
+      if (above || below) {
+        const double limit = above ? p.tendon_max : p.tendon_min;
+        const double allowed = (limit - estimated_state[j]) / p.dt;
+        // Toward the limit: travel up to it; already beyond it: stay.
+        held[j] = allowed * u[j] > 0.0 ? allowed : 0.0;
+        free[j] = false;
+        ++diag.limits.saturated;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  diag.unlimited_command = u;
+  const int saturated = diag.limits.saturated;
+  // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
+  u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
+  diag.limits.saturated = saturated;
+  if (diagnostics) *diagnostics = std::move(diag);
+  return u;
+}
+
+}  // namespace continuum_navigation
