@@ -10,7 +10,7 @@ endif()
 add_compile_options(-Wall -Wextra -Werror)
 
 set(ROS_COMPONENTS
-  roscpp std_msgs geometry_msgs visualization_msgs diagnostic_msgs diagnostic_updater
+  roscpp rosgraph_msgs std_msgs geometry_msgs visualization_msgs diagnostic_msgs diagnostic_updater
   tf2 tf2_ros tf2_eigen interactive_markers)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 find_package(Eigen3 REQUIRED)
@@ -22,7 +22,7 @@ add_message_files(FILES
   TendonState.msg
   TendonVelocity.msg
   TipPositions.msg
-  Obstacle.msg
+  MovingObstacle.msg
   ObstacleArray.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

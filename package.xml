@@ -15,6 +15,7 @@
   <depend>eigen</depend>
   <depend>fcl</depend>
   <depend>roscpp</depend>
+  <depend>rosgraph_msgs</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>visualization_msgs</depend>

@@ -1,2 +1,2 @@
 Header header
-continuum_navigation/Obstacle[] obstacles
+continuum_navigation/MovingObstacle[] obstacles

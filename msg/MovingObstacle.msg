@@ -1,4 +1,7 @@
-# A moving obstacle. Dimensions by shape:
+# A moving obstacle at header.stamp of its ObstacleArray; it keeps moving at constant velocity.
+# (Named MovingObstacle so that its C++ type does not clash with the core struct
+# continuum_navigation::Obstacle of obstacle.hpp.)
+# Dimensions by shape:
 #   SPHERE:   [radius]
 #   BOX:      [size_x, size_y, size_z]
 #   CYLINDER: [radius, length]   (axis on local z, centred on its origin)

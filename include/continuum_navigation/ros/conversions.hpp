@@ -1,0 +1,88 @@
+/**
+ * @file conversions.hpp
+ * @brief Conversions between the package's messages and Eigen / core structs.
+ *
+ * Every fromMsg() checks sizes and finiteness and reports a reason instead of throwing, so that
+ * a node can drop a bad input with a throttled warning and count it.
+ */
+#pragma once
+
+#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/obstacle.hpp"
+
+#include <continuum_navigation/ObstacleArray.h>
+#include <continuum_navigation/TendonState.h>
+#include <continuum_navigation/TendonVelocity.h>
+#include <continuum_navigation/TipPositions.h>
+
+#include <Eigen/Core>
+#include <geometry_msgs/Point.h>
+#include <geometry_msgs/Vector3.h>
+#include <std_msgs/Header.h>
+
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+geometry_msgs::Point toPoint(const Eigen::Vector3d& p);
+geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v);
+Eigen::Vector3d toEigen(const geometry_msgs::Point& p);
+Eigen::Vector3d toEigen(const geometry_msgs::Vector3& v);
+
+/// One tracker frame as a message; invalid sensors keep NaN positions and valid = false.
+TipPositions toMsg(const TrackerFrame& frame, const std_msgs::Header& header);
+
+/**
+ * @brief Message -> tracker frame (3 N positions [m], NaN where a sensor is flagged invalid).
+ * @return false (and *reason) on a wrong sensor count or a `valid` array of another length.
+ *         A non-finite position flagged valid is passed on: the estimator drops and counts that
+ *         tip (MultiStageEkf::rejectedMeasurements()).
+ */
+bool fromMsg(const TipPositions& msg, int num_segments, TrackerFrame* frame, std::string* reason);
+
+/// Tendon velocity command u [m/s] with its gate weight w (Eq. 15).
+TendonVelocity toMsg(const Eigen::VectorXd& velocities, double gate,
+                     const std_msgs::Header& header);
+
+/// @return false (and *reason) unless the command has 3 N finite entries.
+bool fromMsg(const TendonVelocity& msg, int num_segments, Eigen::VectorXd* velocities,
+             std::string* reason);
+
+/// Contents of a TendonState message in Eigen form (true or estimated state).
+struct TendonStateData {
+  int num_segments = 0;                     ///< N
+  int active_segments = 0;                  ///< n <= N
+  Eigen::VectorXd deviations;               ///< 3 n tendon deviations [m]
+  Eigen::MatrixXd covariance;               ///< 3n x 3n [m^2]; empty for the true state
+  Eigen::VectorXd tip_positions;            ///< 3 n stacked tip positions in the world [m]
+  std::vector<Eigen::Matrix3d> tip_covariance;  ///< n position covariances [m^2]; may be empty
+  double estimation_error = 0.0;            ///< epsilon of Eq. 15 [m]
+};
+
+TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header);
+
+/**
+ * @brief Message -> data, checking that n is in [1, N], every array has the size n implies
+ *        (covariances may be empty) and every number is finite.
+ */
+bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
+             std::string* reason);
+
+/// Obstacles at their reference_time as one array (each pose moved to the array's stamp by the
+/// caller, e.g. with obstaclesAt()).
+ObstacleArray toMsg(const std::vector<Obstacle>& obstacles, const std_msgs::Header& header);
+
+/**
+ * @brief Array -> core obstacles with reference_time = header.stamp [s], validated.
+ * @return false (and *reason) on an unknown shape, a wrong dimension count or a non-finite or
+ *         non-positive value.
+ */
+bool fromMsg(const ObstacleArray& msg, std::vector<Obstacle>* obstacles, std::string* reason);
+
+/// True if every entry of the vector is finite.
+bool allFinite(const std::vector<double>& values);
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

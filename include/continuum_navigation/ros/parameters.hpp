@@ -1,0 +1,88 @@
+/**
+ * @file parameters.hpp
+ * @brief Loading the core parameter structs from the ROS parameter server.
+ *
+ * Every struct field is read from the node's private namespace as `~group/field` (for example
+ * `~manipulator/segment_length`), which is what `<rosparam file="config/manipulator.yaml"/>`
+ * inside a `<node>` tag produces from the same YAML files the ROS-free evaluator reads. A missing
+ * parameter keeps the struct's in-class default (Table I). Every value is echoed once at start.
+ * A parameter of the wrong type, or one that the struct's validate() rejects, becomes one
+ * ParameterError that names the ROS parameter, its value and the allowed range.
+ */
+#pragma once
+
+#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/estimator_parameters.hpp"
+#include "continuum_navigation/manipulator_parameters.hpp"
+#include "continuum_navigation/plant.hpp"
+#include "continuum_navigation/potential_field.hpp"
+
+#include <Eigen/Core>
+#include <ros/node_handle.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+/// A parameter that is missing a required value, has the wrong type or is out of range.
+class ParameterError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/**
+ * @brief Reads `group/field` parameters from one node handle, echoing each value once.
+ */
+class ParameterReader {
+ public:
+  /// @param node_handle usually the private handle ("~") of the node.
+  explicit ParameterReader(const ros::NodeHandle& node_handle);
+
+  /// Each get() leaves *value untouched when the parameter is absent (the struct default).
+  /// @throws ParameterError if the parameter exists with an incompatible type.
+  void get(const std::string& name, double* value) const;
+  void get(const std::string& name, int* value) const;
+  void get(const std::string& name, bool* value) const;
+  void get(const std::string& name, std::string* value) const;
+  /// Non-negative integer (seeds); rosparam integers are 32-bit.
+  void get(const std::string& name, std::uint64_t* value) const;
+  void get(const std::string& name, std::vector<double>* value) const;
+  /// A list of exactly three numbers, e.g. a position [m].
+  void get(const std::string& name, Eigen::Vector3d* value) const;
+
+  /// The raw value, for structured parameters; @return false if absent (nothing echoed).
+  bool getRaw(const std::string& name, XmlRpc::XmlRpcValue* value) const;
+
+  /// Resolved name for messages, e.g. "/plant_simulator/manipulator/segment_length".
+  std::string resolve(const std::string& name) const;
+
+ private:
+  ros::NodeHandle node_handle_;
+};
+
+/**
+ * @brief Runs a struct's validate() and turns its std::invalid_argument into a ParameterError
+ *        whose text names the ROS parameter (`group.field` becomes `~group/field`).
+ */
+void validateParameters(const ParameterReader& reader, const std::function<void()>& validate);
+
+/// Rewrites the dotted core name (`'group.field'`, or `group.field` at the start) of a validation message into the resolved
+/// ROS name, keeping value and range; exposed for tests.
+std::string rosParameterMessage(const ParameterReader& reader, const std::string& core_message);
+
+/// Loaders: read every field, then validate. @throws ParameterError.
+ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader);
+PlantParameters loadPlantParameters(const ParameterReader& reader, double segment_length);
+TrackerParameters loadTrackerParameters(const ParameterReader& reader);
+/// Also checks estimator.init_state against segment_length [m].
+EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, double segment_length);
+AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader);
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

@@ -1,0 +1,106 @@
+/**
+ * @file plant_simulator.hpp
+ * @brief ROS node: the simulated manipulator (Eq. 6), its EM tracker, the scenario's moving
+ *        obstacles and, optionally, the simulation clock.
+ *
+ * Two ways of running (docs/ros.md):
+ * - `~publish_clock: false`: a ros::Timer at plant/dt steps the true state with the latest
+ *   command (zero if it is older than ~command_timeout) and publishes; real time (or the time of
+ *   another /clock).
+ * - `~publish_clock: true` (needs /use_sim_time): the node owns /clock and runs in lock step:
+ *   it publishes frame k at t_k, waits until the command stamped t_k arrives (at most
+ *   ~lockstep_timeout wall seconds, then it applies zero), steps, advances the clock by dt.
+ *   ~speed bounds the pace to speed x real time (0 = as fast as the pipeline answers), so a
+ *   scenario runs faster than real time without dropping a message, deterministically.
+ */
+#pragma once
+
+#include "continuum_navigation/collision_world.hpp"
+#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/plant.hpp"
+#include "continuum_navigation/ros/backbone_tf.hpp"
+#include "continuum_navigation/ros/scenario.hpp"
+
+#include <continuum_navigation/TendonVelocity.h>
+
+#include <ros/ros.h>
+
+#include <limits>
+#include <memory>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+class PlantSimulator {
+ public:
+  /// @throws ParameterError on a bad parameter.
+  PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle private_node_handle);
+
+ private:
+  void onCommand(const TendonVelocity::ConstPtr& msg);
+  void onTimer(const ros::TimerEvent& event);
+  void onStartupPoll(const ros::WallTimerEvent& event);
+  void onLockstepTimeout(const ros::WallTimerEvent& event);
+  /// Lock step: publishes the next frame at the pace ~speed allows.
+  void scheduleNextStep();
+  void publishNextStep();
+  void stop();
+  /// Steps the true state with u (lock step: the command of the frame just published).
+  void advance(const Eigen::VectorXd& u);
+  /// Publishes /clock (lock step), tracker frame, true state, obstacles, clearance, tf, markers
+  /// for the current step; stops the run when the scenario's duration is over.
+  void publishStep(const ros::Time& stamp);
+  double scenarioTime() const { return step_ * plant_parameters_.dt; }
+
+  ros::NodeHandle node_handle_;
+  ros::NodeHandle private_node_handle_;
+  ManipulatorParameters manipulator_parameters_;
+  PlantParameters plant_parameters_;
+  SimulationScenario scenario_;
+  std::unique_ptr<Kinematics> kinematics_;
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<EmTracker> tracker_;
+  std::unique_ptr<CollisionWorld> collision_world_;
+  std::unique_ptr<BackboneTfPublisher> tf_publisher_;
+  std::unique_ptr<ChainState> chain_;
+
+  std::string world_frame_ = "world";
+  bool publish_clock_ = false;
+  double speed_ = 1.0;
+  double command_timeout_ = 0.1;   // [s] ROS time
+  double lockstep_timeout_ = 1.0;  // [s] wall
+  double startup_timeout_ = 20.0;  // [s] wall
+  double startup_delay_ = 0.5;     // [s] wall
+  double start_time_ = 1.0;        // [s] first stamp of the simulated clock
+
+  ros::Publisher clock_publisher_;
+  ros::Publisher tracker_publisher_;
+  ros::Publisher state_publisher_;
+  ros::Publisher obstacle_publisher_;
+  ros::Publisher clearance_publisher_;
+  ros::Publisher marker_publisher_;
+  ros::Subscriber command_subscriber_;
+  ros::Timer timer_;
+  ros::WallTimer startup_timer_;
+  ros::WallTimer lockstep_timer_;
+  ros::WallTimer pace_timer_;
+  ros::WallTimer stop_timer_;
+
+  long step_ = 0;
+  ros::Time start_stamp_;
+  ros::Time current_stamp_;
+  ros::WallTime startup_begin_;
+  ros::WallTime connected_since_;
+  ros::WallTime last_step_wall_;
+  bool waiting_for_command_ = false;
+  bool finished_ = false;
+  Eigen::VectorXd command_;
+  ros::Time command_stamp_;
+  double min_clearance_ = std::numeric_limits<double>::infinity();
+  long rejected_commands_ = 0;
+  long missed_commands_ = 0;
+};
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

@@ -1,0 +1,83 @@
+/**
+ * @file pose_estimator.hpp
+ * @brief ROS node: the multi-stage EKF (Algorithm 1) on the EM tracker frames and the tendon
+ *        velocity commands; estimated state, tf frames of the estimated body, tip covariance
+ *        and diagnostics.
+ *
+ * Each tracker frame y_{k+1} (stamp t_{k+1}) is processed with the command u_k stamped t_k,
+ * the one the plant applied between the two frames (Eq. 6). If that command has not arrived yet
+ * while a controller is connected, the frame is held for at most ~command_wait wall seconds, so
+ * the result does not depend on which of the two messages the network delivers first.
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/multi_stage_ekf.hpp"
+#include "continuum_navigation/ros/backbone_tf.hpp"
+
+#include <continuum_navigation/TendonVelocity.h>
+#include <continuum_navigation/TipPositions.h>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/publisher.h>
+#include <ros/ros.h>
+
+#include <memory>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+class PoseEstimator {
+ public:
+  /// @throws ParameterError on a bad parameter.
+  PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle private_node_handle);
+
+ private:
+  void onTipPositions(const TipPositions::ConstPtr& msg);
+  void onCommand(const TendonVelocity::ConstPtr& msg);
+  void onCommandWait(const ros::WallTimerEvent& event);
+  /// True if a controller is connected and its command for the previous frame is missing.
+  bool commandMissing() const;
+  void processPending();
+  void process(const TrackerFrame& frame, const ros::Time& stamp);
+  void publish(const ros::Time& stamp);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+
+  ros::NodeHandle node_handle_;
+  ros::NodeHandle private_node_handle_;
+  std::unique_ptr<Kinematics> kinematics_;
+  std::unique_ptr<MultiStageEkf> estimator_;
+  std::unique_ptr<BackboneTfPublisher> tf_publisher_;
+  std::string world_frame_ = "world";
+  double command_timeout_ = 0.1;  // [s] ROS time: older commands count as zero
+  double command_wait_ = 0.2;     // [s] wall: longest hold of a frame for its command
+  double covariance_scale_ = 3.0;  // ellipsoid half axes in standard deviations [-]
+
+  ros::Publisher state_publisher_;
+  ros::Publisher covariance_publisher_;
+  ros::Subscriber tracker_subscriber_;
+  ros::Subscriber command_subscriber_;
+  ros::WallTimer wait_timer_;
+
+  diagnostic_updater::Updater updater_;
+  double min_frequency_ = 0.0;
+  double max_frequency_ = 0.0;
+  std::unique_ptr<diagnostic_updater::HeaderlessTopicDiagnostic> input_diagnostic_;
+  std::unique_ptr<diagnostic_updater::TopicDiagnostic> output_diagnostic_;
+
+  Eigen::VectorXd command_;
+  ros::Time command_stamp_;
+  bool have_command_ = false;
+  ros::Time previous_stamp_;
+  bool have_previous_ = false;
+  bool pending_ = false;
+  TrackerFrame pending_frame_;
+  ros::Time pending_stamp_;
+  long rejected_frames_ = 0;
+  long rejected_commands_ = 0;
+  long late_commands_ = 0;
+  long stale_frames_ = 0;
+};
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

@@ -1,0 +1,299 @@
+#include "continuum_navigation/ros/avoidance_controller_node.hpp"
+
+#include "continuum_navigation/ros/conversions.hpp"
+#include "continuum_navigation/ros/markers.hpp"
+#include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/validation.hpp"
+
+#include <continuum_navigation/TendonVelocity.h>
+
+#include <tf2_eigen/tf2_eigen.h>
+#include <visualization_msgs/InteractiveMarker.h>
+#include <visualization_msgs/MarkerArray.h>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
+                                                 ros::NodeHandle private_node_handle)
+    : node_handle_(node_handle),
+      private_node_handle_(private_node_handle),
+      updater_(node_handle, private_node_handle) {
+  const ParameterReader reader(private_node_handle_);
+  manipulator_parameters_ = loadManipulatorParameters(reader);
+  avoidance_parameters_ = loadAvoidanceParameters(reader);
+  scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
+  reader.get("world_frame", &world_frame_);
+  reader.get("arrow_scale", &arrow_scale_);
+  reader.get("interactive_target", &interactive_target_);
+  validateParameters(reader, [&] {
+    validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_);
+  });
+
+  kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
+  controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
+  chain_ = std::make_unique<ChainState>(*kinematics_);
+  goal_ = scenario_.mode == ControllerMode::kCircle ? scenario_.circle.centre : scenario_.target;
+
+  command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", 100);
+  marker_publisher_ =
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
+  target_publisher_ = private_node_handle_.advertise<geometry_msgs::PointStamped>(
+      "active_target", 100);
+  estimate_subscriber_ =
+      node_handle_.subscribe("estimated_state", 100, &AvoidanceControllerNode::onEstimate, this,
+                             ros::TransportHints().tcpNoDelay());
+  obstacle_subscriber_ = node_handle_.subscribe(
+      "obstacles", 100, &AvoidanceControllerNode::onObstacles, this,
+      ros::TransportHints().tcpNoDelay());
+  target_subscriber_ =
+      node_handle_.subscribe("target", 10, &AvoidanceControllerNode::onTarget, this);
+  if (interactive_target_ && scenario_.mode != ControllerMode::kZero) createInteractiveMarker();
+
+  updater_.setHardwareID("none");
+  updater_.add("avoidance controller", this, &AvoidanceControllerNode::diagnose);
+  ROS_INFO("avoidance controller: mode %s, goal [%g %g %g] m", toString(scenario_.mode).c_str(),
+           goal_.x(), goal_.y(), goal_.z());
+}
+
+void AvoidanceControllerNode::createInteractiveMarker() {
+  marker_server_ = std::make_unique<interactive_markers::InteractiveMarkerServer>(
+      private_node_handle_.resolveName("target_marker"));
+  visualization_msgs::InteractiveMarker marker;
+  marker.header.frame_id = world_frame_;
+  marker.name = "target";
+  marker.description = scenario_.mode == ControllerMode::kCircle ? "circle centre" : "target";
+  marker.scale = 0.05;
+  marker.pose.position = toPoint(goal_);
+  marker.pose.orientation.w = 1.0;
+  visualization_msgs::InteractiveMarkerControl sphere;
+  sphere.always_visible = true;
+  sphere.interaction_mode = visualization_msgs::InteractiveMarkerControl::MOVE_3D;
+  std_msgs::Header no_header;
+  visualization_msgs::Marker ball =
+      makeMarker(no_header, "", 0, visualization_msgs::Marker::SPHERE, colors::target());
+  ball.scale.x = ball.scale.y = ball.scale.z = 0.012;
+  sphere.markers.push_back(ball);
+  marker.controls.push_back(sphere);
+  const char* names[3] = {"move_x", "move_y", "move_z"};
+  const double axes[3][4] = {{1, 1, 0, 0}, {1, 0, 0, 1}, {1, 0, 1, 0}};  // w x y z
+  for (int i = 0; i < 3; ++i) {
+    visualization_msgs::InteractiveMarkerControl control;
+    control.name = names[i];
+    control.orientation.w = axes[i][0];
+    control.orientation.x = axes[i][1];
+    control.orientation.y = axes[i][2];
+    control.orientation.z = axes[i][3];
+    control.interaction_mode = visualization_msgs::InteractiveMarkerControl::MOVE_AXIS;
+    marker.controls.push_back(control);
+  }
+  marker_server_->insert(marker,
+                         [this](const visualization_msgs::InteractiveMarkerFeedbackConstPtr& f) {
+                           onMarkerFeedback(f);
+                         });
+  marker_server_->applyChanges();
+}
+
+void AvoidanceControllerNode::onMarkerFeedback(
+    const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback) {
+  if (feedback->event_type != visualization_msgs::InteractiveMarkerFeedback::POSE_UPDATE) return;
+  // The marker lives in world_frame_, so its pose is already a world position.
+  setGoal(toEigen(feedback->pose.position), false);
+}
+
+void AvoidanceControllerNode::onTarget(const geometry_msgs::PointStamped::ConstPtr& msg) {
+  Eigen::Vector3d p = toEigen(msg->point);
+  if (!p.allFinite()) {
+    ++rejected_targets_;
+    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target");
+    return;
+  }
+  const std::string& frame = msg->header.frame_id;
+  if (!frame.empty() && frame != world_frame_) {
+    if (!tf_buffer_) {
+      tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+      tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+    }
+    try {
+      const Eigen::Isometry3d world_from_frame = tf2::transformToEigen(
+          tf_buffer_->lookupTransform(world_frame_, frame, ros::Time(0), ros::Duration(0.5)));
+      p = world_from_frame * p;
+    } catch (const tf2::TransformException& e) {
+      ++rejected_targets_;
+      ROS_WARN("avoidance controller: ignoring target in frame '%s': %s", frame.c_str(), e.what());
+      return;
+    }
+  }
+  setGoal(p, true);
+}
+
+void AvoidanceControllerNode::setGoal(const Eigen::Vector3d& goal, bool move_marker) {
+  goal_ = goal;
+  ROS_INFO_THROTTLE(0.5, "avoidance controller: %s set to [%.4f %.4f %.4f] m",
+                    scenario_.mode == ControllerMode::kCircle ? "circle centre" : "target",
+                    goal.x(), goal.y(), goal.z());
+  if (move_marker && marker_server_) {
+    geometry_msgs::Pose pose;
+    pose.position = toPoint(goal);
+    pose.orientation.w = 1.0;
+    marker_server_->setPose("target", pose);
+    marker_server_->applyChanges();
+  }
+}
+
+void AvoidanceControllerNode::onObstacles(const ObstacleArray::ConstPtr& msg) {
+  std::vector<Obstacle> obstacles;
+  std::string reason;
+  if (!fromMsg(*msg, &obstacles, &reason)) {
+    ++rejected_obstacles_;
+    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring obstacles (%ld so far): %s",
+                      rejected_obstacles_, reason.c_str());
+    return;
+  }
+  obstacles_ = std::move(obstacles);
+  have_obstacles_ = true;
+}
+
+Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
+                                                 const Eigen::VectorXd& state, double epsilon,
+                                                 double tau, Eigen::Vector3d* desired) {
+  const int total = kinematics_->stateSize();
+  diagnostics_ = AvoidanceDiagnostics{};
+  diagnostics_.epsilon = epsilon;
+  diagnostics_.active_segments = msg.active_segments;
+  if (scenario_.mode == ControllerMode::kZero) {
+    *desired = goal_;
+    return Eigen::VectorXd::Zero(total);
+  }
+  const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, msg.header.stamp.toSec());
+  if (scenario_.mode == ControllerMode::kAvoidance) {
+    *desired = goal_;
+    return controller_->step(state, epsilon, goal_, obstacles, &diagnostics_);
+  }
+  // Circle (Fig. 5): the attraction of Eq. 12 to the moving point plus its feed-forward
+  // velocity through the tip Jacobian, u = J^+ (p_dot_d + c (p_d - p)), then the limits.
+  scenario_.circle.centre = goal_;
+  *desired = scenario_.circle.position(tau);
+  Eigen::VectorXd u = controller_->step(state, epsilon, *desired, obstacles, &diagnostics_);
+  if (diagnostics_.gate > 0.0 && state.size() == total) {
+    chain_->update(state);
+    const Eigen::Matrix3Xd jacobian = chain_->jacobian(tipOf(kinematics_->numSegments() - 1));
+    u = potential_field::limitCommand(
+        state,
+        diagnostics_.unlimited_command +
+            diagnostics_.gate *
+                potential_field::dampedInverseTimes(jacobian, scenario_.circle.velocity(tau),
+                                                    avoidance_parameters_.damping),
+        avoidance_parameters_, &diagnostics_.limits);
+  }
+  return u;
+}
+
+void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
+  TendonStateData data;
+  std::string reason;
+  if (!fromMsg(*msg, manipulator_parameters_.num_segments, &data, &reason)) {
+    ++rejected_estimates_;
+    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring estimate (%ld so far): %s",
+                      rejected_estimates_, reason.c_str());
+    return;
+  }
+  if (first_stamp_.isZero()) first_stamp_ = msg->header.stamp;
+  const double tau = (msg->header.stamp - first_stamp_).toSec();
+  Eigen::Vector3d desired;
+  Eigen::VectorXd u;
+  try {
+    u = command(*msg, data.deviations, data.estimation_error, tau, &desired);
+  } catch (const std::exception& e) {
+    // Not a bad input (those were checked above): hold still rather than die mid-run.
+    ++rejected_estimates_;
+    ROS_ERROR_THROTTLE(1.0, "avoidance controller: step failed, commanding zero: %s", e.what());
+    u = Eigen::VectorXd::Zero(kinematics_->stateSize());
+    desired = goal_;
+  }
+  std_msgs::Header header;
+  header.stamp = msg->header.stamp;
+  header.frame_id = world_frame_;
+  command_publisher_.publish(toMsg(u, diagnostics_.gate, header));
+  ++commands_;
+  geometry_msgs::PointStamped target;
+  target.header = header;
+  target.point = toPoint(desired);
+  target_publisher_.publish(target);
+  publishMarkers(header, data.deviations, desired,
+                 obstaclesAt(obstacles_, msg->header.stamp.toSec()));
+  updater_.update();
+}
+
+void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
+                                             const Eigen::VectorXd& state,
+                                             const Eigen::Vector3d& desired,
+                                             const std::vector<Obstacle>& obstacles) {
+  if (marker_publisher_.getNumSubscribers() == 0) return;
+  visualization_msgs::MarkerArray markers;
+  // Repulsion arrows come and go: clear, then draw this step's set.
+  markers.markers.push_back(deleteAllMarker(header, ""));
+  chain_->update(state);
+  for (const auto& m : bodyMarkers(*kinematics_, *chain_, header, "estimated_body",
+                                   avoidance_parameters_.body_radius, colors::estimatedBody())) {
+    markers.markers.push_back(m);
+  }
+  std::vector<Eigen::Vector3d> psps;
+  for (const BackbonePoint& p : controller_->psps()) {
+    if (p.segment < chain_->numSegments()) psps.push_back(chain_->position(p));
+  }
+  markers.markers.push_back(pointsMarker(header, "psps", 0, psps, 0.008, colors::psp()));
+  int id = 0;
+  for (const ObstacleInfluence& o : diagnostics_.obstacles) {
+    if (!o.active) continue;
+    markers.markers.push_back(arrowMarker(header, "repulsion", id++, o.psp_position,
+                                          o.psp_position + arrow_scale_ * o.repulsive_velocity,
+                                          0.003, colors::repulsion()));
+    markers.markers.push_back(arrowMarker(header, "nearest_points", id++, o.obstacle_point,
+                                          o.body_point, 0.001, colors::repulsion()));
+  }
+  if (scenario_.mode != ControllerMode::kZero) {
+    markers.markers.push_back(pointsMarker(header, "target", 0, {desired}, 0.01, colors::target()));
+  }
+  if (scenario_.mode == ControllerMode::kCircle) {
+    visualization_msgs::Marker path =
+        makeMarker(header, "circle", 0, visualization_msgs::Marker::LINE_STRIP, colors::target());
+    path.scale.x = 0.001;
+    for (int k = 0; k <= 64; ++k) {
+      path.points.push_back(toPoint(scenario_.circle.position(k * scenario_.circle.period / 64)));
+    }
+    markers.markers.push_back(path);
+  }
+  for (const auto& m : obstacleMarkers(toMsg(obstacles, header), "obstacles", colors::obstacle())) {
+    markers.markers.push_back(m);
+  }
+  marker_publisher_.publish(markers);
+}
+
+void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  int repelling = 0;
+  for (const ObstacleInfluence& o : diagnostics_.obstacles) repelling += o.active ? 1 : 0;
+  if (commands_ == 0) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no estimate yet");
+  } else if (diagnostics_.gate <= 0.0 && scenario_.mode != ControllerMode::kZero) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                   "gate closed: waiting for the estimate to converge (Eq. 15)");
+  } else {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "commanding");
+  }
+  status.add("mode", toString(scenario_.mode));
+  status.add("gate w", diagnostics_.gate);
+  status.add("epsilon [m]", diagnostics_.epsilon);
+  status.add("active segments", diagnostics_.active_segments);
+  status.add("obstacles", obstacles_.size());
+  status.add("repelling obstacles", repelling);
+  status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
+  status.add("tendons at a length limit", diagnostics_.limits.length_limited);
+  status.add("commands", commands_);
+  status.add("rejected estimates", rejected_estimates_);
+  status.add("rejected obstacle arrays", rejected_obstacles_);
+  status.add("rejected targets", rejected_targets_);
+}
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

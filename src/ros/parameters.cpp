@@ -1,0 +1,249 @@
+#include "continuum_navigation/ros/parameters.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <ros/console.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include <limits>
+#include <regex>
+#include <sstream>
+
+namespace continuum_navigation {
+namespace ros_glue {
+namespace {
+
+std::string typeName(const XmlRpc::XmlRpcValue& v) {
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean: return "bool";
+    case XmlRpc::XmlRpcValue::TypeInt: return "int";
+    case XmlRpc::XmlRpcValue::TypeDouble: return "double";
+    case XmlRpc::XmlRpcValue::TypeString: return "string";
+    case XmlRpc::XmlRpcValue::TypeArray: return "list";
+    case XmlRpc::XmlRpcValue::TypeStruct: return "dictionary";
+    default: return "unknown type";
+  }
+}
+
+[[noreturn]] void wrongType(const std::string& resolved, const XmlRpc::XmlRpcValue& v,
+                            const std::string& expected) {
+  XmlRpc::XmlRpcValue copy = v;
+  throw ParameterError("parameter " + resolved + " = " + copy.toXml() + " has type " +
+                       typeName(v) + ", expected " + expected);
+}
+
+bool isNumber(const XmlRpc::XmlRpcValue& v) {
+  return v.getType() == XmlRpc::XmlRpcValue::TypeInt ||
+         v.getType() == XmlRpc::XmlRpcValue::TypeDouble;
+}
+
+double toDouble(XmlRpc::XmlRpcValue& v) {
+  return v.getType() == XmlRpc::XmlRpcValue::TypeInt ? static_cast<double>(static_cast<int>(v))
+                                                      : static_cast<double>(v);
+}
+
+template <typename T>
+void echo(const std::string& resolved, const T& value, bool present) {
+  ROS_INFO_STREAM("parameter " << resolved << " = " << value << (present ? "" : " (default)"));
+}
+
+std::string listText(const std::vector<double>& values) {
+  std::ostringstream os;
+  os << "[";
+  for (size_t i = 0; i < values.size(); ++i) {
+    os << (i ? ", " : "") << validation::formatValue(values[i]);
+  }
+  os << "]";
+  return os.str();
+}
+
+}  // namespace
+
+ParameterReader::ParameterReader(const ros::NodeHandle& node_handle)
+    : node_handle_(node_handle) {}
+
+std::string ParameterReader::resolve(const std::string& name) const {
+  return node_handle_.resolveName(name);
+}
+
+void ParameterReader::get(const std::string& name, double* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (!isNumber(v)) wrongType(resolve(name), v, "a number");
+    *value = toDouble(v);
+  }
+  ROS_INFO_STREAM("parameter " << resolve(name) << " = " << validation::formatValue(*value)
+                               << (present ? "" : " (default)"));
+}
+
+void ParameterReader::get(const std::string& name, int* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeInt) wrongType(resolve(name), v, "an integer");
+    *value = static_cast<int>(v);
+  }
+  echo(resolve(name), *value, present);
+}
+
+void ParameterReader::get(const std::string& name, bool* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeBoolean) {
+      wrongType(resolve(name), v, "true or false");
+    }
+    *value = static_cast<bool>(v);
+  }
+  echo(resolve(name), *value ? "true" : "false", present);
+}
+
+void ParameterReader::get(const std::string& name, std::string* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeString) wrongType(resolve(name), v, "a string");
+    *value = static_cast<std::string>(v);
+  }
+  echo(resolve(name), "'" + *value + "'", present);
+}
+
+void ParameterReader::get(const std::string& name, std::uint64_t* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeInt) {
+      wrongType(resolve(name), v, "a non-negative integer");
+    }
+    const int i = static_cast<int>(v);
+    if (i < 0) {
+      throw ParameterError("parameter " + resolve(name) + " = " + std::to_string(i) +
+                           " is out of range: expected [0, " +
+                           std::to_string(std::numeric_limits<int>::max()) + "]");
+    }
+    *value = static_cast<std::uint64_t>(i);
+  }
+  echo(resolve(name), *value, present);
+}
+
+void ParameterReader::get(const std::string& name, std::vector<double>* value) const {
+  XmlRpc::XmlRpcValue v;
+  const bool present = node_handle_.getParam(name, v);
+  if (present) {
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) wrongType(resolve(name), v, "a list");
+    std::vector<double> values;
+    for (int i = 0; i < v.size(); ++i) {
+      if (!isNumber(v[i])) wrongType(resolve(name) + "[" + std::to_string(i) + "]", v[i], "a number");
+      values.push_back(toDouble(v[i]));
+    }
+    *value = values;
+  }
+  echo(resolve(name), listText(*value), present);
+}
+
+void ParameterReader::get(const std::string& name, Eigen::Vector3d* value) const {
+  std::vector<double> values(value->data(), value->data() + 3);
+  get(name, &values);
+  if (values.size() != 3) {
+    throw ParameterError("parameter " + resolve(name) + " = " + listText(values) + " has " +
+                         std::to_string(values.size()) + " entries, expected 3 (x, y, z)");
+  }
+  *value = Eigen::Vector3d(values[0], values[1], values[2]);
+}
+
+bool ParameterReader::getRaw(const std::string& name, XmlRpc::XmlRpcValue* value) const {
+  return node_handle_.getParam(name, *value);
+}
+
+std::string rosParameterMessage(const ParameterReader& reader, const std::string& core_message) {
+  // Core messages name parameters as 'group.field' (validation.hpp), or start with group.field
+  // (requireFinite); the user sets ~group/field.
+  static const std::regex quoted("'([A-Za-z_][A-Za-z0-9_]*)\\.([A-Za-z0-9_.]+)'");
+  static const std::regex leading("^([A-Za-z_][A-Za-z0-9_]*)\\.([A-Za-z0-9_.]+)");
+  std::smatch match;
+  if (!std::regex_search(core_message, match, quoted) &&
+      !std::regex_search(core_message, match, leading)) {
+    return core_message;
+  }
+  std::string field = match[2].str();
+  for (char& c : field) {
+    if (c == '.') c = '/';
+  }
+  return match.prefix().str() + reader.resolve(match[1].str() + "/" + field) +
+         match.suffix().str();
+}
+
+void validateParameters(const ParameterReader& reader, const std::function<void()>& validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    throw ParameterError(rosParameterMessage(reader, e.what()));
+  }
+}
+
+ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader) {
+  ManipulatorParameters p;
+  reader.get("manipulator/num_segments", &p.num_segments);
+  reader.get("manipulator/segment_length", &p.segment_length);
+  reader.get("manipulator/tendon_radius", &p.tendon_radius);
+  reader.get("manipulator/samples_per_segment", &p.samples_per_segment);
+  reader.get("manipulator/psps_per_segment", &p.psps_per_segment);
+  validateParameters(reader, [&p] { p.validate(); });
+  return p;
+}
+
+PlantParameters loadPlantParameters(const ParameterReader& reader, double segment_length) {
+  PlantParameters p;
+  reader.get("plant/dt", &p.dt);
+  reader.get("plant/tendon_min", &p.tendon_min);
+  reader.get("plant/tendon_max", &p.tendon_max);
+  validateParameters(reader, [&p, segment_length] { p.validate(segment_length); });
+  return p;
+}
+
+TrackerParameters loadTrackerParameters(const ParameterReader& reader) {
+  TrackerParameters p;
+  reader.get("tracker/noise_stddev", &p.noise_stddev);
+  reader.get("tracker/dropout_probability", &p.dropout_probability);
+  reader.get("tracker/seed", &p.seed);
+  validateParameters(reader, [&p] { p.validate(); });
+  return p;
+}
+
+EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, double segment_length) {
+  EstimatorParameters p;
+  reader.get("estimator/process_noise", &p.process_noise);
+  reader.get("estimator/measurement_noise", &p.measurement_noise);
+  reader.get("estimator/initial_covariance", &p.initial_covariance);
+  reader.get("estimator/init_state", &p.init_state);
+  reader.get("estimator/activation_threshold", &p.activation_threshold);
+  std::string activation = toString(p.activation);
+  reader.get("estimator/activation", &activation);
+  try {
+    p.activation = activationCriterionFromString(activation);
+  } catch (const std::invalid_argument& e) {
+    throw ParameterError("parameter " + reader.resolve("estimator/activation") + " = '" +
+                         activation + "': " + e.what());
+  }
+  reader.get("estimator/activation_window", &p.activation_window);
+  reader.get("estimator/activation_tip_stddev", &p.activation_tip_stddev);
+  reader.get("estimator/state_bound_fraction", &p.state_bound_fraction);
+  reader.get("estimator/dt", &p.dt);
+  validateParameters(reader, [&p, segment_length] { p.validate(segment_length); });
+  return p;
+}
+
+AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader) {
+  AvoidanceParameters p;
+  for (const std::string& field : AvoidanceParameters::fieldNames()) {
+    double value = p.get(field);
+    reader.get("avoidance/" + field, &value);
+    p.set(field, value);
+  }
+  validateParameters(reader, [&p] { p.validate(); });
+  return p;
+}
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

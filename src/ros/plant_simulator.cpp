@@ -1,0 +1,248 @@
+#include "continuum_navigation/ros/plant_simulator.hpp"
+
+#include "continuum_navigation/ros/conversions.hpp"
+#include "continuum_navigation/ros/markers.hpp"
+#include "continuum_navigation/validation.hpp"
+
+#include <rosgraph_msgs/Clock.h>
+#include <std_msgs/Float64.h>
+
+namespace continuum_navigation {
+namespace ros_glue {
+
+PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle private_node_handle)
+    : node_handle_(node_handle), private_node_handle_(private_node_handle) {
+  const ParameterReader reader(private_node_handle_);
+  manipulator_parameters_ = loadManipulatorParameters(reader);
+  plant_parameters_ = loadPlantParameters(reader, manipulator_parameters_.segment_length);
+  const TrackerParameters tracker_parameters = loadTrackerParameters(reader);
+  // The physical body is the one the controller models: same capsule radius.
+  const AvoidanceParameters avoidance_parameters = loadAvoidanceParameters(reader);
+  scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
+  std::string frame_prefix = "true";
+  reader.get("world_frame", &world_frame_);
+  reader.get("frame_prefix", &frame_prefix);
+  reader.get("publish_clock", &publish_clock_);
+  reader.get("speed", &speed_);
+  reader.get("start_time", &start_time_);
+  reader.get("command_timeout", &command_timeout_);
+  reader.get("lockstep_timeout", &lockstep_timeout_);
+  reader.get("startup_timeout", &startup_timeout_);
+  reader.get("startup_delay", &startup_delay_);
+  validateParameters(reader, [&] {
+    using namespace validation;
+    requireInRange(reader.resolve("speed"), speed_, 0.0, 1e6);
+    requireInRange(reader.resolve("start_time"), start_time_, 1e-3, 1e9);
+    requirePositive(reader.resolve("command_timeout"), command_timeout_);
+    requirePositive(reader.resolve("lockstep_timeout"), lockstep_timeout_);
+    requireNonNegative(reader.resolve("startup_timeout"), startup_timeout_);
+    requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
+  });
+  if (publish_clock_ && !ros::Time::isSimTime()) {
+    throw ParameterError("parameter " + reader.resolve("publish_clock") +
+                         " = true needs /use_sim_time = true (start with sim_time:=true)");
+  }
+
+  kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
+  const int n = kinematics_->stateSize();
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
+  if (!scenario_.initial_state.empty()) {
+    initial = Eigen::Map<const Eigen::VectorXd>(scenario_.initial_state.data(), n);
+  }
+  try {
+    plant_ = std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length,
+                                     initial);
+  } catch (const std::invalid_argument& e) {
+    throw ParameterError("parameter " + reader.resolve("scenario/initial_state") +
+                         " is outside the plant's tendon limits: " + e.what());
+  }
+  tracker_ = std::make_unique<EmTracker>(*kinematics_, tracker_parameters);
+  collision_world_ =
+      std::make_unique<CollisionWorld>(*kinematics_, avoidance_parameters.body_radius);
+  tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
+  chain_ = std::make_unique<ChainState>(*kinematics_);
+  command_ = Eigen::VectorXd::Zero(n);
+
+  if (publish_clock_) clock_publisher_ = node_handle_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  // Queues hold a few seconds of 40 Hz traffic: nothing is dropped when running fast.
+  tracker_publisher_ = node_handle_.advertise<TipPositions>("tracker/tip_positions", 100);
+  state_publisher_ = node_handle_.advertise<TendonState>("true_state", 100);
+  obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", 100);
+  clearance_publisher_ = private_node_handle_.advertise<std_msgs::Float64>("clearance", 100);
+  marker_publisher_ =
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
+  command_subscriber_ =
+      node_handle_.subscribe("tendon_velocity", 100, &PlantSimulator::onCommand, this,
+                             ros::TransportHints().tcpNoDelay());
+
+  if (publish_clock_) {
+    startup_begin_ = ros::WallTime::now();
+    startup_timer_ = node_handle_.createWallTimer(ros::WallDuration(0.05),
+                                                  &PlantSimulator::onStartupPoll, this);
+    ROS_INFO("plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
+             "possible), waiting for the estimator and the controller",
+             speed_);
+  } else {
+    timer_ = node_handle_.createTimer(ros::Duration(plant_parameters_.dt),
+                                      &PlantSimulator::onTimer, this);
+    ROS_INFO("plant simulator: stepping every %g s of ROS time", plant_parameters_.dt);
+  }
+}
+
+void PlantSimulator::onCommand(const TendonVelocity::ConstPtr& msg) {
+  Eigen::VectorXd u;
+  std::string reason;
+  if (!fromMsg(*msg, manipulator_parameters_.num_segments, &u, &reason)) {
+    ++rejected_commands_;
+    ROS_WARN_THROTTLE(1.0, "plant simulator: ignoring command (%ld so far): %s",
+                      rejected_commands_, reason.c_str());
+    return;
+  }
+  command_ = u;
+  command_stamp_ = msg->header.stamp;
+  if (publish_clock_ && waiting_for_command_ && msg->header.stamp >= current_stamp_) {
+    waiting_for_command_ = false;
+    lockstep_timer_.stop();
+    advance(u);
+    scheduleNextStep();
+  }
+}
+
+void PlantSimulator::onTimer(const ros::TimerEvent&) {
+  if (finished_) return;
+  const ros::Time now = ros::Time::now();
+  if (step_ == 0 && start_stamp_.isZero()) {
+    start_stamp_ = now;
+    publishStep(now);
+    return;
+  }
+  const bool fresh = !command_stamp_.isZero() && (now - command_stamp_).toSec() <= command_timeout_;
+  if (!fresh && !command_stamp_.isZero()) {
+    ++missed_commands_;
+    ROS_WARN_THROTTLE(1.0, "plant simulator: last command is %.3f s old (> %g s): holding still",
+                      (now - command_stamp_).toSec(), command_timeout_);
+  }
+  advance(fresh ? command_ : Eigen::VectorXd::Zero(command_.size()));
+  ++step_;
+  publishStep(now);
+}
+
+void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
+  const ros::WallTime now = ros::WallTime::now();
+  const bool connected = tracker_publisher_.getNumSubscribers() > 0 &&
+                         command_subscriber_.getNumPublishers() > 0;
+  if (connected && connected_since_.isZero()) connected_since_ = now;
+  const bool ready = connected && (now - connected_since_).toSec() >= startup_delay_;
+  const bool timed_out = (now - startup_begin_).toSec() >= startup_timeout_;
+  if (!ready && !timed_out) return;
+  if (!ready) {
+    ROS_WARN("plant simulator: no estimator/controller connected after %g s, starting anyway",
+             startup_timeout_);
+  }
+  startup_timer_.stop();
+  start_stamp_ = ros::Time(start_time_);
+  current_stamp_ = start_stamp_;
+  step_ = 0;
+  last_step_wall_ = now;
+  publishStep(current_stamp_);
+}
+
+void PlantSimulator::onLockstepTimeout(const ros::WallTimerEvent&) {
+  if (!waiting_for_command_) return;
+  waiting_for_command_ = false;
+  ++missed_commands_;
+  ROS_WARN_THROTTLE(1.0,
+                    "plant simulator: no command for t = %.3f s within %g s (wall), applying zero "
+                    "(%ld so far)",
+                    current_stamp_.toSec(), lockstep_timeout_, missed_commands_);
+  advance(Eigen::VectorXd::Zero(command_.size()));
+  scheduleNextStep();
+}
+
+void PlantSimulator::advance(const Eigen::VectorXd& u) { plant_->step(u); }
+
+void PlantSimulator::scheduleNextStep() {
+  if (finished_) return;
+  if (speed_ <= 0.0) {
+    publishNextStep();
+    return;
+  }
+  const ros::WallTime due = last_step_wall_ + ros::WallDuration(plant_parameters_.dt / speed_);
+  const ros::WallDuration wait = due - ros::WallTime::now();
+  if (wait.toSec() <= 0.0) {
+    publishNextStep();
+  } else {
+    pace_timer_ = node_handle_.createWallTimer(
+        wait, [this](const ros::WallTimerEvent&) { publishNextStep(); }, true);
+  }
+}
+
+void PlantSimulator::publishNextStep() {
+  ++step_;
+  current_stamp_ = start_stamp_ + ros::Duration(step_ * plant_parameters_.dt);
+  last_step_wall_ = ros::WallTime::now();
+  publishStep(current_stamp_);
+}
+
+void PlantSimulator::publishStep(const ros::Time& stamp) {
+  if (publish_clock_) {
+    rosgraph_msgs::Clock clock;
+    clock.clock = stamp;
+    clock_publisher_.publish(clock);
+  }
+  const double tau = scenarioTime();
+  std_msgs::Header header;
+  header.stamp = stamp;
+  header.frame_id = world_frame_;
+
+  chain_->update(plant_->state());
+  const std::vector<Obstacle> obstacles = obstaclesAt(scenario_.obstacles, tau);
+  obstacle_publisher_.publish(toMsg(obstacles, header));
+  if (!obstacles.empty()) {
+    collision_world_->updateBody(*chain_);
+    collision_world_->setObstacles(obstacles);
+    std_msgs::Float64 clearance;
+    clearance.data = collision_world_->minClearance();
+    min_clearance_ = std::min(min_clearance_, clearance.data);
+    clearance_publisher_.publish(clearance);
+  }
+
+  TendonStateData truth;
+  truth.num_segments = truth.active_segments = manipulator_parameters_.num_segments;
+  truth.deviations = plant_->state();
+  truth.tip_positions = chain_->tipPositions();
+  state_publisher_.publish(toMsg(truth, header));
+  tf_publisher_->publish(*chain_, stamp);
+
+  visualization_msgs::MarkerArray markers;
+  markers.markers = bodyMarkers(*kinematics_, *chain_, header, "true_body",
+                                collision_world_->bodyRadius(), colors::trueBody());
+  marker_publisher_.publish(markers);
+
+  // Last: the tracker frame drives the estimator and, through it, the controller.
+  tracker_publisher_.publish(toMsg(tracker_->measure(plant_->state()), header));
+
+  if (publish_clock_) {
+    waiting_for_command_ = true;
+    lockstep_timer_ = node_handle_.createWallTimer(ros::WallDuration(lockstep_timeout_),
+                                                   &PlantSimulator::onLockstepTimeout, this, true);
+  }
+  if (scenario_.duration > 0.0 && tau >= scenario_.duration - 1e-9) stop();
+}
+
+void PlantSimulator::stop() {
+  finished_ = true;
+  waiting_for_command_ = false;
+  lockstep_timer_.stop();
+  timer_.stop();
+  ROS_INFO("plant simulator: scenario '%s' finished after %.3f s (%ld steps); minimum clearance "
+           "%.4f m; %ld commands rejected, %ld steps without a command",
+           scenario_.name.c_str(), scenarioTime(), step_, min_clearance_, rejected_commands_,
+           missed_commands_);
+  // Let the last messages leave before the node (required in the launch files) ends the run.
+  stop_timer_ = node_handle_.createWallTimer(
+      ros::WallDuration(1.0), [](const ros::WallTimerEvent&) { ros::shutdown(); }, true);
+}
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation

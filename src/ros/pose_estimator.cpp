@@ -1,0 +1,228 @@
+#include "continuum_navigation/ros/pose_estimator.hpp"
+
+#include "continuum_navigation/ros/conversions.hpp"
+#include "continuum_navigation/ros/markers.hpp"
+#include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/validation.hpp"
+
+#include <continuum_navigation/TendonState.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <visualization_msgs/MarkerArray.h>
+
+namespace continuum_navigation {
+namespace ros_glue {
+namespace {
+
+/// Ellipsoid of a 3 x 3 position covariance: half axes scale * standard deviations.
+visualization_msgs::Marker covarianceMarker(const std_msgs::Header& header, int id,
+                                            const Eigen::Vector3d& centre,
+                                            const Eigen::Matrix3d& covariance, double scale) {
+  visualization_msgs::Marker m = makeMarker(header, "tip_covariance", id,
+                                            visualization_msgs::Marker::SPHERE,
+                                            colors::covariance());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(0.5 *
+                                                              (covariance + covariance.transpose()));
+  Eigen::Matrix3d axes = solver.eigenvectors();
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);  // a rotation, not a reflection
+  const Eigen::Vector3d stddev = solver.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::Quaterniond q(axes);
+  m.pose.position = toPoint(centre);
+  m.pose.orientation.w = q.w();
+  m.pose.orientation.x = q.x();
+  m.pose.orientation.y = q.y();
+  m.pose.orientation.z = q.z();
+  // A floor keeps a converged ellipsoid visible.
+  m.scale.x = std::max(2.0 * scale * stddev[0], 1e-4);
+  m.scale.y = std::max(2.0 * scale * stddev[1], 1e-4);
+  m.scale.z = std::max(2.0 * scale * stddev[2], 1e-4);
+  return m;
+}
+
+}  // namespace
+
+PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle private_node_handle)
+    : node_handle_(node_handle),
+      private_node_handle_(private_node_handle),
+      updater_(node_handle, private_node_handle) {
+  const ParameterReader reader(private_node_handle_);
+  const ManipulatorParameters manipulator = loadManipulatorParameters(reader);
+  const EstimatorParameters parameters =
+      loadEstimatorParameters(reader, manipulator.segment_length);
+  std::string frame_prefix = "estimated";
+  double expected_rate = 1.0 / parameters.dt;
+  reader.get("world_frame", &world_frame_);
+  reader.get("frame_prefix", &frame_prefix);
+  reader.get("command_timeout", &command_timeout_);
+  reader.get("command_wait", &command_wait_);
+  reader.get("covariance_scale", &covariance_scale_);
+  reader.get("expected_rate", &expected_rate);
+  validateParameters(reader, [&] {
+    using namespace validation;
+    requirePositive(reader.resolve("command_timeout"), command_timeout_);
+    requireNonNegative(reader.resolve("command_wait"), command_wait_);
+    requirePositive(reader.resolve("covariance_scale"), covariance_scale_);
+    requirePositive(reader.resolve("expected_rate"), expected_rate);
+  });
+
+  kinematics_ = std::make_unique<Kinematics>(manipulator);
+  estimator_ = std::make_unique<MultiStageEkf>(*kinematics_, parameters);
+  tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
+  command_ = Eigen::VectorXd::Zero(kinematics_->stateSize());
+
+  state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", 100);
+  covariance_publisher_ =
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("tip_covariance", 10);
+  tracker_subscriber_ =
+      node_handle_.subscribe("tracker/tip_positions", 100, &PoseEstimator::onTipPositions, this,
+                             ros::TransportHints().tcpNoDelay());
+  command_subscriber_ = node_handle_.subscribe("tendon_velocity", 100, &PoseEstimator::onCommand,
+                                               this, ros::TransportHints().tcpNoDelay());
+
+  // Diagnostics: the estimator's own state, the tracker input rate, the output rate.
+  min_frequency_ = 0.9 * expected_rate;
+  max_frequency_ = 1.1 * expected_rate;
+  updater_.setHardwareID("none");
+  updater_.add("pose estimation", this, &PoseEstimator::diagnose);
+  const diagnostic_updater::FrequencyStatusParam frequency(&min_frequency_, &max_frequency_, 0.0,
+                                                           40);
+  input_diagnostic_ = std::make_unique<diagnostic_updater::HeaderlessTopicDiagnostic>(
+      "tracker/tip_positions input", updater_, frequency);
+  output_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
+      "estimated_state output", updater_, frequency,
+      diagnostic_updater::TimeStampStatusParam(-1.0, 0.5));
+  ROS_INFO("pose estimator: %s activation, %d segments", toString(parameters.activation).c_str(),
+           manipulator.num_segments);
+}
+
+void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
+  input_diagnostic_->tick();
+  TrackerFrame frame;
+  std::string reason;
+  if (!fromMsg(*msg, kinematics_->numSegments(), &frame, &reason)) {
+    ++rejected_frames_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame (%ld so far): %s",
+                      rejected_frames_, reason.c_str());
+    return;
+  }
+  if (pending_) processPending();  // a newer frame: stop waiting for the older one's command
+  if (have_previous_ && msg->header.stamp <= previous_stamp_) {
+    ++stale_frames_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame at %.3f s, not after %.3f s",
+                      msg->header.stamp.toSec(), previous_stamp_.toSec());
+    return;
+  }
+  if (commandMissing()) {
+    pending_ = true;
+    pending_frame_ = frame;
+    pending_stamp_ = msg->header.stamp;
+    wait_timer_ = node_handle_.createWallTimer(ros::WallDuration(command_wait_),
+                                               &PoseEstimator::onCommandWait, this, true);
+    return;
+  }
+  process(frame, msg->header.stamp);
+}
+
+void PoseEstimator::onCommand(const TendonVelocity::ConstPtr& msg) {
+  Eigen::VectorXd u;
+  std::string reason;
+  if (!fromMsg(*msg, kinematics_->numSegments(), &u, &reason)) {
+    ++rejected_commands_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring command (%ld so far): %s", rejected_commands_,
+                      reason.c_str());
+    return;
+  }
+  command_ = u;
+  command_stamp_ = msg->header.stamp;
+  have_command_ = true;
+  if (pending_ && !commandMissing()) processPending();
+}
+
+void PoseEstimator::onCommandWait(const ros::WallTimerEvent&) {
+  if (!pending_) return;
+  ++late_commands_;
+  ROS_WARN_THROTTLE(1.0, "pose estimator: no command for t = %.3f s after %g s (wall); using the "
+                    "latest one (%ld so far)",
+                    previous_stamp_.toSec(), command_wait_, late_commands_);
+  processPending();
+}
+
+bool PoseEstimator::commandMissing() const {
+  return have_previous_ && command_subscriber_.getNumPublishers() > 0 &&
+         (!have_command_ || command_stamp_ < previous_stamp_);
+}
+
+void PoseEstimator::processPending() {
+  pending_ = false;
+  wait_timer_.stop();
+  process(pending_frame_, pending_stamp_);
+}
+
+void PoseEstimator::process(const TrackerFrame& frame, const ros::Time& stamp) {
+  // u_k applies from its stamp until the next frame; an old one means the controller stopped.
+  const bool fresh = have_command_ && (stamp - command_stamp_).toSec() <= command_timeout_;
+  const Eigen::VectorXd u = fresh ? command_ : Eigen::VectorXd::Zero(command_.size());
+  try {
+    estimator_->step(u, frame);
+  } catch (const std::invalid_argument& e) {
+    ++rejected_frames_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: step rejected: %s", e.what());
+    return;
+  }
+  previous_stamp_ = stamp;
+  have_previous_ = true;
+  publish(stamp);
+}
+
+void PoseEstimator::publish(const ros::Time& stamp) {
+  std_msgs::Header header;
+  header.stamp = stamp;
+  header.frame_id = world_frame_;
+  const int n = estimator_->activeSegments();
+  TendonStateData data;
+  data.num_segments = estimator_->numSegments();
+  data.active_segments = n;
+  data.deviations = estimator_->state();
+  data.covariance = estimator_->covariance();
+  data.tip_positions = estimator_->tipPositions().head(3 * n);
+  visualization_msgs::MarkerArray markers;
+  for (int i = 0; i < n; ++i) {
+    data.tip_covariance.push_back(estimator_->tipCovariance(i));
+    markers.markers.push_back(covarianceMarker(header, i, data.tip_positions.segment<3>(3 * i),
+                                               data.tip_covariance.back(), covariance_scale_));
+  }
+  data.estimation_error = estimator_->estimationError();
+  state_publisher_.publish(toMsg(data, header));
+  output_diagnostic_->tick(stamp);
+  tf_publisher_->publish(estimator_->ekf().chain(), stamp);
+  covariance_publisher_.publish(markers);
+  updater_.update();
+}
+
+void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  const int n = estimator_->activeSegments();
+  const int total = estimator_->numSegments();
+  if (!have_previous_) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no tracker frame yet");
+  } else if (n < total) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "estimating %d of %d segments", n,
+                    total);
+  } else {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "all %d segments estimated", total);
+  }
+  status.add("active segments", n);
+  status.add("segments", total);
+  status.add("epsilon [m]", estimator_->estimationError());
+  status.add("activation", toString(estimator_->parameters().activation));
+  status.add("steps", estimator_->steps());
+  status.add("rejected tracker frames", rejected_frames_);
+  status.add("stale tracker frames", stale_frames_);
+  status.add("rejected tips (non-finite)", estimator_->rejectedMeasurements());
+  status.add("missing tips (dropout)", estimator_->missingMeasurements());
+  status.add("rejected commands", rejected_commands_);
+  status.add("frames processed without their command", late_commands_);
+}
+
+}  // namespace ros_glue
+}  // namespace continuum_navigation
