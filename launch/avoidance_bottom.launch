@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<!-- Fig. 6a: a sphere moves past the bottom segment (Ataka et al., IROS 2016). Scenario: config/scenarios/obstacle_bottom.yaml.
+     roslaunch continuum_navigation avoidance_bottom.launch [rviz:=true] [record:=path.bag] [sim_time:=true] [speed:=1.0] -->
+<launch>
+  <arg name="rviz" default="true"/>
+  <arg name="record" default=""/>
+  <arg name="sim_time" default="true"/>
+  <arg name="speed" default="1.0"/>
+  <arg name="duration" default=""/>
+  <arg name="output" default="screen"/>
+  <arg name="monitor" default="false"/>
+  <arg name="summary_file" default=""/>
+  <arg name="machines" default=""/>
+  <arg name="plant_machine" default=""/>
+  <arg name="estimator_machine" default=""/>
+  <arg name="controller_machine" default=""/>
+  <arg name="rviz_machine" default=""/>
+  <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
+    <arg name="scenario" value="obstacle_bottom"/>
+  </include>
+</launch>

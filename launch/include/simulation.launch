@@ -1,0 +1,74 @@
+<?xml version="1.0"?>
+<!--
+  The three-node pipeline of one scenario (docs/ros.md), shared by every launch file in launch/:
+    plant_simulator -> tracker/tip_positions -> pose_estimator -> estimated_state
+      -> avoidance_controller -> tendon_velocity -> plant_simulator (and pose_estimator)
+  Every node loads the same config/*.yaml files as the ROS-free evaluator, plus the scenario's.
+-->
+<launch>
+  <arg name="scenario" doc="scenario file name in config/scenarios/, without .yaml"/>
+  <arg name="activation" default=""
+       doc="override estimator/activation: filtered_residual | single_sample | all_segments"/>
+  <arg name="rviz" default="true" doc="start rviz with rviz_config"/>
+  <arg name="rviz_config" default="$(find continuum_navigation)/rviz/continuum_navigation.rviz"/>
+  <arg name="record" default="" doc="if set, record all topics to this bag path"/>
+  <arg name="sim_time" default="true"
+       doc="plant_simulator owns /clock and runs in lock step (deterministic, any speed)"/>
+  <arg name="speed" default="1.0" doc="sim_time pace in x real time; 0 = as fast as possible"/>
+  <arg name="duration" default="" doc="override scenario/duration [s]; 0 = run until stopped"/>
+  <arg name="seed" default="" doc="override tracker/seed"/>
+  <arg name="output" default="screen" doc="node output: screen | log"/>
+  <arg name="monitor" default="false" doc="print live progress and a summary (scenario_monitor.py)"/>
+  <arg name="summary_file" default="" doc="with monitor: write the summary as JSON here"/>
+  <arg name="config_dir" default="$(find continuum_navigation)/config"/>
+  <arg name="avoidance_config" default="$(arg config_dir)/avoidance.yaml"
+       doc="avoidance parameters (plant: body radius; controller: all)"/>
+  <!-- Spreading the nodes over machines: machines:= a launch file with <machine> tags,
+       *_machine:= the machine name of each node (empty = this machine). -->
+  <arg name="machines" default="" doc="launch file with machine definitions"/>
+  <arg name="plant_machine" default=""/>
+  <arg name="estimator_machine" default=""/>
+  <arg name="controller_machine" default=""/>
+  <arg name="rviz_machine" default=""/>
+
+  <param name="/use_sim_time" value="$(arg sim_time)"/>
+  <include if="$(eval machines != '')" file="$(arg machines)"/>
+
+  <node name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
+        required="true" output="$(arg output)" machine="$(arg plant_machine)">
+    <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
+    <rosparam command="load" file="$(arg config_dir)/plant.yaml"/>
+    <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
+    <rosparam command="load" file="$(arg avoidance_config)"/>
+    <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
+    <param if="$(eval duration != '')" name="scenario/duration" value="$(arg duration)"/>
+    <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
+    <param name="publish_clock" value="$(arg sim_time)"/>
+    <param name="speed" value="$(arg speed)"/>
+  </node>
+
+  <node name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
+        required="true" output="$(arg output)" machine="$(arg estimator_machine)">
+    <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
+    <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
+    <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
+  </node>
+
+  <node name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
+        required="true" output="$(arg output)" machine="$(arg controller_machine)">
+    <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
+    <rosparam command="load" file="$(arg avoidance_config)"/>
+    <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
+  </node>
+
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"
+        machine="$(arg rviz_machine)"/>
+
+  <node if="$(arg monitor)" name="scenario_monitor" pkg="continuum_navigation"
+        type="scenario_monitor.py" output="screen">
+    <param name="summary_file" value="$(arg summary_file)"/>
+  </node>
+
+  <node if="$(eval record != '')" name="recorder" pkg="rosbag" type="record"
+        args="--all --output-name=$(arg record)"/>
+</launch>
