@@ -36,7 +36,8 @@ class ScenarioMonitor:
         self.estimates = {}    # stamp (ns) -> (n, N, estimated tip positions), until paired
         self.latest_estimate = -1
         self.start = None      # first stamp [s]
-        self.t = 0.0           # latest scenario time [s]
+        self.t = 0.0           # latest scenario time of the true state [s]
+        self.t_estimate = 0.0  # latest scenario time of the estimate [s]
         self.num_segments = 0
         self.active = 0
         self.epsilon = float("nan")
@@ -57,7 +58,9 @@ class ScenarioMonitor:
     def scenario_time(self, stamp):
         s = stamp.to_sec()
         if self.start is None:
-            self.start = s
+            # tau = 0 is the plant's first frame (it sets ~scenario_start before publishing it),
+            # whether or not this node was already listening then.
+            self.start = rospy.get_param("plant_simulator/scenario_start", s)
         return s - self.start
 
     # rospy runs every subscriber in its own thread, so the true state, the estimate and the
@@ -89,6 +92,7 @@ class ScenarioMonitor:
             self.estimate_count += 1
             key = msg.header.stamp.to_nsec()
             t = self.scenario_time(msg.header.stamp)
+            self.t_estimate = max(self.t_estimate, t)
             if key >= self.latest_estimate:
                 self.latest_estimate = key
                 self.active = msg.active_segments

@@ -1,6 +1,6 @@
 # Fig. 6b: a sphere of 1 cm radius moves at constant speed past the middle segment while the tip
 # holds a static target; the controller sees only the estimated pose. On its straight path the
-# sphere would hit the middle segment of the arm resting at the target (it passes 1.2 cm from the
+# sphere would hit the middle segment of the arm resting at the target (it passes about 1.2 cm from the
 # backbone; body radius 1.5 cm + sphere radius 1 cm), so only avoidance keeps it clear.
 scenario:
   name: obstacle_middle

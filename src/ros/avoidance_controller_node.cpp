@@ -26,9 +26,8 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   reader.get("world_frame", &world_frame_);
   reader.get("arrow_scale", &arrow_scale_);
   reader.get("interactive_target", &interactive_target_);
-  validateParameters(reader, [&] {
-    validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_);
-  });
+  validateParameters(
+      reader, [&] { validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_); });
 
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
@@ -38,14 +37,14 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", 100);
   marker_publisher_ =
       private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
-  target_publisher_ = private_node_handle_.advertise<geometry_msgs::PointStamped>(
-      "active_target", 100);
+  target_publisher_ =
+      private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target", 100);
   estimate_subscriber_ =
       node_handle_.subscribe("estimated_state", 100, &AvoidanceControllerNode::onEstimate, this,
                              ros::TransportHints().tcpNoDelay());
-  obstacle_subscriber_ = node_handle_.subscribe(
-      "obstacles", 100, &AvoidanceControllerNode::onObstacles, this,
-      ros::TransportHints().tcpNoDelay());
+  obstacle_subscriber_ =
+      node_handle_.subscribe("obstacles", 100, &AvoidanceControllerNode::onObstacles, this,
+                             ros::TransportHints().tcpNoDelay());
   target_subscriber_ =
       node_handle_.subscribe("target", 10, &AvoidanceControllerNode::onTarget, this);
   if (interactive_target_ && scenario_.mode != ControllerMode::kZero) createInteractiveMarker();
@@ -181,9 +180,9 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
     u = potential_field::limitCommand(
         state,
         diagnostics_.unlimited_command +
-            diagnostics_.gate *
-                potential_field::dampedInverseTimes(jacobian, scenario_.circle.velocity(tau),
-                                                    avoidance_parameters_.damping),
+            diagnostics_.gate * potential_field::dampedInverseTimes(jacobian,
+                                                                    scenario_.circle.velocity(tau),
+                                                                    avoidance_parameters_.damping),
         avoidance_parameters_, &diagnostics_.limits);
   }
   return u;

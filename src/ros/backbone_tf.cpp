@@ -16,8 +16,7 @@ std::string sampleFrame(const std::string& prefix, int index, int sample_count) 
 }
 
 BackboneTfPublisher::BackboneTfPublisher(const Kinematics& kinematics,
-                                         const std::string& world_frame,
-                                         const std::string& prefix)
+                                         const std::string& world_frame, const std::string& prefix)
     : kinematics_(&kinematics), prefix_(prefix), base_frame_(prefix + "/base") {
   const int count = static_cast<int>(kinematics.backboneSamples().size());
   for (int i = 0; i < count; ++i) frame_names_.push_back(sampleFrame(prefix, i, count));

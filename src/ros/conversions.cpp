@@ -1,7 +1,7 @@
 #include "continuum_navigation/ros/conversions.hpp"
 
-#include <cmath>
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include <limits>
 
@@ -122,8 +122,7 @@ TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header) {
   return msg;
 }
 
-bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
-             std::string* reason) {
+bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, std::string* reason) {
   const int n = msg.active_segments;
   if (msg.num_segments != num_segments) {
     return fail(reason, "tendon state is for " + std::to_string(msg.num_segments) +
@@ -135,8 +134,8 @@ bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
   }
   const size_t m = 3 * n;
   if (msg.deviations.size() != m || msg.tip_positions.size() != m) {
-    return fail(reason, "tendon state arrays do not match " + std::to_string(n) +
-                            " active segments");
+    return fail(reason,
+                "tendon state arrays do not match " + std::to_string(n) + " active segments");
   }
   if (!msg.covariance.empty() && msg.covariance.size() != m * m) {
     return fail(reason, "tendon state covariance has " + std::to_string(msg.covariance.size()) +
@@ -147,9 +146,8 @@ bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
                             std::to_string(msg.tip_covariance.size()) + " entries, expected " +
                             std::to_string(9 * n));
   }
-  if (!allFinite(msg.deviations) || !allFinite(msg.covariance) ||
-      !allFinite(msg.tip_positions) || !allFinite(msg.tip_covariance) ||
-      !std::isfinite(msg.estimation_error)) {
+  if (!allFinite(msg.deviations) || !allFinite(msg.covariance) || !allFinite(msg.tip_positions) ||
+      !allFinite(msg.tip_covariance) || !std::isfinite(msg.estimation_error)) {
     return fail(reason, "tendon state is not finite");
   }
   data->num_segments = num_segments;

@@ -25,8 +25,8 @@ std_msgs::ColorRGBA target() { return rgba(0.1f, 0.8f, 0.1f, 1.0f); }
 std_msgs::ColorRGBA covariance() { return rgba(0.4f, 0.75f, 1.0f, 0.35f); }
 }  // namespace colors
 
-visualization_msgs::Marker makeMarker(const std_msgs::Header& header, const std::string& ns,
-                                      int id, int type, const std_msgs::ColorRGBA& color) {
+visualization_msgs::Marker makeMarker(const std_msgs::Header& header, const std::string& ns, int id,
+                                      int type, const std_msgs::ColorRGBA& color) {
   visualization_msgs::Marker m;
   m.header = header;
   m.ns = ns;
@@ -95,19 +95,20 @@ std::vector<visualization_msgs::Marker> obstacleMarkers(const ObstacleArray& obs
       m.scale.x = d[0];
       m.scale.y = d[1];
       m.scale.z = d[2];
-    } else if ((o.shape == MovingObstacle::CYLINDER || o.shape == MovingObstacle::CAPSULE) && d.size() >= 2) {
+    } else if ((o.shape == MovingObstacle::CYLINDER || o.shape == MovingObstacle::CAPSULE) &&
+               d.size() >= 2) {
       m.type = visualization_msgs::Marker::CYLINDER;
       m.scale.x = m.scale.y = 2.0 * d[0];
       m.scale.z = d[1];
       if (o.shape == MovingObstacle::CAPSULE) {
         // End caps: spheres at +-length/2 along the obstacle's local z axis.
-        const Eigen::Quaterniond q(o.pose.orientation.w, o.pose.orientation.x,
-                                   o.pose.orientation.y, o.pose.orientation.z);
+        const Eigen::Quaterniond q(o.pose.orientation.w, o.pose.orientation.x, o.pose.orientation.y,
+                                   o.pose.orientation.z);
         const Eigen::Vector3d axis = q.normalized() * Eigen::Vector3d::UnitZ();
         const Eigen::Vector3d c(o.pose.position.x, o.pose.position.y, o.pose.position.z);
         markers.push_back(pointsMarker(obstacles.header, ns, id++,
-                                       {c + 0.5 * d[1] * axis, c - 0.5 * d[1] * axis},
-                                       2.0 * d[0], color));
+                                       {c + 0.5 * d[1] * axis, c - 0.5 * d[1] * axis}, 2.0 * d[0],
+                                       color));
       }
     } else {
       continue;  // malformed obstacle: nothing sensible to draw

@@ -15,21 +15,68 @@ namespace {
 
 std::string typeName(const XmlRpc::XmlRpcValue& v) {
   switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean: return "bool";
-    case XmlRpc::XmlRpcValue::TypeInt: return "int";
-    case XmlRpc::XmlRpcValue::TypeDouble: return "double";
-    case XmlRpc::XmlRpcValue::TypeString: return "string";
-    case XmlRpc::XmlRpcValue::TypeArray: return "list";
-    case XmlRpc::XmlRpcValue::TypeStruct: return "dictionary";
-    default: return "unknown type";
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return "bool";
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return "int";
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      return "double";
+    case XmlRpc::XmlRpcValue::TypeString:
+      return "string";
+    case XmlRpc::XmlRpcValue::TypeArray:
+      return "list";
+    case XmlRpc::XmlRpcValue::TypeStruct:
+      return "dictionary";
+    default:
+      return "unknown type";
   }
 }
 
+}  // namespace
+
+std::string valueText(const XmlRpc::XmlRpcValue& value) {
+  XmlRpc::XmlRpcValue v = value;
+  std::ostringstream os;
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeString:
+      os << "'" << static_cast<std::string>(v) << "'";
+      break;
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      os << (static_cast<bool>(v) ? "true" : "false");
+      break;
+    case XmlRpc::XmlRpcValue::TypeInt:
+      os << static_cast<int>(v);
+      break;
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      os << validation::formatValue(static_cast<double>(v));
+      break;
+    case XmlRpc::XmlRpcValue::TypeArray:
+      os << "[";
+      for (int i = 0; i < v.size(); ++i) os << (i ? ", " : "") << valueText(v[i]);
+      os << "]";
+      break;
+    case XmlRpc::XmlRpcValue::TypeStruct: {
+      os << "{";
+      bool first = true;
+      for (auto it = v.begin(); it != v.end(); ++it) {
+        os << (first ? "" : ", ") << it->first << ": " << valueText(it->second);
+        first = false;
+      }
+      os << "}";
+      break;
+    }
+    default:
+      os << "(invalid)";
+  }
+  return os.str();
+}
+
+namespace {
+
 [[noreturn]] void wrongType(const std::string& resolved, const XmlRpc::XmlRpcValue& v,
                             const std::string& expected) {
-  XmlRpc::XmlRpcValue copy = v;
-  throw ParameterError("parameter " + resolved + " = " + copy.toXml() + " has type " +
-                       typeName(v) + ", expected " + expected);
+  throw ParameterError("parameter " + resolved + " = " + valueText(v) + " has type " + typeName(v) +
+                       ", expected " + expected);
 }
 
 bool isNumber(const XmlRpc::XmlRpcValue& v) {
@@ -39,7 +86,7 @@ bool isNumber(const XmlRpc::XmlRpcValue& v) {
 
 double toDouble(XmlRpc::XmlRpcValue& v) {
   return v.getType() == XmlRpc::XmlRpcValue::TypeInt ? static_cast<double>(static_cast<int>(v))
-                                                      : static_cast<double>(v);
+                                                     : static_cast<double>(v);
 }
 
 template <typename T>
@@ -59,8 +106,7 @@ std::string listText(const std::vector<double>& values) {
 
 }  // namespace
 
-ParameterReader::ParameterReader(const ros::NodeHandle& node_handle)
-    : node_handle_(node_handle) {}
+ParameterReader::ParameterReader(const ros::NodeHandle& node_handle) : node_handle_(node_handle) {}
 
 std::string ParameterReader::resolve(const std::string& name) const {
   return node_handle_.resolveName(name);
@@ -134,7 +180,8 @@ void ParameterReader::get(const std::string& name, std::vector<double>* value) c
     if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) wrongType(resolve(name), v, "a list");
     std::vector<double> values;
     for (int i = 0; i < v.size(); ++i) {
-      if (!isNumber(v[i])) wrongType(resolve(name) + "[" + std::to_string(i) + "]", v[i], "a number");
+      if (!isNumber(v[i]))
+        wrongType(resolve(name) + "[" + std::to_string(i) + "]", v[i], "a number");
       values.push_back(toDouble(v[i]));
     }
     *value = values;
@@ -170,8 +217,9 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
   for (char& c : field) {
     if (c == '.') c = '/';
   }
-  return match.prefix().str() + reader.resolve(match[1].str() + "/" + field) +
-         match.suffix().str();
+  const std::string prefix = match.prefix().str();
+  return (prefix.find("parameter") == std::string::npos ? "parameter " : "") + prefix +
+         reader.resolve(match[1].str() + "/" + field) + match.suffix().str();
 }
 
 void validateParameters(const ParameterReader& reader, const std::function<void()>& validate) {

@@ -50,8 +50,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     initial = Eigen::Map<const Eigen::VectorXd>(scenario_.initial_state.data(), n);
   }
   try {
-    plant_ = std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length,
-                                     initial);
+    plant_ =
+        std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length, initial);
   } catch (const std::invalid_argument& e) {
     throw ParameterError("parameter " + reader.resolve("scenario/initial_state") +
                          " is outside the plant's tendon limits: " + e.what());
@@ -71,20 +71,20 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   clearance_publisher_ = private_node_handle_.advertise<std_msgs::Float64>("clearance", 100);
   marker_publisher_ =
       private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
-  command_subscriber_ =
-      node_handle_.subscribe("tendon_velocity", 100, &PlantSimulator::onCommand, this,
-                             ros::TransportHints().tcpNoDelay());
+  command_subscriber_ = node_handle_.subscribe("tendon_velocity", 100, &PlantSimulator::onCommand,
+                                               this, ros::TransportHints().tcpNoDelay());
 
   if (publish_clock_) {
     startup_begin_ = ros::WallTime::now();
-    startup_timer_ = node_handle_.createWallTimer(ros::WallDuration(0.05),
-                                                  &PlantSimulator::onStartupPoll, this);
-    ROS_INFO("plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
-             "possible), waiting for the estimator and the controller",
-             speed_);
+    startup_timer_ =
+        node_handle_.createWallTimer(ros::WallDuration(0.05), &PlantSimulator::onStartupPoll, this);
+    ROS_INFO(
+        "plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
+        "possible), waiting for the estimator and the controller",
+        speed_);
   } else {
-    timer_ = node_handle_.createTimer(ros::Duration(plant_parameters_.dt),
-                                      &PlantSimulator::onTimer, this);
+    timer_ = node_handle_.createTimer(ros::Duration(plant_parameters_.dt), &PlantSimulator::onTimer,
+                                      this);
     ROS_INFO("plant simulator: stepping every %g s of ROS time", plant_parameters_.dt);
   }
 }
@@ -94,8 +94,8 @@ void PlantSimulator::onCommand(const TendonVelocity::ConstPtr& msg) {
   std::string reason;
   if (!fromMsg(*msg, manipulator_parameters_.num_segments, &u, &reason)) {
     ++rejected_commands_;
-    ROS_WARN_THROTTLE(1.0, "plant simulator: ignoring command (%ld so far): %s",
-                      rejected_commands_, reason.c_str());
+    ROS_WARN_THROTTLE(1.0, "plant simulator: ignoring command (%ld so far): %s", rejected_commands_,
+                      reason.c_str());
     return;
   }
   command_ = u;
@@ -113,6 +113,7 @@ void PlantSimulator::onTimer(const ros::TimerEvent&) {
   const ros::Time now = ros::Time::now();
   if (step_ == 0 && start_stamp_.isZero()) {
     start_stamp_ = now;
+    private_node_handle_.setParam("scenario_start", start_stamp_.toSec());
     publishStep(now);
     return;
   }
@@ -129,8 +130,8 @@ void PlantSimulator::onTimer(const ros::TimerEvent&) {
 
 void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   const ros::WallTime now = ros::WallTime::now();
-  const bool connected = tracker_publisher_.getNumSubscribers() > 0 &&
-                         command_subscriber_.getNumPublishers() > 0;
+  const bool connected =
+      tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0;
   if (connected && connected_since_.isZero()) connected_since_ = now;
   const bool ready = connected && (now - connected_since_).toSec() >= startup_delay_;
   const bool timed_out = (now - startup_begin_).toSec() >= startup_timeout_;
@@ -141,6 +142,7 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   }
   startup_timer_.stop();
   start_stamp_ = ros::Time(start_time_);
+  private_node_handle_.setParam("scenario_start", start_stamp_.toSec());
   current_stamp_ = start_stamp_;
   step_ = 0;
   last_step_wall_ = now;
@@ -235,10 +237,11 @@ void PlantSimulator::stop() {
   waiting_for_command_ = false;
   lockstep_timer_.stop();
   timer_.stop();
-  ROS_INFO("plant simulator: scenario '%s' finished after %.3f s (%ld steps); minimum clearance "
-           "%.4f m; %ld commands rejected, %ld steps without a command",
-           scenario_.name.c_str(), scenarioTime(), step_, min_clearance_, rejected_commands_,
-           missed_commands_);
+  ROS_INFO(
+      "plant simulator: scenario '%s' finished after %.3f s (%ld steps); minimum clearance "
+      "%.4f m; %ld commands rejected, %ld steps without a command",
+      scenario_.name.c_str(), scenarioTime(), step_, min_clearance_, rejected_commands_,
+      missed_commands_);
   // Let the last messages leave before the node (required in the launch files) ends the run.
   stop_timer_ = node_handle_.createWallTimer(
       ros::WallDuration(1.0), [](const ros::WallTimerEvent&) { ros::shutdown(); }, true);

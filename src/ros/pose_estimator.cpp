@@ -7,9 +7,9 @@
 
 #include <continuum_navigation/TendonState.h>
 
+#include <visualization_msgs/MarkerArray.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <visualization_msgs/MarkerArray.h>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -19,11 +19,10 @@ namespace {
 visualization_msgs::Marker covarianceMarker(const std_msgs::Header& header, int id,
                                             const Eigen::Vector3d& centre,
                                             const Eigen::Matrix3d& covariance, double scale) {
-  visualization_msgs::Marker m = makeMarker(header, "tip_covariance", id,
-                                            visualization_msgs::Marker::SPHERE,
-                                            colors::covariance());
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(0.5 *
-                                                              (covariance + covariance.transpose()));
+  visualization_msgs::Marker m = makeMarker(
+      header, "tip_covariance", id, visualization_msgs::Marker::SPHERE, colors::covariance());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(
+      0.5 * (covariance + covariance.transpose()));
   Eigen::Matrix3d axes = solver.eigenvectors();
   if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);  // a rotation, not a reflection
   const Eigen::Vector3d stddev = solver.eigenvalues().cwiseMax(0.0).cwiseSqrt();
@@ -142,7 +141,8 @@ void PoseEstimator::onCommand(const TendonVelocity::ConstPtr& msg) {
 void PoseEstimator::onCommandWait(const ros::WallTimerEvent&) {
   if (!pending_) return;
   ++late_commands_;
-  ROS_WARN_THROTTLE(1.0, "pose estimator: no command for t = %.3f s after %g s (wall); using the "
+  ROS_WARN_THROTTLE(1.0,
+                    "pose estimator: no command for t = %.3f s after %g s (wall); using the "
                     "latest one (%ld so far)",
                     previous_stamp_.toSec(), command_wait_, late_commands_);
   processPending();

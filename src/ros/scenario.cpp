@@ -16,12 +16,12 @@ constexpr double kTwoPi = 2.0 * M_PI;
 double number(XmlRpc::XmlRpcValue& v, const std::string& name) {
   if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
   if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
-  throw ParameterError("parameter " + name + " = " + v.toXml() + " is not a number");
+  throw ParameterError("parameter " + name + " = " + valueText(v) + " is not a number");
 }
 
 std::vector<double> numbers(XmlRpc::XmlRpcValue& v, const std::string& name) {
   if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) {
-    throw ParameterError("parameter " + name + " = " + v.toXml() + " is not a list of numbers");
+    throw ParameterError("parameter " + name + " = " + valueText(v) + " is not a list of numbers");
   }
   std::vector<double> values;
   for (int i = 0; i < v.size(); ++i) {
@@ -84,9 +84,12 @@ ControllerMode controllerModeFromString(const std::string& name, const std::stri
 
 std::string toString(ControllerMode mode) {
   switch (mode) {
-    case ControllerMode::kZero: return "zero";
-    case ControllerMode::kCircle: return "circle";
-    case ControllerMode::kAvoidance: return "avoidance";
+    case ControllerMode::kZero:
+      return "zero";
+    case ControllerMode::kCircle:
+      return "circle";
+    case ControllerMode::kAvoidance:
+      return "avoidance";
   }
   return "unknown";
 }
@@ -124,11 +127,10 @@ SimulationScenario loadScenario(const ParameterReader& reader, int num_segments)
     for (int i = 0; i < list.size(); ++i) {
       s.obstacles.push_back(parseObstacle(list[i], list_name + "[" + std::to_string(i) + "]"));
       const Obstacle& o = s.obstacles.back();
-      ROS_INFO_STREAM("parameter " << list_name << "[" << i << "] = " << shapeName(o.shape)
-                                   << " '" << o.id << "' at ["
-                                   << o.pose.translation().transpose() << "] m moving ["
-                                   << o.linear_velocity.transpose() << "] m/s from tau = "
-                                   << o.reference_time << " s");
+      ROS_INFO_STREAM("parameter " << list_name << "[" << i << "] = " << shapeName(o.shape) << " '"
+                                   << o.id << "' at [" << o.pose.translation().transpose()
+                                   << "] m moving [" << o.linear_velocity.transpose()
+                                   << "] m/s from tau = " << o.reference_time << " s");
     }
   } else {
     ROS_INFO_STREAM("parameter " << list_name << " = [] (default)");
@@ -144,9 +146,8 @@ SimulationScenario loadScenario(const ParameterReader& reader, int num_segments)
     if (!s.initial_state.empty()) {
       requireSize("scenario.initial_state", static_cast<Eigen::Index>(s.initial_state.size()),
                   3 * num_segments);
-      requireFinite("scenario.initial_state",
-                    Eigen::Map<const Eigen::VectorXd>(s.initial_state.data(),
-                                                      s.initial_state.size()));
+      requireFinite("scenario.initial_state", Eigen::Map<const Eigen::VectorXd>(
+                                                  s.initial_state.data(), s.initial_state.size()));
     }
     validateObstacles(s.obstacles);
   });

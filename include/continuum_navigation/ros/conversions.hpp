@@ -15,10 +15,10 @@
 #include <continuum_navigation/TendonVelocity.h>
 #include <continuum_navigation/TipPositions.h>
 
-#include <Eigen/Core>
 #include <geometry_msgs/Point.h>
 #include <geometry_msgs/Vector3.h>
 #include <std_msgs/Header.h>
+#include <Eigen/Core>
 
 #include <string>
 #include <vector>
@@ -52,13 +52,13 @@ bool fromMsg(const TendonVelocity& msg, int num_segments, Eigen::VectorXd* veloc
 
 /// Contents of a TendonState message in Eigen form (true or estimated state).
 struct TendonStateData {
-  int num_segments = 0;                     ///< N
-  int active_segments = 0;                  ///< n <= N
-  Eigen::VectorXd deviations;               ///< 3 n tendon deviations [m]
-  Eigen::MatrixXd covariance;               ///< 3n x 3n [m^2]; empty for the true state
-  Eigen::VectorXd tip_positions;            ///< 3 n stacked tip positions in the world [m]
+  int num_segments = 0;                         ///< N
+  int active_segments = 0;                      ///< n <= N
+  Eigen::VectorXd deviations;                   ///< 3 n tendon deviations [m]
+  Eigen::MatrixXd covariance;                   ///< 3n x 3n [m^2]; empty for the true state
+  Eigen::VectorXd tip_positions;                ///< 3 n stacked tip positions in the world [m]
   std::vector<Eigen::Matrix3d> tip_covariance;  ///< n position covariances [m^2]; may be empty
-  double estimation_error = 0.0;            ///< epsilon of Eq. 15 [m]
+  double estimation_error = 0.0;                ///< epsilon of Eq. 15 [m]
 };
 
 TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header);
@@ -67,8 +67,7 @@ TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header);
  * @brief Message -> data, checking that n is in [1, N], every array has the size n implies
  *        (covariances may be empty) and every number is finite.
  */
-bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
-             std::string* reason);
+bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, std::string* reason);
 
 /// Obstacles at their reference_time as one array (each pose moved to the array's stamp by the
 /// caller, e.g. with obstaclesAt()).

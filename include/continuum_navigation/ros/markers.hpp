@@ -11,11 +11,11 @@
 
 #include <continuum_navigation/ObstacleArray.h>
 
-#include <Eigen/Core>
 #include <std_msgs/ColorRGBA.h>
 #include <std_msgs/Header.h>
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <Eigen/Core>
 
 #include <string>
 #include <vector>
@@ -34,8 +34,8 @@ std_msgs::ColorRGBA covariance();
 }  // namespace colors
 
 /// A marker with header, namespace, id, type, colour and identity pose set.
-visualization_msgs::Marker makeMarker(const std_msgs::Header& header, const std::string& ns,
-                                      int id, int type, const std_msgs::ColorRGBA& color);
+visualization_msgs::Marker makeMarker(const std_msgs::Header& header, const std::string& ns, int id,
+                                      int type, const std_msgs::ColorRGBA& color);
 
 /**
  * @brief The body as a tube through the backbone samples of the chain's segments (LINE_STRIP of

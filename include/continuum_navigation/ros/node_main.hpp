@@ -18,9 +18,11 @@ namespace ros_glue {
 template <typename Node>
 int runNode(int argc, char** argv, const char* default_name) {
   ros::init(argc, argv, default_name);
+  // The handles outlive the try block: the last one to go shuts roscpp and its logging down,
+  // and the fatal message must still be printed.
+  ros::NodeHandle node_handle;
+  ros::NodeHandle private_node_handle("~");
   try {
-    ros::NodeHandle node_handle;
-    ros::NodeHandle private_node_handle("~");
     Node node(node_handle, private_node_handle);
     ros::spin();
   } catch (const ParameterError& e) {

@@ -17,9 +17,9 @@
 #include "continuum_navigation/plant.hpp"
 #include "continuum_navigation/potential_field.hpp"
 
-#include <Eigen/Core>
 #include <ros/node_handle.h>
 #include <xmlrpcpp/XmlRpcValue.h>
+#include <Eigen/Core>
 
 #include <cstdint>
 #include <functional>
@@ -72,9 +72,12 @@ class ParameterReader {
  */
 void validateParameters(const ParameterReader& reader, const std::function<void()>& validate);
 
-/// Rewrites the dotted core name (`'group.field'`, or `group.field` at the start) of a validation message into the resolved
-/// ROS name, keeping value and range; exposed for tests.
+/// Rewrites the dotted core name (`'group.field'`, or `group.field` at the start) of a validation
+/// message into the resolved ROS name, keeping value and range; exposed for tests.
 std::string rosParameterMessage(const ParameterReader& reader, const std::string& core_message);
+
+/// A parameter value as a user would write it in YAML (strings quoted), for messages.
+std::string valueText(const XmlRpc::XmlRpcValue& value);
 
 /// Loaders: read every field, then validate. @throws ParameterError.
 ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader);

@@ -49,8 +49,8 @@ class PoseEstimator {
   std::unique_ptr<MultiStageEkf> estimator_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
   std::string world_frame_ = "world";
-  double command_timeout_ = 0.1;  // [s] ROS time: older commands count as zero
-  double command_wait_ = 0.2;     // [s] wall: longest hold of a frame for its command
+  double command_timeout_ = 0.1;   // [s] ROS time: older commands count as zero
+  double command_wait_ = 0.2;      // [s] wall: longest hold of a frame for its command
   double covariance_scale_ = 3.0;  // ellipsoid half axes in standard deviations [-]
 
   ros::Publisher state_publisher_;

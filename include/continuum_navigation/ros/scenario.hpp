@@ -1,7 +1,8 @@
 /**
  * @file scenario.hpp
- * @brief A simulated scenario as the ROS nodes run it (group `scenario`, one YAML file per scenario in config/scenarios/):
- *        the initial true state, the moving obstacles, the target and the controller mode.
+ * @brief A simulated scenario as the ROS nodes run it (group `scenario`, one YAML file per scenario
+ * in config/scenarios/): the initial true state, the moving obstacles, the target and the
+ * controller mode.
  *
  * Scenario time tau [s] starts at 0 with the plant simulator's first tracker frame.
  */

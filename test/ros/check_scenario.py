@@ -1,0 +1,112 @@
+#!/usr/bin/python3
+"""rostest node: watches one simulated scenario to its end and checks its outcome.
+
+Private parameters (each check runs only if its parameter is set):
+  ~until [s]                 scenario time at which to evaluate (simulated time)
+  ~max_tip_error [m]         every estimated tip within this of the true tip over the last
+                             ~error_window seconds, with all segments active
+  ~min_clearance [m]         true body never closer than this to an obstacle (0 = no contact)
+  ~max_target_error [m]      true tip within this of the target at ~until
+  ~check_frames (bool)       every backbone sample frame of both trees resolvable from `world`
+  ~wall_timeout [s]          give up after this much wall time
+"""
+import math
+import os
+import sys
+import time
+import unittest
+
+import rospy
+import rostest
+import tf2_ros
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+from scenario_monitor import ScenarioMonitor  # noqa: E402
+
+PKG = "continuum_navigation"
+
+
+def sample_frames(prefix, count):
+    width = max(2, len(str(count - 1)))
+    return ["%s/sample_%0*d" % (prefix, width, i) for i in range(count)]
+
+
+class ScenarioTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.until = rospy.get_param("~until")
+        cls.monitor = ScenarioMonitor()
+        cls.monitor.subscribe()
+        deadline = time.time() + rospy.get_param("~wall_timeout", 60.0)
+        while (min(cls.monitor.t, cls.monitor.t_estimate) < cls.until and time.time() < deadline
+               and not rospy.is_shutdown()):
+            time.sleep(0.02)
+        cls.summary = cls.monitor.summary()
+        cls.frames_ok, cls.frames_error = cls.resolve_frames()
+        print("scenario summary: %s" % cls.summary)
+
+    @classmethod
+    def resolve_frames(cls):
+        if not rospy.get_param("~check_frames", False):
+            return False, "not checked"
+        segments = rospy.get_param("/plant_simulator/manipulator/num_segments", 3)
+        per_segment = rospy.get_param("/plant_simulator/manipulator/samples_per_segment", 10)
+        count = 1 + segments * per_segment
+        # Listen only now: tf at many times real time would keep this Python node too busy to
+        # follow the scenario topics. The plant keeps running (duration 0), so frames keep coming.
+        buffer = tf2_ros.Buffer(cache_time=rospy.Duration(10.0))
+        cls.tf_listener = tf2_ros.TransformListener(buffer)
+        missing = []
+        for frame in sample_frames("true", count) + sample_frames("estimated", count):
+            try:
+                buffer.lookup_transform("world", frame, rospy.Time(0),
+                                               rospy.Duration(2.0))
+            except tf2_ros.TransformException as e:
+                missing.append("%s (%s)" % (frame, e))
+        return not missing, "; ".join(missing)
+
+    def test_reached_end(self):
+        reached = min(self.monitor.t, self.monitor.t_estimate)
+        self.assertGreaterEqual(reached, self.until - 1e-6,
+                                "the scenario stopped at t = %.3f s" % reached)
+        self.assertEqual(self.summary["non_finite_estimates"], 0)
+
+    def test_estimation(self):
+        limit = rospy.get_param("~max_tip_error")
+        window = rospy.get_param("~error_window", 2.0)
+        self.assertEqual(self.summary["active_segments"], self.summary["num_segments"],
+                         "not all segments active")
+        errors = [max(e) for t, e in self.monitor.tip_errors_after_activation
+                  if t >= self.until - window]
+        self.assertGreater(len(errors), 0.9 * window / 0.025, "too few paired estimates")
+        self.assertLess(max(errors), limit,
+                        "tip error %.2f mm over the last %.1f s" % (1e3 * max(errors), window))
+
+    def test_collision_free(self):
+        limit = rospy.get_param("~min_clearance")
+        self.assertIsNotNone(self.summary["min_clearance_m"], "no clearance received")
+        self.assertGreater(self.summary["min_clearance_m"], limit,
+                           "clearance %.2f mm at t = %s s" % (1e3 * self.summary["min_clearance_m"],
+                                                              self.summary["min_clearance_time_s"]))
+        self.assertEqual(self.summary["collision_steps"], 0)
+
+    def test_target_reached(self):
+        limit = rospy.get_param("~max_target_error")
+        error = self.summary["target_error_final_m"]
+        self.assertTrue(math.isfinite(error), "no target error")
+        self.assertLess(error, limit, "tip %.2f mm from the target" % (1e3 * error))
+
+    def test_frames(self):
+        self.assertTrue(self.frames_ok, self.frames_error)
+
+
+# Each check exists only when its parameter is set, so that no check passes by doing nothing.
+CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
+          "test_target_reached": "~max_target_error", "test_frames": "~check_frames"}
+
+if __name__ == "__main__":
+    rospy.init_node("check_scenario")
+    for method, parameter in CHECKS.items():
+        if not rospy.has_param(parameter) or rospy.get_param(parameter) is False:
+            delattr(ScenarioTest, method)
+    rostest.rosrun(PKG, "check_scenario", ScenarioTest, sys.argv)
