@@ -131,14 +131,14 @@ class ScenarioMonitor:
 
     def subscribe(self):
         self.subscribers = [
-            rospy.Subscriber("true_state", TendonState, self.on_true, queue_size=1000,
+            rospy.Subscriber("true_state", TendonState, self.on_true, queue_size=None,
                              tcp_nodelay=True),
-            rospy.Subscriber("estimated_state", TendonState, self.on_estimate, queue_size=1000,
+            rospy.Subscriber("estimated_state", TendonState, self.on_estimate, queue_size=None,
                              tcp_nodelay=True),
             rospy.Subscriber("plant_simulator/clearance", Float64, self.on_clearance,
-                             queue_size=1000, tcp_nodelay=True),
+                             queue_size=None, tcp_nodelay=True),
             rospy.Subscriber("avoidance_controller/active_target", PointStamped, self.on_target,
-                             queue_size=1000, tcp_nodelay=True),
+                             queue_size=None, tcp_nodelay=True),
         ]
 
     def time_to_target(self):

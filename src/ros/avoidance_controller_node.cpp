@@ -3,6 +3,7 @@
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonVelocity.h>
@@ -34,17 +35,17 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   chain_ = std::make_unique<ChainState>(*kinematics_);
   goal_ = scenario_.mode == ControllerMode::kCircle ? scenario_.circle.centre : scenario_.target;
 
-  command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", 100);
+  command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", kStreamQueueSize);
   marker_publisher_ =
-      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
-  target_publisher_ =
-      private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target", 100);
-  estimate_subscriber_ =
-      node_handle_.subscribe("estimated_state", 100, &AvoidanceControllerNode::onEstimate, this,
-                             ros::TransportHints().tcpNoDelay());
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", kStreamQueueSize);
+  target_publisher_ = private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target",
+                                                                                  kStreamQueueSize);
+  estimate_subscriber_ = node_handle_.subscribe("estimated_state", kStreamQueueSize,
+                                                &AvoidanceControllerNode::onEstimate, this,
+                                                ros::TransportHints().tcpNoDelay());
   obstacle_subscriber_ =
-      node_handle_.subscribe("obstacles", 100, &AvoidanceControllerNode::onObstacles, this,
-                             ros::TransportHints().tcpNoDelay());
+      node_handle_.subscribe("obstacles", kStreamQueueSize, &AvoidanceControllerNode::onObstacles,
+                             this, ros::TransportHints().tcpNoDelay());
   target_subscriber_ =
       node_handle_.subscribe("target", 10, &AvoidanceControllerNode::onTarget, this);
   if (interactive_target_ && scenario_.mode != ControllerMode::kZero) createInteractiveMarker();

@@ -2,6 +2,7 @@
 
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
+#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <rosgraph_msgs/Clock.h>
@@ -29,6 +30,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   reader.get("lockstep_timeout", &lockstep_timeout_);
   reader.get("startup_timeout", &startup_timeout_);
   reader.get("startup_delay", &startup_delay_);
+  reader.get("wait_for_subscribers", &wait_for_subscribers_);
   validateParameters(reader, [&] {
     using namespace validation;
     requireInRange(reader.resolve("speed"), speed_, 0.0, 1e6);
@@ -37,6 +39,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requirePositive(reader.resolve("lockstep_timeout"), lockstep_timeout_);
     requireNonNegative(reader.resolve("startup_timeout"), startup_timeout_);
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
+    requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
   });
   if (publish_clock_ && !ros::Time::isSimTime()) {
     throw ParameterError("parameter " + reader.resolve("publish_clock") +
@@ -63,16 +66,20 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   chain_ = std::make_unique<ChainState>(*kinematics_);
   command_ = Eigen::VectorXd::Zero(n);
 
-  if (publish_clock_) clock_publisher_ = node_handle_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  if (publish_clock_)
+    clock_publisher_ = node_handle_.advertise<rosgraph_msgs::Clock>("/clock", kStreamQueueSize);
   // Queues hold a few seconds of 40 Hz traffic: nothing is dropped when running fast.
-  tracker_publisher_ = node_handle_.advertise<TipPositions>("tracker/tip_positions", 100);
-  state_publisher_ = node_handle_.advertise<TendonState>("true_state", 100);
-  obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", 100);
-  clearance_publisher_ = private_node_handle_.advertise<std_msgs::Float64>("clearance", 100);
+  tracker_publisher_ =
+      node_handle_.advertise<TipPositions>("tracker/tip_positions", kStreamQueueSize);
+  state_publisher_ = node_handle_.advertise<TendonState>("true_state", kStreamQueueSize);
+  obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", kStreamQueueSize);
+  clearance_publisher_ =
+      private_node_handle_.advertise<std_msgs::Float64>("clearance", kStreamQueueSize);
   marker_publisher_ =
-      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", 10);
-  command_subscriber_ = node_handle_.subscribe("tendon_velocity", 100, &PlantSimulator::onCommand,
-                                               this, ros::TransportHints().tcpNoDelay());
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", kStreamQueueSize);
+  command_subscriber_ =
+      node_handle_.subscribe("tendon_velocity", kStreamQueueSize, &PlantSimulator::onCommand, this,
+                             ros::TransportHints().tcpNoDelay());
 
   if (publish_clock_) {
     startup_begin_ = ros::WallTime::now();

@@ -3,6 +3,7 @@
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonState.h>
@@ -70,14 +71,15 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
   command_ = Eigen::VectorXd::Zero(kinematics_->stateSize());
 
-  state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", 100);
-  covariance_publisher_ =
-      private_node_handle_.advertise<visualization_msgs::MarkerArray>("tip_covariance", 10);
-  tracker_subscriber_ =
-      node_handle_.subscribe("tracker/tip_positions", 100, &PoseEstimator::onTipPositions, this,
+  state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", kStreamQueueSize);
+  covariance_publisher_ = private_node_handle_.advertise<visualization_msgs::MarkerArray>(
+      "tip_covariance", kStreamQueueSize);
+  tracker_subscriber_ = node_handle_.subscribe("tracker/tip_positions", kStreamQueueSize,
+                                               &PoseEstimator::onTipPositions, this,
+                                               ros::TransportHints().tcpNoDelay());
+  command_subscriber_ =
+      node_handle_.subscribe("tendon_velocity", kStreamQueueSize, &PoseEstimator::onCommand, this,
                              ros::TransportHints().tcpNoDelay());
-  command_subscriber_ = node_handle_.subscribe("tendon_velocity", 100, &PoseEstimator::onCommand,
-                                               this, ros::TransportHints().tcpNoDelay());
 
   // Diagnostics: the estimator's own state, the tracker input rate, the output rate.
   min_frequency_ = 0.9 * expected_rate;

@@ -57,10 +57,13 @@ class ScenarioTest(unittest.TestCase):
         buffer = tf2_ros.Buffer(cache_time=rospy.Duration(10.0))
         cls.tf_listener = tf2_ros.TransformListener(buffer)
         missing = []
+        deadline = time.time() + 20.0  # wall time: simulated time may run far faster
         for frame in sample_frames("true", count) + sample_frames("estimated", count):
+            while (not buffer.can_transform("world", frame, rospy.Time(0)) and
+                   time.time() < deadline):
+                time.sleep(0.05)
             try:
-                buffer.lookup_transform("world", frame, rospy.Time(0),
-                                               rospy.Duration(2.0))
+                buffer.lookup_transform("world", frame, rospy.Time(0))
             except tf2_ros.TransformException as e:
                 missing.append("%s (%s)" % (frame, e))
         return not missing, "; ".join(missing)

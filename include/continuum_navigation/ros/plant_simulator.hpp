@@ -73,6 +73,7 @@ class PlantSimulator {
   double startup_timeout_ = 20.0;  // [s] wall
   double startup_delay_ = 0.5;     // [s] wall
   double start_time_ = 1.0;        // [s] first stamp of the simulated clock
+  int wait_for_subscribers_ = 0;   // lock step: subscribers of true_state needed to start
 
   ros::Publisher clock_publisher_;
   ros::Publisher tracker_publisher_;
