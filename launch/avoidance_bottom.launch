@@ -10,6 +10,7 @@
   <arg name="output" default="screen"/>
   <arg name="monitor" default="false"/>
   <arg name="summary_file" default=""/>
+  <arg name="avoidance_config" default="$(find continuum_navigation)/config/avoidance.yaml"/>
   <arg name="machines" default=""/>
   <arg name="plant_machine" default=""/>
   <arg name="estimator_machine" default=""/>

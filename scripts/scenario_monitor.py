@@ -35,6 +35,8 @@ class ScenarioMonitor:
         self.targets = {}      # stamp (ns) -> desired tip position, until paired
         self.estimates = {}    # stamp (ns) -> (n, N, estimated tip positions), until paired
         self.latest_estimate = -1
+        self.latest_state_error_stamp = -1
+        self.state_error = float("nan")  # max |x_hat - x| over all tendons, latest stamp [m]
         self.start = None      # first stamp [s]
         self.t = 0.0           # latest scenario time of the true state [s]
         self.t_estimate = 0.0  # latest scenario time of the estimate [s]
@@ -68,7 +70,7 @@ class ScenarioMonitor:
     def on_true(self, msg):
         with self.lock:
             key = msg.header.stamp.to_nsec()
-            self.truth[key] = list(msg.tip_positions)
+            self.truth[key] = (list(msg.tip_positions), list(msg.deviations))
             self.true_count += 1
             self.num_segments = msg.num_segments
             self.t = max(self.t, self.scenario_time(msg.header.stamp))
@@ -100,24 +102,28 @@ class ScenarioMonitor:
                 self.epsilon = msg.estimation_error
             if msg.active_segments == msg.num_segments and self.full_activation_time is None:
                 self.full_activation_time = t
-            self.estimates[key] = (msg.active_segments, msg.num_segments, list(msg.tip_positions))
+            self.estimates[key] = (msg.active_segments, msg.num_segments, list(msg.tip_positions),
+                                   list(msg.deviations))
             self._pair_estimate(key)
             _trim(self.estimates)
 
     def _pair_target(self, key):
         if key in self.truth and key in self.targets:
-            self.target_error = _norm(self.truth[key][-3:], self.targets.pop(key))
+            self.target_error = _norm(self.truth[key][0][-3:], self.targets.pop(key))
             self.target_errors.append((key * 1e-9 - self.start, self.target_error))
 
     def _pair_estimate(self, key):
         if key not in self.truth or key not in self.estimates:
             return
-        n, total, tips = self.estimates.pop(key)
-        truth = self.truth[key]
+        n, total, tips, deviations = self.estimates.pop(key)
+        truth, true_deviations = self.truth[key]
         errors = [_norm(tips[3 * i:3 * i + 3], truth[3 * i:3 * i + 3]) for i in range(n)]
         self.all_tips_error = max(errors)
         if n == total:
             self.tip_error = errors[-1]
+            if key >= self.latest_state_error_stamp:
+                self.latest_state_error_stamp = key
+                self.state_error = max(abs(a - b) for a, b in zip(deviations, true_deviations))
             self.tip_errors_after_activation.append((key * 1e-9 - self.start, errors))
 
     def on_clearance(self, msg):
@@ -175,6 +181,7 @@ class ScenarioMonitor:
                 "full_activation_time_s": self.full_activation_time,
                 "epsilon_final_m": self.epsilon,
                 "tip_error_final_m": self.tip_error,
+                "state_error_max_final_m": self.state_error,
                 "tip_error_max_last_second_m": _max_since(self.tip_errors_after_activation,
                                                           self.t - 1.0),
                 "tip_rmse_after_activation_m": rmse,

@@ -20,8 +20,8 @@
   <arg name="output" default="screen" doc="node output: screen | log"/>
   <arg name="monitor" default="false" doc="print live progress and a summary (scenario_monitor.py)"/>
   <arg name="summary_file" default="" doc="with monitor: write the summary as JSON here"/>
-  <arg name="wait_for_subscribers" default="$(eval 1 if monitor else 0)"
-       doc="sim_time: start only when this many nodes listen to true_state (monitor, tests)"/>
+  <arg name="wait_for_subscribers" default="$(eval (1 if monitor else 0) + (1 if record else 0))"
+       doc="sim_time: start only when this many nodes listen to true_state (monitor, recorder, tests)"/>
   <arg name="config_dir" default="$(find continuum_navigation)/config"/>
   <arg name="avoidance_config" default="$(arg config_dir)/avoidance.yaml"
        doc="avoidance parameters (plant: body radius; controller: all)"/>
@@ -48,8 +48,9 @@
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" value="$(arg speed)"/>
     <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
-    <!-- rosbag record -a finds new topics by polling the master: give it time to subscribe. -->
-    <param if="$(eval record != '')" name="startup_delay" value="3.0"/>
+    <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
+         true_state, give it a moment for the rest. -->
+    <param if="$(eval record != '')" name="startup_delay" value="1.5"/>
   </node>
 
   <node name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"

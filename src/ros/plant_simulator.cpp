@@ -137,6 +137,11 @@ void PlantSimulator::onTimer(const ros::TimerEvent&) {
 
 void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   const ros::WallTime now = ros::WallTime::now();
+  // Hold the clock at the start time while waiting: ROS time becomes valid everywhere, which
+  // some observers wait for before they subscribe (rosbag record --all).
+  rosgraph_msgs::Clock clock;
+  clock.clock = ros::Time(start_time_);
+  clock_publisher_.publish(clock);
   const bool connected =
       tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0;
   if (connected && connected_since_.isZero()) connected_since_ = now;
