@@ -7,6 +7,8 @@
   <arg name="sim_time" default="true"/>
   <arg name="speed" default="1.0"/>
   <arg name="duration" default=""/>
+  <arg name="seed" default=""/>
+  <arg name="eta" default=""/>
   <arg name="output" default="screen"/>
   <arg name="monitor" default="false"/>
   <arg name="summary_file" default=""/>

@@ -30,7 +30,7 @@ def main(bag_path, png_path):
             elif topic == "/avoidance_controller/active_target":
                 target[msg.header.stamp.to_nsec()] = msg.point
             else:
-                clearance.append((t.to_sec(), msg.data))
+                clearance.append(msg.data)
     if not truth:
         raise SystemExit("no /true_state in %s" % bag_path)
     start = min(truth) * 1e-9
@@ -69,10 +69,11 @@ def main(bag_path, png_path):
 
     ax = axes[1][0]
     if clearance:
-        ax.plot([t - start for t, _ in clearance], [1e3 * c for _, c in clearance], color="k")
+        # Float64 has no stamp; the plant publishes one per step from tau = 0, in order.
+        dt = (stamps[-1] - stamps[0]) * 1e-9 / max(len(stamps) - 1, 1)
+        ax.plot([i * dt for i in range(len(clearance))], [1e3 * c for c in clearance], color="k")
         ax.axhline(0.0, color="r", lw=0.8)
-        ax.set_title("clearance true body - obstacles (min %.1f mm)" %
-                     (1e3 * min(c for _, c in clearance)))
+        ax.set_title("clearance true body - obstacles (min %.1f mm)" % (1e3 * min(clearance)))
     else:
         ax.set_title("no obstacles")
     ax.set_xlabel("t [s]")

@@ -17,6 +17,7 @@
   <arg name="speed" default="1.0" doc="sim_time pace in x real time; 0 = as fast as possible"/>
   <arg name="duration" default="" doc="override scenario/duration [s]; 0 = run until stopped"/>
   <arg name="seed" default="" doc="override tracker/seed"/>
+  <arg name="eta" default="" doc="override avoidance/eta of the controller (0 = no avoidance, for comparison)"/>
   <arg name="output" default="screen" doc="node output: screen | log"/>
   <arg name="monitor" default="false" doc="print live progress and a summary (scenario_monitor.py)"/>
   <arg name="summary_file" default="" doc="with monitor: write the summary as JSON here"/>
@@ -65,6 +66,7 @@
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
+    <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"
