@@ -120,6 +120,7 @@ void PlantSimulator::onTimer(const ros::TimerEvent&) {
   const ros::Time now = ros::Time::now();
   if (step_ == 0 && start_stamp_.isZero()) {
     start_stamp_ = now;
+    run_begin_ = ros::WallTime::now();
     private_node_handle_.setParam("scenario_start", start_stamp_.toSec());
     publishStep(now);
     return;
@@ -154,6 +155,7 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   }
   startup_timer_.stop();
   start_stamp_ = ros::Time(start_time_);
+  run_begin_ = now;
   private_node_handle_.setParam("scenario_start", start_stamp_.toSec());
   current_stamp_ = start_stamp_;
   step_ = 0;
@@ -249,11 +251,12 @@ void PlantSimulator::stop() {
   waiting_for_command_ = false;
   lockstep_timer_.stop();
   timer_.stop();
+  const double wall = (ros::WallTime::now() - run_begin_).toSec();
   ROS_INFO(
-      "plant simulator: scenario '%s' finished after %.3f s (%ld steps); minimum clearance "
-      "%.4f m; %ld commands rejected, %ld steps without a command",
-      scenario_.name.c_str(), scenarioTime(), step_, min_clearance_, rejected_commands_,
-      missed_commands_);
+      "plant simulator: scenario '%s' finished after %.3f s (%ld steps) in %.3f s wall (%.1f x "
+      "real time); minimum clearance %.4f m; %ld commands rejected, %ld steps without a command",
+      scenario_.name.c_str(), scenarioTime(), step_, wall, wall > 0.0 ? scenarioTime() / wall : 0.0,
+      min_clearance_, rejected_commands_, missed_commands_);
   // Let the last messages leave before the node (required in the launch files) ends the run.
   stop_timer_ = node_handle_.createWallTimer(
       ros::WallDuration(1.0), [](const ros::WallTimerEvent&) { ros::shutdown(); }, true);

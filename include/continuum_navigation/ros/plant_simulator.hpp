@@ -94,6 +94,7 @@ class PlantSimulator {
   ros::WallTime startup_begin_;
   ros::WallTime connected_since_;
   ros::WallTime last_step_wall_;
+  ros::WallTime run_begin_;
   bool waiting_for_command_ = false;
   bool finished_ = false;
   Eigen::VectorXd command_;
