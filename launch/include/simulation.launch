@@ -40,8 +40,8 @@
   <node name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
         required="true" output="$(arg output)" machine="$(arg plant_machine)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
-    <rosparam command="load" file="$(arg config_dir)/plant.yaml"/>
-    <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
+    <!-- plant and tracker groups (and the evaluator's scenario defaults, overridden below) -->
+    <rosparam command="load" file="$(arg config_dir)/evaluation.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
     <param if="$(eval duration != '')" name="scenario/duration" value="$(arg duration)"/>
