@@ -7,63 +7,98 @@ import unittest
 
 import rospy
 import rostest
+from catkin.find_in_workspaces import find_in_workspaces
 
 PKG = "continuum_navigation"
 
 
-def run_node(executable, name, parameters):
-    """Starts `executable` as /<name> with the given private parameters; returns (status, output)."""
+# (executable, parameters, texts the fatal line must contain), by test name.
+CASES = {
+    "plant_segment_length_out_of_range": (
+        "plant_simulator", {"manipulator/segment_length": -0.1},
+        ["manipulator/segment_length", "-0.1", "(0, inf)"]),
+    "plant_initial_state_wrong_size": (
+        "plant_simulator", {"scenario/initial_state": [0.0, 0.0]},
+        ["scenario/initial_state", "2 entries", "expected 9"]),
+    "plant_clock_without_sim_time": (
+        "plant_simulator", {"publish_clock": True}, ["publish_clock", "use_sim_time"]),
+    "estimator_negative_measurement_noise": (
+        "pose_estimator", {"estimator/measurement_noise": -1.0},
+        ["estimator/measurement_noise", "-1"]),
+    "estimator_unknown_activation": (
+        "pose_estimator", {"estimator/activation": "sometimes"},
+        ["estimator/activation", "sometimes"]),
+    "controller_wrong_type": (
+        "avoidance_controller", {"avoidance/rho0": "far"}, ["avoidance/rho0", "string"]),
+    "controller_rho0_out_of_range": (
+        "avoidance_controller", {"avoidance/rho0": 0.0}, ["avoidance/rho0", "= 0 "]),
+    "controller_unknown_mode": (
+        "avoidance_controller", {"scenario/mode": "dance"},
+        ["scenario/mode", "dance", "zero, circle, avoidance"]),
+}
+
+
+def start_node(executable, name, parameters):
+    """Starts `executable` as /<name> with the given private parameters."""
     for key, value in parameters.items():
         rospy.set_param("/%s/%s" % (name, key), value)
-    try:
-        done = subprocess.run(["rosrun", PKG, executable, "__name:=" + name],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=30)
-    finally:
-        rospy.delete_param("/" + name)
-    return done.returncode, done.stdout.decode(errors="replace")
+    # Not rosrun: it also runs `find` over the package's source tree, which holds the catkin
+    # workspace (and a symlink loop back to the package) and takes seconds per call.
+    path = find_in_workspaces(["libexec"], project=PKG, path=executable, first_match_only=True)
+    if not path:
+        raise RuntimeError("executable %s of %s not found" % (executable, PKG))
+    return subprocess.Popen([path[0], "__name:=" + name], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT)
 
 
 class BadParameterTest(unittest.TestCase):
-    def check(self, executable, parameters, *expected):
-        name = "bad_" + executable
-        status, output = run_node(executable, name, parameters)
+    @classmethod
+    def setUpClass(cls):
+        # All at once: a node takes about 2 s to start, fail and shut down.
+        processes = {case: start_node(executable, "bad_" + case, parameters)
+                     for case, (executable, parameters, _) in CASES.items()}
+        cls.results = {}
+        for case, process in processes.items():
+            try:
+                output, _ = process.communicate(timeout=60)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                output, _ = process.communicate()
+            cls.results[case] = (process.returncode, output.decode(errors="replace"))
+            rospy.delete_param("/bad_" + case)
+
+    def check(self, case):
+        executable, parameters, expected = CASES[case]
+        status, output = self.results[case]
         self.assertNotEqual(status, 0, "%s exited 0 with %s:\n%s" % (executable, parameters, output))
         fatal = [line for line in output.splitlines() if "FATAL" in line]
         self.assertEqual(len(fatal), 1, "expected one fatal error:\n%s" % output)
-        for text in expected:
+        for text in ["/bad_%s/" % case] + expected:
             self.assertIn(text, fatal[0])
 
     def test_plant_segment_length_out_of_range(self):
-        self.check("plant_simulator", {"manipulator/segment_length": -0.1},
-                   "/bad_plant_simulator/manipulator/segment_length", "-0.1", "(0, inf)")
+        self.check("plant_segment_length_out_of_range")
 
     def test_plant_initial_state_wrong_size(self):
-        self.check("plant_simulator", {"scenario/initial_state": [0.0, 0.0]},
-                   "/bad_plant_simulator/scenario/initial_state", "2 entries", "expected 9")
+        self.check("plant_initial_state_wrong_size")
 
     def test_plant_clock_without_sim_time(self):
-        self.check("plant_simulator", {"publish_clock": True},
-                   "/bad_plant_simulator/publish_clock", "use_sim_time")
+        self.check("plant_clock_without_sim_time")
 
     def test_estimator_negative_measurement_noise(self):
-        self.check("pose_estimator", {"estimator/measurement_noise": -1.0},
-                   "/bad_pose_estimator/estimator/measurement_noise", "-1")
+        self.check("estimator_negative_measurement_noise")
 
     def test_estimator_unknown_activation(self):
-        self.check("pose_estimator", {"estimator/activation": "sometimes"},
-                   "/bad_pose_estimator/estimator/activation", "sometimes")
+        self.check("estimator_unknown_activation")
 
     def test_controller_wrong_type(self):
-        self.check("avoidance_controller", {"avoidance/rho0": "far"},
-                   "/bad_avoidance_controller/avoidance/rho0", "string")
+        self.check("controller_wrong_type")
 
     def test_controller_rho0_out_of_range(self):
-        self.check("avoidance_controller", {"avoidance/rho0": 0.0},
-                   "/bad_avoidance_controller/avoidance/rho0", "0")
+        self.check("controller_rho0_out_of_range")
 
     def test_controller_unknown_mode(self):
-        self.check("avoidance_controller", {"scenario/mode": "dance"},
-                   "/bad_avoidance_controller/scenario/mode", "dance", "zero, circle, avoidance")
+        self.check("controller_unknown_mode")
 
 
 if __name__ == "__main__":
