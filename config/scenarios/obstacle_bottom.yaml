@@ -1,6 +1,6 @@
 # Fig. 6a: a sphere of 1 cm radius moves at constant speed past the bottom segment while the tip
 # holds a static target; the controller sees only the estimated pose. On its straight path the
-# sphere would hit the bottom segment of the arm resting at the target (it passes about 2.1 cm from the
+# sphere would hit the bottom segment of the arm resting at the target (it passes about 2.2 cm from the
 # backbone; body radius 1.5 cm + sphere radius 1 cm), so only avoidance keeps it clear.
 scenario:
   name: obstacle_bottom
@@ -12,6 +12,6 @@ scenario:
     - id: sphere
       shape: sphere
       dimensions: [0.01]            # radius [m]
-      position: [0.15, 0.025, 0.06] # at start_time [m]
+      position: [0.15, 0.020, 0.06] # at start_time [m]
       velocity: [-0.01, 0.0, 0.0]   # [m/s]
       start_time: 0.0               # [s]

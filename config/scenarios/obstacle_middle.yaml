@@ -12,6 +12,6 @@ scenario:
     - id: sphere
       shape: sphere
       dimensions: [0.01]            # radius [m]
-      position: [0.15, 0.038, 0.18] # at start_time [m]
+      position: [0.15, 0.002, 0.18] # at start_time [m]
       velocity: [-0.01, 0.0, 0.0]   # [m/s]
       start_time: 0.0               # [s]
