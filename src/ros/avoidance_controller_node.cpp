@@ -234,8 +234,11 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
   // Repulsion arrows come and go: clear, then draw this step's set.
   markers.markers.push_back(deleteAllMarker(header, ""));
   chain_->update(state);
+  // Half the body radius: the estimate shows as a core inside the see-through true body (drawn
+  // by the plant simulator at the full radius) instead of hiding it where the two overlap.
   for (const auto& m : bodyMarkers(*kinematics_, *chain_, header, "estimated_body",
-                                   avoidance_parameters_.body_radius, colors::estimatedBody())) {
+                                   0.5 * avoidance_parameters_.body_radius,
+                                   colors::estimatedBody())) {
     markers.markers.push_back(m);
   }
   std::vector<Eigen::Vector3d> psps;

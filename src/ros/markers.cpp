@@ -16,8 +16,10 @@ std_msgs::ColorRGBA rgba(float r, float g, float b, float a = 1.0f) {
 }
 }  // namespace
 
-std_msgs::ColorRGBA trueBody() { return rgba(0.85f, 0.12f, 0.10f, 0.9f); }
-std_msgs::ColorRGBA estimatedBody() { return rgba(0.10f, 0.35f, 0.95f, 0.7f); }
+// The true body is see-through so that the estimated body, the PSPs and the target inside it
+// stay visible in rviz where the two bodies overlap (docs/visualization.md).
+std_msgs::ColorRGBA trueBody() { return rgba(0.85f, 0.12f, 0.10f, 0.45f); }
+std_msgs::ColorRGBA estimatedBody() { return rgba(0.10f, 0.35f, 0.95f, 1.0f); }
 std_msgs::ColorRGBA obstacle() { return rgba(0.05f, 0.05f, 0.05f, 1.0f); }
 std_msgs::ColorRGBA psp() { return rgba(1.0f, 0.85f, 0.0f, 1.0f); }
 std_msgs::ColorRGBA repulsion() { return rgba(0.9f, 0.0f, 0.9f, 1.0f); }
