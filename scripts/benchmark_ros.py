@@ -1,0 +1,278 @@
+#!/usr/bin/python3
+"""Speed of the three-node pipeline (docs/benchmarks_ros.md): latency, simulated-time speed-up,
+CPU and memory per node.
+
+  scripts/benchmark_ros.py realtime [--window 30] [--warmup 5]
+      Runs avoidance_middle.launch at 40 Hz in wall-clock time (sim_time:=false, no rviz) and
+      measures over --window seconds:
+      * latency: wall-clock receipt of /tendon_velocity minus wall-clock receipt of the
+        /tracker/tip_positions message with the same header stamp (the estimator stamps its
+        estimate, and the controller its command, with the tracker frame's stamp), both taken in
+        this probe's C-level receive path (rospy, TCP_NODELAY): it is the time from the tracker
+        message reaching a subscriber to the command reaching one, so estimator + controller +
+        two transports;
+      * CPU: utime + stime of /proc/<pid>/stat of each node over the window / window length;
+      * memory: VmRSS of /proc/<pid>/status sampled every 0.5 s (maximum) and VmHWM at the end.
+  scripts/benchmark_ros.py fast [--duration 120]
+      Runs the same scenario in simulated time as fast as possible (sim_time:=true speed:=0),
+      records /tracker/tip_positions, /estimated_state and /tendon_velocity with rosbag (C++)
+      and checks end to end: every tracker frame's seq is there without a gap, and every tracker
+      stamp has an estimate and a command. Speed-up = simulated time between the first and last
+      command / wall time between their receipt by this probe.
+
+Each run uses its own ROS master on a free port. Results are printed as JSON (one line, prefix
+RESULT) and a readable summary.
+"""
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import xmlrpc.client
+
+os.environ["PATH"] = "/usr/bin:" + os.environ.get("PATH", "")
+
+NODES = ["/plant_simulator", "/pose_estimator", "/avoidance_controller"]
+PKG = "continuum_navigation"
+CLOCK_TICK = os.sysconf("SC_CLK_TCK")
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def start_pipeline(args, log_path):
+    """roslaunch of the scenario on a fresh master; returns the Popen."""
+    port = free_port()
+    os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
+    os.environ["ROS_HOSTNAME"] = "localhost"
+    log = open(log_path, "w")
+    process = subprocess.Popen(["roslaunch", "--port", str(port), PKG, "avoidance_middle.launch",
+                                "rviz:=false", "output:=screen"] + args,
+                               stdout=log, stderr=subprocess.STDOUT)
+    return process
+
+
+def wait_for_master(timeout=30.0):
+    import rosgraph
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if rosgraph.is_master_online():
+            return
+        time.sleep(0.2)
+    raise RuntimeError("no ROS master came up")
+
+
+def node_pid(name, timeout=30.0):
+    import rosnode
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            uri = rosnode.get_api_uri(rosnode.get_master(), name, skip_cache=True)
+            if uri:
+                code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/benchmark")
+                if code == 1:
+                    return int(pid)
+        except Exception:  # node not registered yet
+            pass
+        time.sleep(0.2)
+    raise RuntimeError("node %s did not come up" % name)
+
+
+def cpu_seconds(pid):
+    with open("/proc/%d/stat" % pid) as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / float(CLOCK_TICK)  # utime, stime
+
+
+def status_kib(pid, key):
+    with open("/proc/%d/status" % pid) as f:
+        for line in f:
+            if line.startswith(key + ":"):
+                return int(line.split()[1])
+    return 0
+
+
+def percentile(values, p):
+    ordered = sorted(values)
+    if not ordered:
+        return float("nan")
+    k = min(len(ordered) - 1, max(0, int(round(p / 100.0 * (len(ordered) - 1)))))
+    return ordered[k]
+
+
+class Probe(object):
+    """Wall-clock receipt times of tracker frames and commands, keyed by header stamp."""
+
+    def __init__(self, tracker=True):
+        import rospy
+        from continuum_navigation.msg import TendonVelocity, TipPositions
+        self.lock = threading.Lock()
+        self.tracker = {}
+        self.command = {}
+        self.recording = False
+        self.first_command = None  # (wall, stamp)
+        self.last_command = None
+        self.commands = 0
+        self.subscribers = [rospy.Subscriber("/tendon_velocity", TendonVelocity, self.on_command,
+                                             queue_size=100000, tcp_nodelay=True)]
+        if tracker:
+            self.subscribers.append(rospy.Subscriber("/tracker/tip_positions", TipPositions,
+                                                     self.on_tracker, queue_size=1000,
+                                                     tcp_nodelay=True))
+
+    def on_tracker(self, msg):
+        now = time.perf_counter()
+        if self.recording:
+            with self.lock:
+                self.tracker[msg.header.stamp.to_nsec()] = now
+
+    def on_command(self, msg):
+        now = time.perf_counter()
+        stamp = msg.header.stamp.to_sec()
+        with self.lock:
+            if self.recording:
+                self.command[msg.header.stamp.to_nsec()] = now
+            if self.first_command is None:
+                self.first_command = (now, stamp)
+            self.last_command = (now, stamp)
+            self.commands += 1
+
+    def latencies_ms(self):
+        with self.lock:
+            return [1e3 * (self.command[s] - self.tracker[s]) for s in self.tracker
+                    if s in self.command]
+
+
+def realtime(options):
+    import rospy
+    log = tempfile.NamedTemporaryFile(prefix="benchmark_realtime_", suffix=".log", delete=False)
+    total = options.warmup + options.window + 5.0
+    launch = start_pipeline(["sim_time:=false", "duration:=%g" % total], log.name)
+    try:
+        wait_for_master()
+        rospy.init_node("benchmark", anonymous=False, disable_signals=True)
+        pids = {name: node_pid(name) for name in NODES}
+        probe = Probe()
+        time.sleep(options.warmup)
+        cpu0 = {n: cpu_seconds(p) for n, p in pids.items()}
+        wall0 = time.perf_counter()
+        probe.recording = True
+        rss = {n: 0 for n in pids}
+        while time.perf_counter() - wall0 < options.window:
+            for n, p in pids.items():
+                rss[n] = max(rss[n], status_kib(p, "VmRSS"))
+            time.sleep(0.5)
+        probe.recording = False
+        wall = time.perf_counter() - wall0
+        cpu = {n: 100.0 * (cpu_seconds(p) - cpu0[n]) / wall for n, p in pids.items()}
+        hwm = {n: status_kib(p, "VmHWM") for n, p in pids.items()}
+        latencies = probe.latencies_ms()
+        tracker_rate = len(probe.tracker) / wall
+    finally:
+        launch.send_signal(subprocess.signal.SIGINT)
+        launch.wait(timeout=30)
+    result = {
+        "mode": "realtime", "window_s": round(wall, 2), "tracker_rate_hz": round(tracker_rate, 2),
+        "latency_samples": len(latencies),
+        "latency_ms": {"p50": percentile(latencies, 50), "p90": percentile(latencies, 90),
+                       "p99": percentile(latencies, 99), "max": max(latencies or [float("nan")])},
+        "cpu_percent": cpu, "rss_max_mib": {n: v / 1024.0 for n, v in rss.items()},
+        "hwm_mib": {n: v / 1024.0 for n, v in hwm.items()}, "log": log.name}
+    print("tracker frames: %.2f Hz over %.1f s; latency tracker -> command [ms]: p50 %.3f  p90 "
+          "%.3f  p99 %.3f  max %.3f (%d pairs)" % (
+              tracker_rate, wall, result["latency_ms"]["p50"], result["latency_ms"]["p90"],
+              result["latency_ms"]["p99"], result["latency_ms"]["max"], len(latencies)))
+    for n in NODES:
+        print("%-22s CPU %5.2f %% of one core  RSS max %6.1f MiB  (VmHWM %6.1f MiB)" % (
+            n, cpu[n], rss[n] / 1024.0, hwm[n] / 1024.0))
+    return result
+
+
+def fast(options):
+    import rosbag
+    import rospy
+    directory = tempfile.mkdtemp(prefix="benchmark_fast_")
+    bag_path = os.path.join(directory, "pipeline.bag")
+    log_path = os.path.join(directory, "launch.log")
+    topics = ["/tracker/tip_positions", "/estimated_state", "/tendon_velocity"]
+    # The plant waits (lock step) for the estimator and controller only; the recorder and the
+    # probe are extra subscribers, so the run is started once both are connected: the scenario's
+    # start_time holds the clock until the pipeline is up.
+    launch = start_pipeline(["sim_time:=true", "speed:=0", "duration:=%g" % options.duration],
+                            log_path)
+    try:
+        wait_for_master()
+        recorder = subprocess.Popen(["rosbag", "record", "--tcpnodelay", "-O", bag_path] + topics,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        rospy.init_node("benchmark", anonymous=False, disable_signals=True)
+        probe = Probe(tracker=False)
+        launch.wait(timeout=600)
+    finally:
+        if launch.poll() is None:
+            launch.send_signal(subprocess.signal.SIGINT)
+            launch.wait(timeout=30)
+        recorder.send_signal(subprocess.signal.SIGINT)
+        recorder.wait(timeout=30)
+    wall = probe.last_command[0] - probe.first_command[0]
+    simulated = probe.last_command[1] - probe.first_command[1]
+    stamps = {}
+    seqs = {}
+    with rosbag.Bag(bag_path) as bag:
+        for topic, msg, _ in bag.read_messages(topics=topics):
+            stamps.setdefault(topic, []).append(msg.header.stamp.to_nsec())
+            seqs.setdefault(topic, []).append(msg.header.seq)
+    tracker = stamps.get(topics[0], [])
+    gaps = {t: sum(1 for a, b in zip(s, s[1:]) if b != a + 1) for t, s in seqs.items()}
+    # Every tracker frame the recorder saw (from its first to its last) must have its estimate
+    # and its command: the lock step drops nothing.
+    # (Only where the recorder was subscribed to all three topics.)
+    lo = max(min(s) for s in stamps.values())
+    hi = min(max(s) for s in stamps.values())
+    window = set(s for s in tracker if lo <= s <= hi)
+    missing = {t: len(window - set(stamps.get(t, []))) for t in topics[1:]}
+    steps = None
+    with open(log_path) as f:
+        for line in f:
+            if "steps without a command" in line:
+                steps = line.strip()
+    result = {"mode": "fast", "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
+              "speedup": simulated / wall if wall > 0 else float("nan"),
+              "probe_commands": probe.commands,
+              "bag_counts": {t: len(s) for t, s in stamps.items()}, "seq_gaps": gaps,
+              "tracker_frames_checked": len(window), "tracker_frames_without": missing, "plant_summary": steps, "bag": bag_path}
+    print("simulated %.1f s in %.2f s wall: %.1fx real time; bag counts %s; seq gaps %s; "
+          "tracker frames without estimate/command %s" % (
+              simulated, wall, result["speedup"], result["bag_counts"], gaps, missing))
+    print("plant: %s" % steps)
+    return result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="mode", required=True)
+    rt = sub.add_parser("realtime")
+    rt.add_argument("--window", type=float, default=30.0, help="measurement window [s]")
+    rt.add_argument("--warmup", type=float, default=5.0, help="wait before measuring [s]")
+    fa = sub.add_parser("fast")
+    fa.add_argument("--duration", type=float, default=120.0, help="simulated duration [s]")
+    options = parser.parse_args()
+    load = os.getloadavg()
+    result = realtime(options) if options.mode == "realtime" else fast(options)
+    result["loadavg_before"] = load
+    result["loadavg_after"] = os.getloadavg()
+    result["command"] = " ".join(["scripts/benchmark_ros.py"] + sys.argv[1:])
+    print("RESULT " + json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
