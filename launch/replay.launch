@@ -12,11 +12,14 @@
   <arg name="rviz" default="true" doc="start rviz with rviz_config"/>
   <arg name="rviz_config" default="$(find continuum_navigation)/rviz/continuum_navigation.rviz"/>
 
+  <!-- ($(eval) must make up a whole attribute, hence the flag as its own arg.) -->
+  <arg name="loop_flag" value="$(eval '--loop' if str(loop).lower() in ('true', '1') else '')"/>
+
   <param name="/use_sim_time" value="true"/>
 
   <node name="player" pkg="continuum_navigation" type="play_bag.py" required="true" output="screen"
         args="$(arg bag) --rate $(arg rate) --start $(arg start) --quiet
-              $(eval '--loop' if str(loop).lower() in ('true', '1') else '')"/>
+              $(arg loop_flag)"/>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"/>
 </launch>
