@@ -14,11 +14,12 @@ CPU and memory per node.
       * CPU: utime + stime of /proc/<pid>/stat of each node over the window / window length;
       * memory: VmRSS of /proc/<pid>/status sampled every 0.5 s (maximum) and VmHWM at the end.
   scripts/benchmark_ros.py fast [--duration 120]
-      Runs the same scenario in simulated time as fast as possible (sim_time:=true speed:=0),
-      records /tracker/tip_positions, /estimated_state and /tendon_velocity with rosbag (C++)
-      and checks end to end: every tracker frame's seq is there without a gap, and every tracker
-      stamp has an estimate and a command. Speed-up = simulated time between the first and last
-      command / wall time between their receipt by this probe.
+      Runs the same scenario in simulated time as fast as possible (sim_time:=true speed:=0) and
+      checks end to end with this probe: the tracker frames' header seq has no gap and every
+      frame's stamp comes back on a command (the estimator stamps its estimate, the controller
+      its command, with the frame's stamp); the plant's own count of steps without a command is
+      printed too. Speed-up = simulated time between the first and last command / wall time
+      between their receipt by this probe.
 
 Each run uses its own ROS master on a free port. Results are printed as JSON (one line, prefix
 RESULT) and a readable summary.
@@ -73,16 +74,15 @@ def wait_for_master(timeout=30.0):
 
 
 def node_pid(name, timeout=30.0):
-    import rosnode
+    import rosgraph
+    master = rosgraph.Master("/benchmark")
     deadline = time.time() + timeout
     while time.time() < deadline:
         try:
-            uri = rosnode.get_api_uri(rosnode.get_master(), name, skip_cache=True)
-            if uri:
-                code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/benchmark")
-                if code == 1:
-                    return int(pid)
-        except Exception:  # node not registered yet
+            code, _, pid = xmlrpc.client.ServerProxy(master.lookupNode(name)).getPid("/benchmark")
+            if code == 1:
+                return int(pid)
+        except (rosgraph.MasterError, OSError):  # node not registered yet
             pass
         time.sleep(0.2)
     raise RuntimeError("node %s did not come up" % name)
@@ -119,6 +119,8 @@ class Probe(object):
         self.lock = threading.Lock()
         self.tracker = {}
         self.command = {}
+        self.tracker_seqs = []  # (seq, stamp [ns]) of every frame received
+        self.command_stamps = []
         self.recording = False
         self.first_command = None  # (wall, stamp)
         self.last_command = None
@@ -132,6 +134,7 @@ class Probe(object):
 
     def on_tracker(self, msg):
         now = time.perf_counter()
+        self.tracker_seqs.append((msg.header.seq, msg.header.stamp.to_nsec()))
         if self.recording:
             with self.lock:
                 self.tracker[msg.header.stamp.to_nsec()] = now
@@ -146,6 +149,7 @@ class Probe(object):
                 self.first_command = (now, stamp)
             self.last_command = (now, stamp)
             self.commands += 1
+            self.command_stamps.append(msg.header.stamp.to_nsec())
 
     def latencies_ms(self):
         with self.lock:
@@ -199,61 +203,40 @@ def realtime(options):
 
 
 def fast(options):
-    import rosbag
     import rospy
-    directory = tempfile.mkdtemp(prefix="benchmark_fast_")
-    bag_path = os.path.join(directory, "pipeline.bag")
-    log_path = os.path.join(directory, "launch.log")
-    topics = ["/tracker/tip_positions", "/estimated_state", "/tendon_velocity"]
-    # The plant waits (lock step) for the estimator and controller only; the recorder and the
-    # probe are extra subscribers, so the run is started once both are connected: the scenario's
-    # start_time holds the clock until the pipeline is up.
+    log = tempfile.NamedTemporaryFile(prefix="benchmark_fast_", suffix=".log", delete=False)
     launch = start_pipeline(["sim_time:=true", "speed:=0", "duration:=%g" % options.duration],
-                            log_path)
+                            log.name)
     try:
         wait_for_master()
-        recorder = subprocess.Popen(["rosbag", "record", "--tcpnodelay", "-O", bag_path] + topics,
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
-        probe = Probe(tracker=False)
+        probe = Probe()
         launch.wait(timeout=600)
     finally:
         if launch.poll() is None:
             launch.send_signal(subprocess.signal.SIGINT)
             launch.wait(timeout=30)
-        recorder.send_signal(subprocess.signal.SIGINT)
-        recorder.wait(timeout=30)
     wall = probe.last_command[0] - probe.first_command[0]
     simulated = probe.last_command[1] - probe.first_command[1]
-    stamps = {}
-    seqs = {}
-    with rosbag.Bag(bag_path) as bag:
-        for topic, msg, _ in bag.read_messages(topics=topics):
-            stamps.setdefault(topic, []).append(msg.header.stamp.to_nsec())
-            seqs.setdefault(topic, []).append(msg.header.seq)
-    tracker = stamps.get(topics[0], [])
-    gaps = {t: sum(1 for a, b in zip(s, s[1:]) if b != a + 1) for t, s in seqs.items()}
-    # Every tracker frame the recorder saw (from its first to its last) must have its estimate
-    # and its command: the lock step drops nothing.
-    # (Only where the recorder was subscribed to all three topics.)
-    lo = max(min(s) for s in stamps.values())
-    hi = min(max(s) for s in stamps.values())
-    window = set(s for s in tracker if lo <= s <= hi)
-    missing = {t: len(window - set(stamps.get(t, []))) for t in topics[1:]}
-    steps = None
-    with open(log_path) as f:
+    # End to end: every tracker frame this probe saw (seq without a gap) has its command (same
+    # stamp), from the first frame it saw to the last one of the run (which has no command).
+    seqs = [q for q, _ in probe.tracker_seqs]
+    gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
+    commands = set(probe.command_stamps)
+    without = sum(1 for _, stamp in probe.tracker_seqs[:-1] if stamp not in commands)
+    plant = None
+    with open(log.name) as f:
         for line in f:
             if "steps without a command" in line:
-                steps = line.strip()
+                plant = line.strip().split("]: ", 1)[-1].replace("\x1b[0m", "")
     result = {"mode": "fast", "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
               "speedup": simulated / wall if wall > 0 else float("nan"),
-              "probe_commands": probe.commands,
-              "bag_counts": {t: len(s) for t, s in stamps.items()}, "seq_gaps": gaps,
-              "tracker_frames_checked": len(window), "tracker_frames_without": missing, "plant_summary": steps, "bag": bag_path}
-    print("simulated %.1f s in %.2f s wall: %.1fx real time; bag counts %s; seq gaps %s; "
-          "tracker frames without estimate/command %s" % (
-              simulated, wall, result["speedup"], result["bag_counts"], gaps, missing))
-    print("plant: %s" % steps)
+              "tracker_frames": len(seqs), "tracker_seq_gaps": gaps, "commands": probe.commands,
+              "frames_without_command": without, "plant_summary": plant, "log": log.name}
+    print("simulated %.1f s in %.2f s wall: %.1fx real time; %d tracker frames (%d seq gaps), "
+          "%d commands, %d frames without their command" % (
+              simulated, wall, result["speedup"], len(seqs), gaps, probe.commands, without))
+    print("plant: %s" % plant)
     return result
 
 
