@@ -189,13 +189,16 @@ def realtime(options):
         "mode": "realtime", "window_s": round(wall, 2), "tracker_rate_hz": round(tracker_rate, 2),
         "latency_samples": len(latencies),
         "latency_ms": {"p50": percentile(latencies, 50), "p90": percentile(latencies, 90),
-                       "p99": percentile(latencies, 99), "max": max(latencies or [float("nan")])},
+                       "p99": percentile(latencies, 99), "max": max(latencies or [float("nan")]),
+                       "share_within_2ms": (sum(1 for v in latencies if v <= 2.0) /
+                                            float(max(1, len(latencies))))},
         "cpu_percent": cpu, "rss_max_mib": {n: v / 1024.0 for n, v in rss.items()},
         "hwm_mib": {n: v / 1024.0 for n, v in hwm.items()}, "log": log.name}
     print("tracker frames: %.2f Hz over %.1f s; latency tracker -> command [ms]: p50 %.3f  p90 "
-          "%.3f  p99 %.3f  max %.3f (%d pairs)" % (
+          "%.3f  p99 %.3f  max %.3f (%d pairs, %.1f %% within 2 ms)" % (
               tracker_rate, wall, result["latency_ms"]["p50"], result["latency_ms"]["p90"],
-              result["latency_ms"]["p99"], result["latency_ms"]["max"], len(latencies)))
+              result["latency_ms"]["p99"], result["latency_ms"]["max"], len(latencies),
+              100.0 * result["latency_ms"]["share_within_2ms"]))
     for n in NODES:
         print("%-22s CPU %5.2f %% of one core  RSS max %6.1f MiB  (VmHWM %6.1f MiB)" % (
             n, cpu[n], rss[n] / 1024.0, hwm[n] / 1024.0))
