@@ -7,9 +7,12 @@
   <arg name="sim_time" default="true"/>
   <arg name="speed" default="1.0"/>
   <arg name="duration" default=""/>
+  <arg name="seed" default=""/>
+  <arg name="eta" default=""/>
   <arg name="output" default="screen"/>
   <arg name="monitor" default="false"/>
   <arg name="summary_file" default=""/>
+  <arg name="avoidance_config" default="$(find continuum_navigation)/config/avoidance.yaml"/>
   <arg name="machines" default=""/>
   <arg name="plant_machine" default=""/>
   <arg name="estimator_machine" default=""/>

@@ -17,9 +17,12 @@
   <arg name="speed" default="1.0" doc="sim_time pace in x real time; 0 = as fast as possible"/>
   <arg name="duration" default="" doc="override scenario/duration [s]; 0 = run until stopped"/>
   <arg name="seed" default="" doc="override tracker/seed"/>
+  <arg name="eta" default="" doc="override avoidance/eta of the controller (0 = no avoidance, for comparison)"/>
   <arg name="output" default="screen" doc="node output: screen | log"/>
   <arg name="monitor" default="false" doc="print live progress and a summary (scenario_monitor.py)"/>
   <arg name="summary_file" default="" doc="with monitor: write the summary as JSON here"/>
+  <arg name="wait_for_subscribers" default="$(eval (1 if monitor else 0) + (1 if record else 0))"
+       doc="sim_time: start only when this many nodes listen to true_state (monitor, recorder, tests)"/>
   <arg name="config_dir" default="$(find continuum_navigation)/config"/>
   <arg name="avoidance_config" default="$(arg config_dir)/avoidance.yaml"
        doc="avoidance parameters (plant: body radius; controller: all)"/>
@@ -45,6 +48,10 @@
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" value="$(arg speed)"/>
+    <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
+    <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
+         true_state, give it a moment for the rest. -->
+    <param if="$(eval record != '')" name="startup_delay" value="1.5"/>
   </node>
 
   <node name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
@@ -59,6 +66,7 @@
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
+    <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"
@@ -70,5 +78,5 @@
   </node>
 
   <node if="$(eval record != '')" name="recorder" pkg="rosbag" type="record"
-        args="--all --output-name=$(arg record)"/>
+        args="--all --tcpnodelay --output-name=$(arg record)"/>
 </launch>
