@@ -5,10 +5,11 @@
  *
  * Model: x_{k+1} = x_k + dt u_k (Eq. 6, so A = I, Eq. 9) and y_k = g(x_k), the stacked tip
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
- * The update linearises g at the predicted state, solves with S = C P C^T + R by LDLT (no explicit
- * inverse) and updates P in Joseph form, (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P
- * stays symmetric positive definite over long runs. Sensors are per segment tip; a frame can carry
- * any subset of them.
+ * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
+ * solves with S = C P C^T + R by an LDL^T factorisation (no explicit inverse; unrolled for the
+ * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
+ * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
+ * long runs. Sensors are per segment tip; a frame can carry any subset of them.
  */
 #pragma once
 
@@ -70,26 +71,42 @@ class Ekf {
   /// Position covariance of tip i at x_hat_{k|k}: J_i P J_i^T, 3 x 3 [m^2].
   Eigen::Matrix3d tipCovariance(int i) const;
 
+  /**
+   * @brief Linearisations per update: 1 (default) is the EKF of Eq. 8; k > 1 is the iterated
+   *        EKF, which re-linearises g at the latest iterate up to k - 1 more times before P is
+   *        updated, stopping early once an iteration moved no tendon by tolerance or more.
+   * @param tolerance [m], >= 0 (0 = always k linearisations).
+   * @throws std::invalid_argument unless 1 <= iterations <= 100 and 0 <= tolerance <= 1.
+   */
+  void setUpdateIterations(int iterations, double tolerance = 0.0);
+  int updateIterations() const { return iterations_; }
+
   double processNoise() const { return process_noise_; }
   double measurementNoise() const { return measurement_noise_; }
 
  private:
   void clampState();
+  void gain();    // k_ from c_, p_
+  void joseph();  // p_ from k_, c_
 
   const Kinematics* kinematics_;
   double process_noise_;
   double measurement_noise_;
   double state_bound_;
+  int iterations_ = 1;
+  double iteration_tolerance_ = 0.0;
+  std::vector<int> rows_;  // tips used in the current update
   Eigen::VectorXd x_;
   Eigen::MatrixXd p_;
   Eigen::VectorXd innovation_;
   ChainState prior_;
   ChainState posterior_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
-  Eigen::MatrixXd c_;
-  Eigen::MatrixXd s_;
+  Eigen::MatrixXd c_;  // C of the tips in use
   Eigen::MatrixXd k_;
-  Eigen::MatrixXd ikc_;
+  Eigen::VectorXd nu_;
+  Eigen::VectorXd x_pred_;
+  Eigen::VectorXd x_prev_;
 };
 
 }  // namespace continuum_navigation

@@ -277,6 +277,8 @@ EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, doubl
   reader.get("estimator/activation_window", &p.activation_window);
   reader.get("estimator/activation_tip_stddev", &p.activation_tip_stddev);
   reader.get("estimator/state_bound_fraction", &p.state_bound_fraction);
+  reader.get("estimator/update_iterations", &p.update_iterations);
+  reader.get("estimator/iteration_tolerance", &p.iteration_tolerance);
   reader.get("estimator/dt", &p.dt);
   validateParameters(reader, [&p, segment_length] { p.validate(segment_length); });
   return p;
