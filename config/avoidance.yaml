@@ -12,3 +12,5 @@ avoidance:
   tendon_velocity_max: 0.05   # limit of every |dl_ij/dt| [m/s]
   dt: 0.025                   # control period [s]
   centering_gain: 0.5         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
+  combination: priority       # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space
+  approach_gain: 0.0          # velocity feed-forward k max(0, v_O . n) n added to Eq. 13 [-] (not in the paper; 0 = off)

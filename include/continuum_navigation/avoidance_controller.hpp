@@ -5,11 +5,17 @@
  * One step: forward kinematics of the ESTIMATED state, FCL distance from the estimated body to
  * every obstacle, the PSP closest to each obstacle, then
  *   u = J_e^+ w p_dot_pd + sum_obstacles J_a^+ w p_dot_O                   (Eq. 14)
- * with damped pseudo-inverses, limited so that no tendon is driven beyond its length limit nor
- * faster than its velocity limit: a tendon that would cross its length limit is held at the
- * limit and its column removed from every Jacobian, and Eq. 14 is solved again with the remaining
- * tendons (so that they still realise the task velocities); then the whole command is scaled to
- * the velocity limit. The controller never sees the true state.
+ * with damped pseudo-inverses (`avoidance.combination: paper_sum`), or by task priority
+ * (`priority`, the default): the repulsions of all active obstacles stacked as the primary task,
+ *   u_R = J_R^+ v_R,  u = u_R + (J_e N_R)^+ (w p_dot_pd - J_e u_R) + centering,
+ * N_R = I - J_R^+ J_R, so that the attraction cannot cancel a repulsion. Either way the command is
+ * limited so that no tendon is driven beyond its length limit nor faster than its velocity limit: a
+ * tendon that would cross its length limit is held at the limit and its column removed from every
+ * Jacobian, limited so that no tendon is driven beyond its length limit nor faster than its
+ * velocity limit: a tendon that would cross its length limit is held at the limit and its column
+ * removed from every Jacobian, and Eq. 14 is solved again with the remaining tendons (so that they
+ * still realise the task velocities); then the whole command is scaled to the velocity limit. The
+ * controller never sees the true state.
  */
 #pragma once
 
@@ -95,10 +101,16 @@ class AvoidanceController {
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
   CollisionWorld world_;
-  Eigen::Matrix3Xd jacobian_;
   // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.
   std::vector<Eigen::Matrix3Xd> term_jacobians_;
   std::vector<Eigen::Vector3d> term_velocities_;
+  std::vector<Eigen::Matrix3Xd> masked_;  // term_jacobians_ with the held tendons' columns zeroed
+  Eigen::MatrixXd stacked_;               // [J_R; J_e] of the priority combination
+
+  /// Combination::Priority on masked_ / term_velocities_: u without the held tendons' commands
+  /// `held`; `centre` is the centering velocity (zero for held tendons).
+  Eigen::VectorXd priorityCommand(const Eigen::VectorXd& held, const Eigen::VectorXd& centre,
+                                  AvoidanceDiagnostics* diag);
 };
 
 }  // namespace continuum_navigation

@@ -19,6 +19,16 @@ namespace continuum_navigation {
  *        PSPs per segment come from ManipulatorParameters::psps_per_segment.
  */
 struct AvoidanceParameters {
+  /// How the attraction and the repulsion tasks are combined into one tendon command.
+  enum class Combination {
+    /// Eq. 14 of the paper: one damped pseudo-inverse per task, summed (the tasks can cancel).
+    PaperSum,
+    /// Task priority: the repulsions of all active obstacles stacked as the primary task (one
+    /// damped least-squares solve), the attraction and the centering in its null space.
+    Priority,
+  };
+  /// `avoidance.combination`: `paper_sum` or `priority`.
+  Combination combination = Combination::Priority;
   double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
   double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
                         ///< 0 disables avoidance, for comparisons)
@@ -38,6 +48,10 @@ struct AvoidanceParameters {
   /// the redundant arm away from its tendon limits, so that it can still dodge and, once an
   /// obstacle has passed, return to the target instead of stalling at the limits.
   double centering_gain = 0.5;
+  /// Gain of a velocity feed-forward, not in the paper [-], >= 0 (0: Eq. 13 only): the
+  /// repulsive velocity of Eq. 13 gets k max(0, v_O . n) n, n = d rho / d p, v_O the velocity of
+  /// the obstacle's nearest point, so that an approaching obstacle is outrun, not only repelled.
+  double approach_gain = 0.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;
@@ -48,6 +62,11 @@ struct AvoidanceParameters {
   void set(const std::string& field, double value);
   /// Reads a field by name. @throws std::invalid_argument on an unknown name.
   double get(const std::string& field) const;
+
+  /// Name of a combination as written in YAML / `--set avoidance.combination=...`.
+  static std::string combinationName(Combination combination);
+  /// @throws std::invalid_argument naming `avoidance.combination` on an unknown name.
+  static Combination parseCombination(const std::string& name);
 
   /**
    * @brief Reads the `avoidance:` group of a YAML file (e.g. config/avoidance.yaml); missing

@@ -2,6 +2,9 @@
 
 #include "continuum_navigation/validation.hpp"
 
+#include <Eigen/Cholesky>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -21,8 +24,7 @@ AvoidanceController::AvoidanceController(const Kinematics& kinematics,
       parameters_(validated(parameters)),
       psps_(kinematics.psps()),
       chain_(kinematics),
-      world_(kinematics, parameters.body_radius),
-      jacobian_(3, kinematics.stateSize()) {}
+      world_(kinematics, parameters.body_radius) {}
 
 int AvoidanceController::closestPsp(const BackbonePoint& point) const {
   // Position along the backbone in segments: segment index + fraction.
@@ -88,6 +90,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
 
   // Eq. 12 at the tip (first term of Eq. 14).
   term_jacobians_.resize(1 + obstacles.size());
+  masked_.resize(1 + obstacles.size());
   term_velocities_.resize(1 + obstacles.size());
   Eigen::Vector3d tip;
   chain_.positionAndJacobian(tipOf(big_n - 1), &tip, &term_jacobians_[0]);
@@ -116,6 +119,13 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     inf.repulsive_velocity =
         potential_field::repulsiveVelocity(d.distance, d.normal, p.eta, p.rho0, p.min_distance, w);
     inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
+    if (inf.active && p.approach_gain > 0.0) {
+      // Velocity feed-forward: the body point also moves away as fast as the obstacle approaches.
+      const Obstacle& o = obstacles[i];
+      const Eigen::Vector3d v_o =
+          o.linear_velocity + o.angular_velocity.cross(d.obstacle_point - o.pose.translation());
+      inf.repulsive_velocity += w * p.approach_gain * std::max(0.0, v_o.dot(d.normal)) * d.normal;
+    }
     term_velocities_[1 + i] = inf.repulsive_velocity;
     diag.obstacles.push_back(std::move(inf));
   }
@@ -129,29 +139,34 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
     u = held;
     for (std::size_t k = 0; k < term_jacobians_.size(); ++k) {
-      jacobian_ = term_jacobians_[k];
+      masked_[k] = term_jacobians_[k];
       for (Eigen::Index j = 0; j < m; ++j) {
-        if (!free[j]) jacobian_.col(j).setZero();
+        if (!free[j]) masked_[k].col(j).setZero();
       }
-      const Eigen::VectorXd uk =
-          potential_field::dampedInverseTimes(jacobian_, term_velocities_[k], p.damping);
-      u += uk;
-      if (k > 0) diag.obstacles[k - 1].tendon_velocity = uk;
     }
+    Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
     if (p.centering_gain > 0.0 && w > 0.0) {
-      // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
-      jacobian_ = term_jacobians_[0];
-      Eigen::VectorXd centre =
+      centre =
           w * p.centering_gain *
           (Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max)) - estimated_state);
       for (Eigen::Index j = 0; j < m; ++j) {
-        if (!free[j]) {
-          jacobian_.col(j).setZero();
-          centre[j] = 0.0;
-        }
+        if (!free[j]) centre[j] = 0.0;
       }
-      const Eigen::Vector3d task = jacobian_ * centre;
-      u += centre - potential_field::dampedInverseTimes(jacobian_, task, p.damping);
+    }
+    if (p.combination == AvoidanceParameters::Combination::PaperSum) {
+      for (std::size_t k = 0; k < masked_.size(); ++k) {
+        const Eigen::VectorXd uk =
+            potential_field::dampedInverseTimes(masked_[k], term_velocities_[k], p.damping);
+        u += uk;
+        if (k > 0) diag.obstacles[k - 1].tendon_velocity = uk;
+      }
+      if (p.centering_gain > 0.0 && w > 0.0) {
+        // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
+        const Eigen::Vector3d task = masked_[0] * centre;
+        u += centre - potential_field::dampedInverseTimes(masked_[0], task, p.damping);
+      }
+    } else {
+      u += priorityCommand(held, centre, &diag);
     }
     bool changed = false;
     for (Eigen::Index j = 0; j < m; ++j) {
@@ -178,6 +193,72 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   diag.limits.saturated = saturated;
   if (diagnostics) *diagnostics = std::move(diag);
   return u;
+}
+
+}  // namespace continuum_navigation
+
+namespace continuum_navigation {
+
+Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held,
+                                                     const Eigen::VectorXd& centre,
+                                                     AvoidanceDiagnostics* diag) {
+  // Primary task: the repulsions of every active obstacle, stacked, J_R u = v_R (damped least
+  // squares), so that no repulsion is cancelled by another term. Secondary: the attraction in the
+  // null space of J_R, (J_e N_R)^+ (v_e - J_e u_R). Last: the centering in the null space of both.
+  const Eigen::Index m = centre.size();
+  const double lambda2 = parameters_.damping * parameters_.damping;
+  std::vector<std::size_t> active;
+  for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
+    diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
+    if (diag->obstacles[i].active) active.push_back(i);
+  }
+  // One row per obstacle: only the component of the PSP velocity along the gradient n_a is
+  // prescribed, n_a^T J_a u = n_a^T v_a, so that a weak repulsion does not pin its PSP sideways.
+  const Eigen::Index rows = static_cast<Eigen::Index>(active.size());
+  stacked_.resize(rows + 3, m);
+  Eigen::VectorXd v_r(rows);
+  for (std::size_t a = 0; a < active.size(); ++a) {
+    const Eigen::Vector3d& n = diag->obstacles[active[a]].gradient;
+    stacked_.row(a) = n.transpose() * masked_[1 + active[a]];
+    v_r[a] = n.dot(term_velocities_[1 + active[a]]);
+  }
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(m);
+  Eigen::MatrixXd null_r = Eigen::MatrixXd::Identity(m, m);  // I - J_R^+ J_R (damped)
+  if (rows > 0) {
+    const auto j_r = stacked_.topRows(rows);
+    const Eigen::LDLT<Eigen::MatrixXd> solve(j_r * j_r.transpose() +
+                                             lambda2 * Eigen::MatrixXd::Identity(rows, rows));
+    const Eigen::VectorXd y = solve.solve(v_r);
+    for (std::size_t a = 0; a < active.size(); ++a) {
+      // Share of obstacle a in u_R = J_R^T y (the shares add up to u_R).
+      diag->obstacles[active[a]].tendon_velocity = j_r.row(a).transpose() * y[a];
+      u += diag->obstacles[active[a]].tendon_velocity;
+    }
+    null_r -= j_r.transpose() * solve.solve(Eigen::MatrixXd(j_r));
+  }
+  Eigen::VectorXd secondary = null_r * potential_field::dampedInverseTimes(
+                                           masked_[0], term_velocities_[0], parameters_.damping);
+  if (centre.squaredNorm() > 0.0) {
+    // Null space of the stacked [J_R; J_e].
+    stacked_.bottomRows(3) = masked_[0];
+    const Eigen::LDLT<Eigen::MatrixXd> solve(
+        stacked_ * stacked_.transpose() + lambda2 * Eigen::MatrixXd::Identity(rows + 3, rows + 3));
+    secondary += centre - stacked_.transpose() * solve.solve(stacked_ * centre);
+  }
+  // The velocity limit scales the whole command afterwards; so that it cannot shrink the
+  // repulsion for the sake of the attraction, the secondary tasks only get the velocity left
+  // over by u_R (largest s in [0, 1] with |held + u_R + s secondary| <= tendon_velocity_max).
+  const double v_max = parameters_.tendon_velocity_max;
+  double scale = 1.0;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const double b = held[j] + u[j], d = secondary[j];
+    if (std::abs(b) >= v_max) {
+      if (b * d > 0.0) scale = 0.0;
+    } else if (d != 0.0) {
+      scale = std::min(scale, ((d > 0.0 ? v_max : -v_max) - b) / d);
+    }
+  }
+  return u + std::max(0.0, scale) * secondary;
 }
 
 }  // namespace continuum_navigation

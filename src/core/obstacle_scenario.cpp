@@ -311,6 +311,12 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
   table->bind("scenario.approach_distance", &s.approach_distance);
   table->bind("scenario.settle_time", &s.settle_time);
   table->bind("scenario.target_tolerance", &s.target_tolerance);
+  table->bind(
+      "avoidance.combination",
+      [this](const std::string& text) {
+        avoidance_.combination = AvoidanceParameters::parseCombination(text);
+      },
+      [this] { return AvoidanceParameters::combinationName(avoidance_.combination); });
   for (const std::string& field : AvoidanceParameters::fieldNames()) {
     table->bind(
         "avoidance." + field,

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace continuum_navigation {
 
@@ -32,6 +33,12 @@ const Field kFields[] = {
     {"tendon_velocity_max", &AvoidanceParameters::tendon_velocity_max},
     {"dt", &AvoidanceParameters::dt},
     {"centering_gain", &AvoidanceParameters::centering_gain},
+    {"approach_gain", &AvoidanceParameters::approach_gain},
+};
+
+const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] = {
+    {AvoidanceParameters::Combination::PaperSum, "paper_sum"},
+    {AvoidanceParameters::Combination::Priority, "priority"},
 };
 
 const Field& findField(const std::string& name) {
@@ -59,6 +66,27 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.tendon_velocity_max", tendon_velocity_max, 1e-9, 10.0);
   requireInRange("avoidance.dt", dt, 1e-6, 1.0);
   requireInRange("avoidance.centering_gain", centering_gain, 0.0, 1e3);
+  requireInRange("avoidance.approach_gain", approach_gain, 0.0, 1e3);
+  combinationName(combination);  // throws on a value outside the enum
+}
+
+std::string AvoidanceParameters::combinationName(Combination combination) {
+  for (const auto& c : kCombinations) {
+    if (c.first == combination) return c.second;
+  }
+  throw std::invalid_argument(
+      "parameter 'avoidance.combination' = " + std::to_string(static_cast<int>(combination)) +
+      " is not a known combination");
+}
+
+AvoidanceParameters::Combination AvoidanceParameters::parseCombination(const std::string& name) {
+  std::string known;
+  for (const auto& c : kCombinations) {
+    if (name == c.second) return c.first;
+    known += std::string(known.empty() ? "" : ", ") + c.second;
+  }
+  throw std::invalid_argument("parameter 'avoidance.combination' = '" + name +
+                              "' is not valid: expected one of " + known);
 }
 
 std::vector<std::string> AvoidanceParameters::fieldNames() {
@@ -89,6 +117,10 @@ AvoidanceParameters AvoidanceParameters::fromYamlFile(const std::string& path) {
   if (!group.IsMap()) throw std::invalid_argument("'avoidance' in '" + path + "' is not a map");
   for (const auto& item : group) {
     const std::string key = item.first.as<std::string>();
+    if (key == "combination") {
+      p.combination = parseCombination(item.second.as<std::string>());
+      continue;
+    }
     try {
       p.set(key, item.second.as<double>());
     } catch (const YAML::Exception&) {

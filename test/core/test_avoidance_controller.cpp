@@ -125,6 +125,7 @@ TEST(AvoidanceController, RepulsionActsThroughTheClosestPsp) {
 TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();
+  p.combination = AvoidanceParameters::Combination::PaperSum;
   AvoidanceController controller(kinematics, p);
   const Eigen::VectorXd q = state();
   const ChainState chain(kinematics, q);
@@ -174,28 +175,122 @@ TEST(AvoidanceController, OverlapPushesOutWithoutNaN) {
 
 TEST(AvoidanceController, ClosedLoopNeverExceedsLimits) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  AvoidanceParameters p;
-  p.tendon_min = -0.012;
-  p.tendon_max = 0.012;
-  p.tendon_velocity_max = 0.03;
-  AvoidanceController controller(kinematics, p);
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
-  for (int k = 0; k < 600; ++k) {
-    if (k % 100 == 0) q.setZero();
-    // Unreachable targets and obstacles close to the body push every tendon to its limits.
-    const Eigen::Vector3d target(0.3 * uni(rng), 0.3 * uni(rng), 0.2 + 0.1 * uni(rng));
-    const ChainState chain(kinematics, q);
-    const Eigen::Vector3d b = chain.position({k % 3, 0.5});
-    const Obstacle o =
-        Obstacle::sphere("s", 0.01, b + 0.03 * Eigen::Vector3d(uni(rng), uni(rng), 0));
-    const Eigen::VectorXd u = controller.step(q, 0.0, target, {o});
-    ASSERT_LE(u.cwiseAbs().maxCoeff(), p.tendon_velocity_max);
-    q += p.dt * u;
-    ASSERT_LE(q.maxCoeff(), p.tendon_max);
-    ASSERT_GE(q.minCoeff(), p.tendon_min);
+  for (const auto combination :
+       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority}) {
+    AvoidanceParameters p;
+    p.combination = combination;
+    p.tendon_min = -0.012;
+    p.tendon_max = 0.012;
+    p.tendon_velocity_max = 0.03;
+    p.approach_gain = 1.0;
+    AvoidanceController controller(kinematics, p);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> uni(-1.0, 1.0);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+    for (int k = 0; k < 600; ++k) {
+      if (k % 100 == 0) q.setZero();
+      // Unreachable targets and obstacles close to the body push every tendon to its limits.
+      const Eigen::Vector3d target(0.3 * uni(rng), 0.3 * uni(rng), 0.2 + 0.1 * uni(rng));
+      const ChainState chain(kinematics, q);
+      std::vector<Obstacle> obstacles;
+      for (int i = 0; i < 2; ++i) {
+        const Eigen::Vector3d b = chain.position({(k + i) % 3, 0.5});
+        obstacles.push_back(Obstacle::sphere("s" + std::to_string(i), 0.01,
+                                             b + 0.03 * Eigen::Vector3d(uni(rng), uni(rng), 0),
+                                             0.02 * Eigen::Vector3d(uni(rng), uni(rng), 0)));
+      }
+      const Eigen::VectorXd u = controller.step(q, 0.0, target, obstacles);
+      ASSERT_LE(u.cwiseAbs().maxCoeff(), p.tendon_velocity_max);
+      q += p.dt * u;
+      ASSERT_LE(q.maxCoeff(), p.tendon_max);
+      ASSERT_GE(q.minCoeff(), p.tendon_min);
+    }
   }
+}
+
+namespace {
+// Velocity of the PSP of obstacle i along its gradient n_i (> 0: away from the obstacle) [m/s].
+double awaySpeed(const Kinematics& kinematics, const AvoidanceController& controller,
+                 const Eigen::VectorXd& q, const ObstacleInfluence& inf, const Eigen::VectorXd& u) {
+  const ChainState chain(kinematics, q);
+  return inf.gradient.dot(chain.jacobian(controller.psps()[inf.psp_index]) * u);
+}
+}  // namespace
+
+TEST(AvoidanceController, PriorityRealisesRepulsionAgainstTheAttraction) {
+  // A strong attraction pulls the tip straight through an obstacle: the paper's sum (Eq. 14) lets
+  // the PSP approach it, the priority combination realises the repulsion along the gradient.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d tip = chain.position(tipOf(2));
+  const Obstacle o = Obstacle::sphere("s", 0.01, tip + Eigen::Vector3d(0.055, 0.0, 0.0));
+  const Eigen::Vector3d target = tip + Eigen::Vector3d(0.2, 0.0, 0.0);
+  AvoidanceParameters p = unlimited();
+  p.combination = AvoidanceParameters::Combination::PaperSum;
+  AvoidanceController sum(kinematics, p);
+  AvoidanceDiagnostics ds;
+  const Eigen::VectorXd us = sum.step(q, 0.0, target, {o}, &ds);
+  ASSERT_TRUE(ds.obstacles[0].active);
+  const double wanted = ds.obstacles[0].repulsive_velocity.norm();
+  EXPECT_LT(awaySpeed(kinematics, sum, q, ds.obstacles[0], us), 0.0);  // approaches
+  p.combination = AvoidanceParameters::Combination::Priority;
+  AvoidanceController priority(kinematics, p);
+  AvoidanceDiagnostics dp;
+  const Eigen::VectorXd up = priority.step(q, 0.0, target, {o}, &dp);
+  EXPECT_NEAR(awaySpeed(kinematics, priority, q, dp.obstacles[0], up), wanted, 1e-3 * wanted);
+  // The attraction still acts in the null space: the tip moves toward the target.
+  EXPECT_GT((chain.jacobian(tipOf(2)) * up).dot(target - tip), 0.0);
+}
+
+TEST(AvoidanceController, PriorityRealisesOppositeRepulsions) {
+  // Two obstacles on opposite sides of the body (segment 2 from +x, segment 3 from -x): in the
+  // paper's sum each term disturbs the other PSP; the stacked task realises both.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("a", 0.01, chain.position({1, 0.8}) + Eigen::Vector3d(0.04, 0.0, 0.0)),
+      Obstacle::sphere("b", 0.01, chain.position({2, 0.4}) + Eigen::Vector3d(-0.045, 0.0, 0.0))};
+  AvoidanceParameters p = unlimited();
+  p.combination = AvoidanceParameters::Combination::PaperSum;
+  AvoidanceController sum(kinematics, p);
+  AvoidanceDiagnostics ds;
+  const Eigen::VectorXd us = sum.step(q, 0.0, chain.position(tipOf(2)), obstacles, &ds);
+  double worst_sum = 1.0;
+  for (const ObstacleInfluence& inf : ds.obstacles) {
+    ASSERT_TRUE(inf.active);
+    worst_sum =
+        std::min(worst_sum, awaySpeed(kinematics, sum, q, inf, us) / inf.repulsive_velocity.norm());
+  }
+  EXPECT_LT(worst_sum, 0.9);  // one repulsion is realised at most at 90 %
+  p.combination = AvoidanceParameters::Combination::Priority;
+  AvoidanceController priority(kinematics, p);
+  AvoidanceDiagnostics dp;
+  const Eigen::VectorXd up = priority.step(q, 0.0, chain.position(tipOf(2)), obstacles, &dp);
+  for (const ObstacleInfluence& inf : dp.obstacles) {
+    const double wanted = inf.repulsive_velocity.norm();
+    EXPECT_NEAR(awaySpeed(kinematics, priority, q, inf, up), wanted, 1e-3 * wanted) << inf.id;
+  }
+  // The shares of the obstacles add up to the primary command.
+  EXPECT_GT(dp.obstacles[0].tendon_velocity.norm(), 0.0);
+}
+
+TEST(AvoidanceController, ApproachGainAddsTheApproachSpeed) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.approach_gain = 1.0;
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  const Eigen::Vector3d centre(0.045, 0.0, 0.174);  // 2 cm from the body surface, gradient -x
+  const double magnitude = 2e-7 * (1.0 / 0.02 - 1.0 / 0.07) / (0.02 * 0.02);
+  AvoidanceDiagnostics toward, away;
+  controller.step(q, 0.0, Eigen::Vector3d::Zero(),
+                  {Obstacle::sphere("s", 0.01, centre, {-0.02, 0.01, 0.0})}, &toward);
+  controller.step(q, 0.0, Eigen::Vector3d::Zero(),
+                  {Obstacle::sphere("s", 0.01, centre, {0.02, 0.0, 0.0})}, &away);
+  EXPECT_NEAR(toward.obstacles[0].repulsive_velocity.x(), -(magnitude + 0.02), 1e-9);
+  EXPECT_NEAR(away.obstacles[0].repulsive_velocity.x(), -magnitude, 1e-9);  // receding: Eq. 13
 }
 
 TEST(AvoidanceController, RejectsBadInputs) {

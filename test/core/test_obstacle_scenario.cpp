@@ -50,11 +50,15 @@ TEST(ObstacleScenario, BottomAndMiddleMeetTheGoals) {
 }
 
 TEST(ObstacleScenario, MultiKeepsCollisionsRareAndReachesTarget) {
-  // Goal collisions = 0 is NOT met by obstacles_multi at 1000 trials (docs/avoidance.md reports
-  // the measured rate); this asserts the documented level on a small batch.
+  // Goal collisions = 0 is NOT met by obstacles_multi at 1000 trials, with either combination
+  // (docs/avoidance.md reports the measured rates); this asserts the documented level on a small
+  // batch, for the default (priority) and for the paper's sum.
   const EvaluationResult r = run("obstacles_multi", 24);
   EXPECT_LE(r.summary.get("collision_fraction"), 0.05);
   EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
+  const EvaluationResult paper = run("obstacles_multi", 24, "avoidance.combination", "paper_sum");
+  EXPECT_LE(paper.summary.get("collision_fraction"), 0.05);
+  EXPECT_LE(paper.summary.get("final_tip_error_p95"), 5e-3);
 }
 
 TEST(ObstacleScenario, WithoutAvoidanceTheObstaclesHitTheBody) {

@@ -164,6 +164,7 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("tendon_max", -0.04, "'avoidance.tendon_max' = -0.04");
   expectRejected("tendon_velocity_max", 0.0, "'avoidance.tendon_velocity_max'");
   expectRejected("dt", 0.0, "'avoidance.dt'");
+  expectRejected("approach_gain", -1.0, "'avoidance.approach_gain' = -1");
   AvoidanceParameters p;
   EXPECT_THROW(p.set("rho_0", 1.0), std::invalid_argument);
   EXPECT_THROW(p.get("nope"), std::invalid_argument);
@@ -184,4 +185,31 @@ TEST(AvoidanceParameters, ReadsTheConfigFile) {
   std::ofstream(bad) << "avoidance:\n  rho0: -1\n";
   EXPECT_THROW(AvoidanceParameters::fromYamlFile(bad), std::invalid_argument);
   EXPECT_THROW(AvoidanceParameters::fromYamlFile("/nonexistent.yaml"), std::invalid_argument);
+  EXPECT_EQ(p.combination, defaults.combination);
+}
+
+TEST(AvoidanceParameters, CombinationIsANamedOption) {
+  using C = AvoidanceParameters::Combination;
+  EXPECT_EQ(AvoidanceParameters{}.combination, C::Priority);
+  EXPECT_EQ(AvoidanceParameters::parseCombination("paper_sum"), C::PaperSum);
+  EXPECT_EQ(AvoidanceParameters::parseCombination("priority"), C::Priority);
+  EXPECT_EQ(AvoidanceParameters::combinationName(C::PaperSum), "paper_sum");
+  try {
+    AvoidanceParameters::parseCombination("sum");
+    FAIL() << "accepted 'sum'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "'avoidance.combination' = 'sum' is not valid: expected one of paper_sum, "
+                  "priority"),
+              std::string::npos)
+        << e.what();
+  }
+  AvoidanceParameters p;
+  p.combination = static_cast<C>(7);
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  const std::string file = testing::TempDir() + "avoidance_combination.yaml";
+  std::ofstream(file) << "avoidance:\n  combination: paper_sum\n";
+  EXPECT_EQ(AvoidanceParameters::fromYamlFile(file).combination, C::PaperSum);
+  std::ofstream(file) << "avoidance:\n  combination: priorty\n";
+  EXPECT_THROW(AvoidanceParameters::fromYamlFile(file), std::invalid_argument);
 }
