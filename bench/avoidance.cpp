@@ -13,12 +13,19 @@ Eigen::VectorXd benchState() {
   q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
   return q;
 }
+// Argument 0: avoidance.combination = paper_sum (Eq. 14), 1: priority (the default).
+AvoidanceParameters parametersFor(const benchmark::State& state) {
+  AvoidanceParameters p;
+  p.combination = state.range(0) == 0 ? AvoidanceParameters::Combination::PaperSum
+                                      : AvoidanceParameters::Combination::Priority;
+  return p;
+}
 }  // namespace
 
 /// One full step with one sphere inside rho0 of the middle segment (repulsion active).
 static void BM_ControlStepOneSphere(benchmark::State& state) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  AvoidanceController controller(kinematics, parametersFor(state));
   const Eigen::VectorXd q = benchState();
   const ChainState chain(kinematics, q);
   const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0.0, 0.0);
@@ -29,12 +36,12 @@ static void BM_ControlStepOneSphere(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepOneSphere)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepOneSphere)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 /// Same with three spheres (obstacles_multi).
 static void BM_ControlStepThreeSpheres(benchmark::State& state) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  AvoidanceController controller(kinematics, parametersFor(state));
   const Eigen::VectorXd q = benchState();
   const ChainState chain(kinematics, q);
   const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0.0, 0.0);
@@ -48,7 +55,7 @@ static void BM_ControlStepThreeSpheres(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepThreeSpheres)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepThreeSpheres)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 /// FCL part alone: move 30 capsules and query one sphere.
 static void BM_BodyDistanceOneSphere(benchmark::State& state) {
