@@ -291,6 +291,15 @@ AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader) {
     reader.get("avoidance/" + field, &value);
     p.set(field, value);
   }
+  // The one non-numeric field: the task combination (paper_sum = Eq. 14, priority = default).
+  std::string combination = AvoidanceParameters::combinationName(p.combination);
+  reader.get("avoidance/combination", &combination);
+  try {
+    p.combination = AvoidanceParameters::parseCombination(combination);
+  } catch (const std::invalid_argument& e) {
+    throw ParameterError("parameter " + reader.resolve("avoidance/combination") + " = '" +
+                         combination + "': " + e.what());
+  }
   validateParameters(reader, [&p] { p.validate(); });
   return p;
 }

@@ -32,6 +32,9 @@ CASES = {
         "avoidance_controller", {"avoidance/rho0": "far"}, ["avoidance/rho0", "string"]),
     "controller_rho0_out_of_range": (
         "avoidance_controller", {"avoidance/rho0": 0.0}, ["avoidance/rho0", "= 0 "]),
+    "controller_unknown_combination": (
+        "avoidance_controller", {"avoidance/combination": "bogus"},
+        ["avoidance/combination", "bogus", "paper_sum, priority"]),
     "controller_unknown_mode": (
         "avoidance_controller", {"scenario/mode": "dance"},
         ["scenario/mode", "dance", "zero, circle, avoidance"]),
@@ -96,6 +99,9 @@ class BadParameterTest(unittest.TestCase):
 
     def test_controller_rho0_out_of_range(self):
         self.check("controller_rho0_out_of_range")
+
+    def test_controller_unknown_combination(self):
+        self.check("controller_unknown_combination")
 
     def test_controller_unknown_mode(self):
         self.check("controller_unknown_mode")
