@@ -236,9 +236,9 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
   chain_->update(state);
   // Half the body radius: the estimate shows as a core inside the see-through true body (drawn
   // by the plant simulator at the full radius) instead of hiding it where the two overlap.
-  for (const auto& m : bodyMarkers(*kinematics_, *chain_, header, "estimated_body",
-                                   0.5 * avoidance_parameters_.body_radius,
-                                   colors::estimatedBody())) {
+  for (const auto& m :
+       bodyMarkers(*kinematics_, *chain_, header, "estimated_body",
+                   0.5 * avoidance_parameters_.body_radius, colors::estimatedBody())) {
     markers.markers.push_back(m);
   }
   std::vector<Eigen::Vector3d> psps;

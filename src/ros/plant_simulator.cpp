@@ -230,10 +230,13 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   state_publisher_.publish(toMsg(truth, header));
   tf_publisher_->publish(*chain_, stamp);
 
-  visualization_msgs::MarkerArray markers;
-  markers.markers = bodyMarkers(*kinematics_, *chain_, header, "true_body",
-                                collision_world_->bodyRadius(), colors::trueBody());
-  marker_publisher_.publish(markers);
+  // Markers only for someone who looks (rviz, a recorder): building them costs every step.
+  if (marker_publisher_.getNumSubscribers() > 0) {
+    visualization_msgs::MarkerArray markers;
+    markers.markers = bodyMarkers(*kinematics_, *chain_, header, "true_body",
+                                  collision_world_->bodyRadius(), colors::trueBody());
+    marker_publisher_.publish(markers);
+  }
 
   // Last: the tracker frame drives the estimator and, through it, the controller.
   tracker_publisher_.publish(toMsg(tracker_->measure(plant_->state()), header));

@@ -188,17 +188,20 @@ void PoseEstimator::publish(const ros::Time& stamp) {
   data.deviations = estimator_->state();
   data.covariance = estimator_->covariance();
   data.tip_positions = estimator_->tipPositions().head(3 * n);
+  const bool want_markers = covariance_publisher_.getNumSubscribers() > 0;
   visualization_msgs::MarkerArray markers;
   for (int i = 0; i < n; ++i) {
     data.tip_covariance.push_back(estimator_->tipCovariance(i));
-    markers.markers.push_back(covarianceMarker(header, i, data.tip_positions.segment<3>(3 * i),
-                                               data.tip_covariance.back(), covariance_scale_));
+    if (want_markers) {
+      markers.markers.push_back(covarianceMarker(header, i, data.tip_positions.segment<3>(3 * i),
+                                                 data.tip_covariance.back(), covariance_scale_));
+    }
   }
   data.estimation_error = estimator_->estimationError();
   state_publisher_.publish(toMsg(data, header));
   output_diagnostic_->tick(stamp);
   tf_publisher_->publish(estimator_->ekf().chain(), stamp);
-  covariance_publisher_.publish(markers);
+  if (want_markers) covariance_publisher_.publish(markers);
   updater_.update();
 }
 
