@@ -37,6 +37,11 @@ class EmTracker {
   /// Measures the tips of the manipulator at the true state (3 N deviations) [m].
   TrackerFrame measure(const Eigen::VectorXd& true_state);
 
+  /// Measures the tips of a chain already evaluated at the true state (all N segments), so that
+  /// a caller that needs the chain anyway does not evaluate the kinematics twice.
+  /// @throws std::invalid_argument if the chain does not hold all N segments.
+  TrackerFrame measure(const ChainState& true_chain);
+
   const TrackerParameters& parameters() const { return parameters_; }
 
  private:

@@ -24,9 +24,14 @@ EmTracker::EmTracker(const Kinematics& kinematics, const TrackerParameters& para
 TrackerFrame EmTracker::measure(const Eigen::VectorXd& true_state) {
   validation::requireSize("true tendon state", true_state.size(), kinematics_->stateSize());
   chain_.update(true_state);
+  return measure(chain_);
+}
+
+TrackerFrame EmTracker::measure(const ChainState& true_chain) {
+  validation::requireSize("true tendon state", true_chain.stateSize(), kinematics_->stateSize());
   const int n = kinematics_->numSegments();
   TrackerFrame frame;
-  frame.positions = chain_.tipPositions();
+  frame.positions = true_chain.tipPositions();
   frame.valid.assign(n, true);
   for (int i = 0; i < n; ++i) {
     // Draw noise for every sensor in every frame so that the noise sequence does not depend on

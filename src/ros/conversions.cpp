@@ -1,5 +1,6 @@
 #include "continuum_navigation/ros/conversions.hpp"
 
+#include <tf2_eigen/tf2_eigen.h>
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -16,20 +17,11 @@ bool fail(std::string* reason, const std::string& text) {
 
 }  // namespace
 
-geometry_msgs::Point toPoint(const Eigen::Vector3d& p) {
-  geometry_msgs::Point m;
-  m.x = p.x();
-  m.y = p.y();
-  m.z = p.z();
-  return m;
-}
+geometry_msgs::Point toPoint(const Eigen::Vector3d& p) { return tf2::toMsg(p); }
 
 geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v) {
   geometry_msgs::Vector3 m;
-  m.x = v.x();
-  m.y = v.y();
-  m.z = v.z();
-  return m;
+  return tf2::toMsg(v, m);
 }
 
 Eigen::Vector3d toEigen(const geometry_msgs::Point& p) { return Eigen::Vector3d(p.x, p.y, p.z); }

@@ -239,7 +239,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   }
 
   // Last: the tracker frame drives the estimator and, through it, the controller.
-  tracker_publisher_.publish(toMsg(tracker_->measure(plant_->state()), header));
+  tracker_publisher_.publish(toMsg(tracker_->measure(*chain_), header));
 
   if (publish_clock_) {
     waiting_for_command_ = true;

@@ -112,3 +112,28 @@ TEST(EmTracker, DropoutMarksSensorsInvalid) {
   tp.dropout_probability = 1.5;
   EXPECT_THROW(EmTracker(kin, tp), std::invalid_argument);
 }
+
+TEST(EmTracker, EvaluatedChainGivesTheSameFrames) {
+  const Kinematics kin{ManipulatorParameters{}};
+  TrackerParameters tp;
+  tp.seed = 11;
+  tp.dropout_probability = 0.2;
+  EmTracker from_state(kin, tp), from_chain(kin, tp);
+  Eigen::VectorXd q(9);
+  q << 0.01, -0.004, 0.002, -0.006, 0.008, 0.0, 0.003, 0.003, -0.009;
+  const ChainState chain = kin.evaluate(q);
+  for (int k = 0; k < 20; ++k) {
+    const TrackerFrame a = from_state.measure(q);
+    const TrackerFrame b = from_chain.measure(chain);
+    EXPECT_EQ(a.valid, b.valid);
+    for (int i = 0; i < 9; ++i) {
+      if (std::isnan(a.positions[i])) {
+        EXPECT_TRUE(std::isnan(b.positions[i]));
+      } else {
+        EXPECT_EQ(a.positions[i], b.positions[i]);
+      }
+    }
+  }
+  // A chain of fewer than N segments is not a full measurement.
+  EXPECT_THROW(from_chain.measure(kin.evaluate(q.head(6))), std::invalid_argument);
+}
