@@ -11,6 +11,7 @@ avoidance:
   tendon_max: 0.03            # upper limit of every tendon deviation l_ij [m]
   tendon_velocity_max: 0.05   # limit of every |dl_ij/dt| [m/s]
   dt: 0.025                   # control period [s]
-  centering_gain: 0.5         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
+  centering_gain: 1.0         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
   combination: priority       # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space
   approach_gain: 0.0          # velocity feed-forward k max(0, v_O . n) n added to Eq. 13 [-] (not in the paper; 0 = off)
+  prediction_horizon: 1.0     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)

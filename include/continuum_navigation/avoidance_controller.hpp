@@ -11,9 +11,7 @@
  * N_R = I - J_R^+ J_R, so that the attraction cannot cancel a repulsion. Either way the command is
  * limited so that no tendon is driven beyond its length limit nor faster than its velocity limit: a
  * tendon that would cross its length limit is held at the limit and its column removed from every
- * Jacobian, limited so that no tendon is driven beyond its length limit nor faster than its
- * velocity limit: a tendon that would cross its length limit is held at the limit and its column
- * removed from every Jacobian, and Eq. 14 is solved again with the remaining tendons (so that they
+ * Jacobian, and Eq. 14 is solved again with the remaining tendons (so that they
  * still realise the task velocities); then the whole command is scaled to the velocity limit. The
  * controller never sees the true state.
  */
@@ -101,6 +99,8 @@ class AvoidanceController {
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
   CollisionWorld world_;
+  std::vector<Obstacle> swept_;           // pieces of the swept volumes (prediction_horizon > 0)
+  std::vector<std::size_t> swept_owner_;  // obstacle index of each piece
   // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.
   std::vector<Eigen::Matrix3Xd> term_jacobians_;
   std::vector<Eigen::Vector3d> term_velocities_;

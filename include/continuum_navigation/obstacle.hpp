@@ -61,6 +61,24 @@ struct Obstacle {
   /// Copy moved to time t [s] (pose = poseAt(t), reference_time = t).
   Obstacle at(double t) const;
 
+  /**
+   * @brief Obstacles that together cover the volume this one sweeps from reference_time to
+   *        reference_time + horizon (not in the paper; used to react to where an obstacle is
+   *        going, not only to where it is).
+   *
+   * A sphere translating at v sweeps a capsule of its radius whose axis runs from its centre to
+   * centre + horizon v: one exact capsule is returned (rotation does not change a sphere). A
+   * capsule translating along its own axis sweeps a longer capsule, also exact. Any other shape
+   * or motion is approximated by copies at evenly spaced instants, spaced so that consecutive
+   * copies move by at most the shape's bounding radius (at most 9 copies); the volume between
+   * the copies of a fast box can then be missed. An obstacle that does not move, or horizon 0,
+   * gives the obstacle itself. Every piece keeps the velocity of the obstacle; a single piece
+   *        keeps its id, several are named `<id>/<k>` (ids stay unique).
+   * @param horizon [s], >= 0.
+   * @throws std::invalid_argument if horizon is negative or not finite.
+   */
+  std::vector<Obstacle> sweptVolume(double horizon) const;
+
   /// Radius of the smallest sphere about the origin that contains the shape [m].
   double boundingRadius() const;
 

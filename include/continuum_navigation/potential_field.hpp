@@ -47,11 +47,16 @@ struct AvoidanceParameters {
   /// their range in the null space of the tip Jacobian [1/s], >= 0 (0: Eq. 14 exactly). It keeps
   /// the redundant arm away from its tendon limits, so that it can still dodge and, once an
   /// obstacle has passed, return to the target instead of stalling at the limits.
-  double centering_gain = 0.5;
+  double centering_gain = 1.0;
   /// Gain of a velocity feed-forward, not in the paper [-], >= 0 (0: Eq. 13 only): the
   /// repulsive velocity of Eq. 13 gets k max(0, v_O . n) n, n = d rho / d p, v_O the velocity of
   /// the obstacle's nearest point, so that an approaching obstacle is outrun, not only repelled.
   double approach_gain = 0.0;
+  /// Look-ahead, not in the paper [s], >= 0 (0: Eq. 13 on the obstacle as it is now): rho and
+  /// d rho / d p are measured to the volume each obstacle sweeps over the next horizon seconds at
+  /// its current velocity (Obstacle::sweptVolume), so that the arm starts to give way earlier and
+  /// more to the side of the obstacle's path. A static obstacle is unaffected.
+  double prediction_horizon = 1.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -100,10 +100,34 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
 
   // Eq. 13 at the PSP closest to each obstacle (second term of Eq. 14).
   world_.updateBody(chain_);
-  world_.setObstacles(obstacles);
+  const bool predict = p.prediction_horizon > 0.0;
+  if (predict) {
+    // rho to where each obstacle goes over the horizon: the closest of its swept pieces.
+    swept_.clear();
+    swept_owner_.clear();
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      for (Obstacle& piece : obstacles[i].sweptVolume(p.prediction_horizon)) {
+        swept_.push_back(std::move(piece));
+        swept_owner_.push_back(i);
+      }
+    }
+    world_.setObstacles(swept_);
+  } else {
+    world_.setObstacles(obstacles);
+  }
   diag.obstacles.reserve(obstacles.size());
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const BodyDistance d = world_.distance(i);
+    BodyDistance d;
+    if (predict) {
+      d.distance = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < swept_.size(); ++k) {
+        if (swept_owner_[k] != i) continue;
+        BodyDistance piece = world_.distance(k);
+        if (piece.distance < d.distance) d = piece;
+      }
+    } else {
+      d = world_.distance(i);
+    }
     ObstacleInfluence inf;
     inf.id = obstacles[i].id;
     inf.rho = d.distance;

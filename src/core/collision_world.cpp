@@ -49,6 +49,38 @@ double closestParameter(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return std::clamp((x - a).dot(ab) / len2, 0.0, 1.0);
 }
 
+/// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection,
+/// 5.1.9).
+void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const Eigen::Vector3d& b0,
+                   const Eigen::Vector3d& b1, Eigen::Vector3d* on_a, Eigen::Vector3d* on_b) {
+  const Eigen::Vector3d d1 = a1 - a0, d2 = b1 - b0, r = a0 - b0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0.0, t = 0.0;
+  if (a <= 1e-24 && e <= 1e-24) {
+    // both points
+  } else if (a <= 1e-24) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-24) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 1e-24 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0.0) {
+        t = 0.0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1.0) {
+        t = 1.0;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  *on_a = a0 + s * d1;
+  *on_b = b0 + t * d2;
+}
+
 /// A unit vector perpendicular to axis (any, deterministic).
 Eigen::Vector3d perpendicular(const Eigen::Vector3d& axis) {
   const Eigen::Vector3d a = axis.norm() > 0.0 ? axis.normalized() : Eigen::Vector3d::UnitZ();
@@ -243,21 +275,37 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
       best.backbone_position = axis_point;
       best.obstacle_point = obstacle_point;
     } else {
-      // The obstacle reaches the backbone: push away from its centre. For a sphere the depth is
-      // exact; for other shapes -body_radius is reported.
+      // The obstacle reaches the backbone: push away from its core (the centre of a sphere, the
+      // axis of a capsule, where the depth is exact, or the centre of the other shapes, for which
+      // -body_radius is reported).
+      Eigen::Vector3d core_a = centre, core_b = centre;
+      if (obstacle.shape == ObstacleShape::CAPSULE) {
+        const Eigen::Vector3d half = 0.5 * obstacle.dimensions[1] * obstacle.pose.linear().col(2);
+        core_a = centre - half;
+        core_b = centre + half;
+      }
       int kc = 0;
-      for (int k = 1; k < capsules; ++k) {
-        if (axis_distance[k] < axis_distance[kc]) kc = k;
+      double kc_gap = std::numeric_limits<double>::infinity();
+      Eigen::Vector3d kc_core = centre;
+      for (int k = 0; k < capsules; ++k) {
+        Eigen::Vector3d on_axis, on_core;
+        closestPoints(samples_[k], samples_[k + 1], core_a, core_b, &on_axis, &on_core);
+        const double gap = (on_axis - on_core).norm();
+        if (gap < kc_gap) {
+          kc_gap = gap;
+          kc = k;
+          best.backbone_position = on_axis;
+          kc_core = on_core;
+        }
       }
       best.capsule_index = kc;
       const Eigen::Vector3d& ac = samples_[kc];
       const Eigen::Vector3d& bc = samples_[kc + 1];
-      best.backbone_position = ac + closestParameter(ac, bc, centre) * (bc - ac);
-      const Eigen::Vector3d out = best.backbone_position - centre;
+      const Eigen::Vector3d out = best.backbone_position - kc_core;
       best.normal = out.norm() > 1e-12 ? out.normalized() : perpendicular(bc - ac);
-      if (obstacle.shape == ObstacleShape::SPHERE) {
+      if (obstacle.shape == ObstacleShape::SPHERE || obstacle.shape == ObstacleShape::CAPSULE) {
         best.distance = out.norm() - obstacle.dimensions[0] - body_radius_;
-        best.obstacle_point = centre + obstacle.dimensions[0] * best.normal;
+        best.obstacle_point = kc_core + obstacle.dimensions[0] * best.normal;
       } else {
         best.distance = -body_radius_;
         best.obstacle_point = best.backbone_position;

@@ -2,6 +2,7 @@
 
 #include "continuum_navigation/validation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -105,6 +106,49 @@ Obstacle Obstacle::at(double t) const {
   moved.pose = poseAt(t);
   moved.reference_time = t;
   return moved;
+}
+
+std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
+  if (!std::isfinite(horizon) || horizon < 0.0) {
+    throw std::invalid_argument("swept volume horizon = " + validation::formatValue(horizon) +
+                                " is out of range: expected [0, inf)");
+  }
+  const Eigen::Vector3d travel = horizon * linear_velocity;
+  const bool rotates = horizon * angular_velocity.norm() > 0.0;
+  const double length = travel.norm();
+  if (length == 0.0 && !rotates) return {*this};
+  const Eigen::Vector3d start = pose.translation();
+  if (shape == ObstacleShape::SPHERE || (shape == ObstacleShape::CAPSULE && !rotates)) {
+    const Eigen::Vector3d axis =
+        shape == ObstacleShape::SPHERE ? travel / length : Eigen::Vector3d(pose.linear().col(2));
+    const bool along_axis =
+        shape == ObstacleShape::SPHERE || travel.cross(axis).norm() <= 1e-12 * length;
+    if (along_axis) {
+      const double base_length = shape == ObstacleShape::SPHERE ? 0.0 : dimensions[1];
+      Obstacle swept = *this;
+      swept.shape = ObstacleShape::CAPSULE;
+      swept.dimensions = {dimensions[0], base_length + length};
+      swept.pose = Eigen::Isometry3d::Identity();
+      swept.pose.linear() =
+          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis).toRotationMatrix();
+      swept.pose.translation() = start + 0.5 * travel;
+      swept.angular_velocity.setZero();
+      return {swept};
+    }
+  }
+  // Copies at evenly spaced instants; a rotating shape moves its far points by about
+  // angle * bounding radius.
+  const double bound = boundingRadius();
+  const double motion = length + horizon * angular_velocity.norm() * bound;
+  const int intervals =
+      std::clamp(static_cast<int>(std::ceil(motion / std::max(bound, 1e-9))), 1, 8);
+  std::vector<Obstacle> copies;
+  copies.reserve(intervals + 1);
+  for (int k = 0; k <= intervals; ++k) {
+    copies.push_back(at(reference_time + horizon * k / intervals));
+    if (!id.empty()) copies.back().id = id + "/" + std::to_string(k);
+  }
+  return copies;
 }
 
 double Obstacle::boundingRadius() const {

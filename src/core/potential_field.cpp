@@ -34,6 +34,7 @@ const Field kFields[] = {
     {"dt", &AvoidanceParameters::dt},
     {"centering_gain", &AvoidanceParameters::centering_gain},
     {"approach_gain", &AvoidanceParameters::approach_gain},
+    {"prediction_horizon", &AvoidanceParameters::prediction_horizon},
 };
 
 const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] = {
@@ -67,6 +68,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.dt", dt, 1e-6, 1.0);
   requireInRange("avoidance.centering_gain", centering_gain, 0.0, 1e3);
   requireInRange("avoidance.approach_gain", approach_gain, 0.0, 1e3);
+  requireInRange("avoidance.prediction_horizon", prediction_horizon, 0.0, 60.0);
   combinationName(combination);  // throws on a value outside the enum
 }
 

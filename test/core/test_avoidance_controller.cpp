@@ -21,7 +21,8 @@ AvoidanceParameters unlimited() {
   p.tendon_velocity_max = 10.0;
   p.tendon_min = -1.0;
   p.tendon_max = 1.0;
-  p.centering_gain = 0.0;  // Eq. 14 exactly
+  p.centering_gain = 0.0;      // Eq. 14 exactly
+  p.prediction_horizon = 0.0;  // rho to the obstacle as it is now (Eq. 13)
   return p;
 }
 }  // namespace
@@ -291,6 +292,45 @@ TEST(AvoidanceController, ApproachGainAddsTheApproachSpeed) {
                   {Obstacle::sphere("s", 0.01, centre, {0.02, 0.0, 0.0})}, &away);
   EXPECT_NEAR(toward.obstacles[0].repulsive_velocity.x(), -(magnitude + 0.02), 1e-9);
   EXPECT_NEAR(away.obstacles[0].repulsive_velocity.x(), -magnitude, 1e-9);  // receding: Eq. 13
+}
+
+TEST(AvoidanceController, PredictionReactsToWhereTheObstacleIsGoing) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.prediction_horizon = 1.0;
+  AvoidanceController predicting(kinematics, p);
+  AvoidanceController now(kinematics, unlimited());
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  // A sphere 9 cm from the body surface (beyond rho0 = 7 cm), heading for it at 5 cm/s: in one
+  // second it will be 4 cm away, so only the predicting controller repels.
+  const Obstacle coming = Obstacle::sphere("s", 0.01, {0.115, 0.0, 0.174}, {-0.05, 0.0, 0.0});
+  AvoidanceDiagnostics dp, dn;
+  predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {coming}, &dp);
+  now.step(q, 0.0, Eigen::Vector3d::Zero(), {coming}, &dn);
+  EXPECT_FALSE(dn.obstacles[0].active);
+  EXPECT_NEAR(dn.obstacles[0].rho, 0.09, 1e-6);
+  EXPECT_TRUE(dp.obstacles[0].active);
+  EXPECT_NEAR(dp.obstacles[0].rho, 0.04, 1e-6);
+  EXPECT_LT((dp.obstacles[0].gradient - Eigen::Vector3d::UnitX() * -1.0).norm(), 1e-6);
+  // The same sphere moving away, or standing still: Eq. 13 on the obstacle as it is.
+  for (const Eigen::Vector3d& v :
+       {Eigen::Vector3d(0.05, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.0)}) {
+    const Obstacle o = Obstacle::sphere("s", 0.01, {0.065, 0.0, 0.174}, v);
+    AvoidanceDiagnostics a, b;
+    predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &a);
+    now.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &b);
+    EXPECT_NEAR(a.obstacles[0].rho, b.obstacles[0].rho, 1e-9);
+    EXPECT_LT((a.obstacles[0].repulsive_velocity - b.obstacles[0].repulsive_velocity).norm(),
+              1e-12);
+  }
+  // Passing beside the arm, 3 cm off the backbone: the swept capsule is closest straight to
+  // the side, so the push is across the path (-y), not along it.
+  const Obstacle passing = Obstacle::sphere("s", 0.01, {0.03, -0.045, 0.174}, {0.0, 0.05, 0.0});
+  AvoidanceDiagnostics ds;
+  predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {passing}, &ds);
+  EXPECT_TRUE(ds.obstacles[0].active);
+  EXPECT_NEAR(ds.obstacles[0].rho, 0.03 - 0.01 - 0.015, 1e-6);
+  EXPECT_LT((ds.obstacles[0].gradient - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
 }
 
 TEST(AvoidanceController, RejectsBadInputs) {

@@ -153,6 +153,25 @@ TEST(CollisionWorld, OverlapGivesSignedDepthAndFiniteDirection) {
   EXPECT_LT((d.normal - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
 }
 
+TEST(CollisionWorld, CapsuleThroughTheBackbonePushesAwayFromItsAxis) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  // A capsule lying along x, its axis 4 mm beside the backbone (which it crosses): the push is
+  // away from its axis (+y), the depth |axis gap| - radius - body radius, exact.
+  Obstacle rod;
+  rod.id = "rod";
+  rod.shape = ObstacleShape::CAPSULE;
+  rod.dimensions = {0.01, 0.08};
+  rod.pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  rod.pose.translation() = Eigen::Vector3d(0.01, -0.004, 0.15);
+  f.world.setObstacles({rod});
+  const BodyDistance d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_NEAR(d.distance, 0.004 - 0.01 - kBody, 1e-9);
+  EXPECT_LT((d.normal - Eigen::Vector3d::UnitY()).norm(), 1e-9);
+  EXPECT_NEAR(d.backbone_position.z(), 0.15, 1e-9);
+}
+
 TEST(CollisionWorld, ObjectsAreMovedAndRebuiltOnlyWhenNeeded) {
   Fixture f;
   f.setState(Eigen::VectorXd::Zero(9));

@@ -46,6 +46,58 @@ TEST(Obstacle, BoundingRadius) {
   EXPECT_DOUBLE_EQ(o.boundingRadius(), 0.07);
 }
 
+TEST(Obstacle, SweptVolumeOfASphereIsTheCapsuleAlongItsPath) {
+  const Obstacle o = Obstacle::sphere("s", 0.01, {0.1, 0.0, 0.2}, {0.0, -0.02, 0.0}, 1.0);
+  const std::vector<Obstacle> swept = o.sweptVolume(1.5);
+  ASSERT_EQ(swept.size(), 1u);
+  const Obstacle& c = swept[0];
+  EXPECT_EQ(c.shape, ObstacleShape::CAPSULE);
+  EXPECT_EQ(c.id, "s");
+  EXPECT_DOUBLE_EQ(c.dimensions[0], 0.01);
+  EXPECT_NEAR(c.dimensions[1], 0.03, 1e-15);  // 1.5 s at 2 cm/s
+  // The axis runs from the centre now to the centre at t + 1.5 s.
+  const Eigen::Vector3d axis = c.pose.linear().col(2);
+  const Eigen::Vector3d a = c.pose.translation() - 0.015 * axis;
+  const Eigen::Vector3d b = c.pose.translation() + 0.015 * axis;
+  const Eigen::Vector3d later = o.poseAt(2.5).translation();
+  EXPECT_LT(std::min((a - o.pose.translation()).norm() + (b - later).norm(),
+                     (b - o.pose.translation()).norm() + (a - later).norm()),
+            1e-12);
+  EXPECT_NO_THROW(c.validate());
+  // A capsule moving along its own axis sweeps a longer capsule.
+  Obstacle rod = o;
+  rod.shape = ObstacleShape::CAPSULE;
+  rod.dimensions = {0.01, 0.04};
+  rod.pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const std::vector<Obstacle> rod_swept = rod.sweptVolume(1.0);
+  ASSERT_EQ(rod_swept.size(), 1u);
+  EXPECT_NEAR(rod_swept[0].dimensions[1], 0.06, 1e-12);
+}
+
+TEST(Obstacle, SweptVolumeOfOtherShapesIsCoveredByCopies) {
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.02, 0.02};
+  box.linear_velocity = {0.03, 0.0, 0.0};
+  // 3 cm travel, bounding radius 1.73 cm: two intervals, three copies at 0, 1.5 and 3 cm.
+  const std::vector<Obstacle> copies = box.sweptVolume(1.0);
+  ASSERT_EQ(copies.size(), 3u);
+  for (std::size_t k = 0; k < copies.size(); ++k) {
+    EXPECT_EQ(copies[k].id, "box/" + std::to_string(k));
+    EXPECT_NEAR(copies[k].pose.translation().x(), 0.015 * k, 1e-12);
+  }
+  EXPECT_NO_THROW(validateObstacles(copies));
+  // A static obstacle or a zero horizon: the obstacle itself.
+  box.linear_velocity.setZero();
+  ASSERT_EQ(box.sweptVolume(2.0).size(), 1u);
+  EXPECT_EQ(box.sweptVolume(2.0)[0].id, "box");
+  const Obstacle s = Obstacle::sphere("s", 0.01, {0.0, 0.0, 0.0}, {0.1, 0.0, 0.0});
+  EXPECT_EQ(s.sweptVolume(0.0)[0].shape, ObstacleShape::SPHERE);
+  EXPECT_THROW(s.sweptVolume(-1.0), std::invalid_argument);
+  EXPECT_THROW(s.sweptVolume(std::nan("")), std::invalid_argument);
+}
+
 namespace {
 void expectRejected(const Obstacle& o, const std::string& fragment) {
   try {

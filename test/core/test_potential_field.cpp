@@ -165,6 +165,7 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("tendon_velocity_max", 0.0, "'avoidance.tendon_velocity_max'");
   expectRejected("dt", 0.0, "'avoidance.dt'");
   expectRejected("approach_gain", -1.0, "'avoidance.approach_gain' = -1");
+  expectRejected("prediction_horizon", -0.5, "'avoidance.prediction_horizon' = -0.5");
   AvoidanceParameters p;
   EXPECT_THROW(p.set("rho_0", 1.0), std::invalid_argument);
   EXPECT_THROW(p.get("nope"), std::invalid_argument);
