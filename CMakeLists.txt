@@ -117,6 +117,14 @@ if(CATKIN_ENABLE_TESTING)
       add_rostest(${test_file} DEPENDENCIES ${NODE_TARGETS} ${TOOL_TARGETS})
     endif()
   endforeach()
+
+  # Two emulated machines with one master (Linux network namespaces, needs root): not a rostest,
+  # since its nodes must run in namespaces that a rostest master could not reach. devel/env.sh:
+  # the nodes need the package's paths even when run without a sourced workspace.
+  set(multimachine_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/netns-multimachine.xml)
+  catkin_run_tests_target(netns multimachine netns-multimachine.xml
+    COMMAND "${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/multimachine.py --gtest_output=xml:${multimachine_xml}"
+    DEPENDENCIES ${NODE_TARGETS} ${PROJECT_NAME}_generate_messages_py)
 endif()
 
 # --- Install.

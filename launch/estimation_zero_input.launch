@@ -18,6 +18,9 @@
   <arg name="estimator_machine" default=""/>
   <arg name="controller_machine" default=""/>
   <arg name="rviz_machine" default=""/>
+  <arg name="plant" default="true"/>
+  <arg name="estimator" default="true"/>
+  <arg name="controller" default="true"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
     <arg name="scenario" value="zero_input"/>
   </include>

@@ -33,11 +33,16 @@
   <arg name="estimator_machine" default=""/>
   <arg name="controller_machine" default=""/>
   <arg name="rviz_machine" default=""/>
+  <!-- Starting the nodes by hand on each machine instead: run this launch file once per machine
+       (same master) with only that machine's nodes enabled. -->
+  <arg name="plant" default="true" doc="start plant_simulator here"/>
+  <arg name="estimator" default="true" doc="start pose_estimator here"/>
+  <arg name="controller" default="true" doc="start avoidance_controller here"/>
 
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <include if="$(eval machines != '')" file="$(arg machines)"/>
 
-  <node name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
+  <node if="$(arg plant)" name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
         required="true" output="$(arg output)" machine="$(arg plant_machine)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <!-- plant and tracker groups (and the evaluator's scenario defaults, overridden below) -->
@@ -54,14 +59,14 @@
     <param if="$(eval record != '')" name="startup_delay" value="1.5"/>
   </node>
 
-  <node name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
+  <node if="$(arg estimator)" name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
         required="true" output="$(arg output)" machine="$(arg estimator_machine)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
   </node>
 
-  <node name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
+  <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
         required="true" output="$(arg output)" machine="$(arg controller_machine)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
