@@ -12,7 +12,7 @@ DEBIAN_PACKAGES=(
   librviz-dev libfcl-dev libeigen3-dev python3-rostest python3-rosbag rosbash libgtest-dev
   libbenchmark-dev libdiagnostic-updater-dev libinteractive-markers-dev libyaml-cpp-dev
   python3-numpy python3-matplotlib python3-yaml xvfb x11-apps imagemagick xauth
-  python3-diagnostic-msgs python3-visualization-msgs
+  python3-diagnostic-msgs python3-visualization-msgs python3-pil xdotool x11-utils
 )
 
 log() { printf '\033[1m[continuum_navigation]\033[0m %s\n' "$*" >&2; }
