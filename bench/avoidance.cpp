@@ -13,13 +13,20 @@ Eigen::VectorXd benchState() {
   q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
   return q;
 }
-// Argument 0: avoidance.combination = paper_sum (Eq. 14), 1: priority (the default).
+// Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead); 1: the default
+// (priority, centering, 1 s look-ahead).
 AvoidanceParameters parametersFor(const benchmark::State& state) {
   AvoidanceParameters p;
-  p.combination = state.range(0) == 0 ? AvoidanceParameters::Combination::PaperSum
-                                      : AvoidanceParameters::Combination::Priority;
+  if (state.range(0) == 0) {
+    p.combination = AvoidanceParameters::Combination::PaperSum;
+    p.centering_gain = 0.0;
+    p.prediction_horizon = 0.0;
+  }
   return p;
 }
+// The spheres approach the body at 2 cm/s, as in the evaluator's scenarios (the look-ahead then
+// measures rho to a capsule).
+const Eigen::Vector3d kApproach(-0.02, 0.0, 0.0);
 }  // namespace
 
 /// One full step with one sphere inside rho0 of the middle segment (repulsion active).
@@ -29,8 +36,8 @@ static void BM_ControlStepOneSphere(benchmark::State& state) {
   const Eigen::VectorXd q = benchState();
   const ChainState chain(kinematics, q);
   const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0.0, 0.0);
-  const std::vector<Obstacle> obstacles = {
-      Obstacle::sphere("s", 0.01, chain.position({1, 0.5}) + Eigen::Vector3d(0.04, 0.0, 0.0))};
+  const std::vector<Obstacle> obstacles = {Obstacle::sphere(
+      "s", 0.01, chain.position({1, 0.5}) + Eigen::Vector3d(0.04, 0.0, 0.0), kApproach)};
   for (auto _ : state) {
     Eigen::VectorXd u = controller.step(q, 0.0, target, obstacles);
     benchmark::DoNotOptimize(u.data());
@@ -48,7 +55,8 @@ static void BM_ControlStepThreeSpheres(benchmark::State& state) {
   std::vector<Obstacle> obstacles;
   for (int i = 0; i < 3; ++i) {
     obstacles.push_back(Obstacle::sphere("s" + std::to_string(i), 0.01,
-                                         chain.position({i, 0.5}) + Eigen::Vector3d(0, 0.04, 0)));
+                                         chain.position({i, 0.5}) + Eigen::Vector3d(0, 0.04, 0),
+                                         Eigen::Vector3d(0.0, -0.02, 0.0)));
   }
   for (auto _ : state) {
     Eigen::VectorXd u = controller.step(q, 0.0, target, obstacles);

@@ -21,6 +21,7 @@
   <arg name="plant" default="true"/>
   <arg name="estimator" default="true"/>
   <arg name="controller" default="true"/>
+  <arg name="node_prefix" default=""/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
     <arg name="scenario" value="zero_input"/>
     <arg name="activation" value="all_segments"/>

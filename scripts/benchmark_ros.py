@@ -21,6 +21,14 @@ CPU and memory per node.
       printed too. Speed-up = simulated time between the first and last command / wall time
       between their receipt by this probe.
 
+Options of both modes:
+  --load N          N busy-loop processes (nice 0) compete for the cores during the run, to
+                    measure under a known load instead of whatever else the machine is doing;
+  --realtime-priority P
+                    start the three nodes with SCHED_FIFO priority P (the launch files'
+                    node_prefix:="chrt -f P"; needs root or CAP_SYS_NICE) and run this probe at
+                    the same priority, so that its receive timestamps are not delayed by the load.
+
 Each run uses its own ROS master on a free port. Results are printed as JSON (one line, prefix
 RESULT) and a readable summary.
 """
@@ -51,8 +59,13 @@ def free_port():
     return port
 
 
+OPTIONS = None  # parsed command line (main)
+
+
 def start_pipeline(args, log_path):
     """roslaunch of the scenario on a fresh master; returns the Popen."""
+    if OPTIONS.realtime_priority:
+        args = args + ["node_prefix:=chrt -f %d" % OPTIONS.realtime_priority]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
     os.environ["ROS_HOSTNAME"] = "localhost"
@@ -164,6 +177,7 @@ def realtime(options):
     launch = start_pipeline(["sim_time:=false", "duration:=%g" % total], log.name)
     try:
         wait_for_master()
+        probe_priority()
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
         pids = {name: node_pid(name) for name in NODES}
         probe = Probe()
@@ -212,6 +226,7 @@ def fast(options):
                             log.name)
     try:
         wait_for_master()
+        probe_priority()
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
         probe = Probe()
         launch.wait(timeout=600)
@@ -243,7 +258,30 @@ def fast(options):
     return result
 
 
+def normal_priority():
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def probe_priority():
+    """The probe's receive threads (created by rospy.init_node) at the nodes' priority."""
+    if OPTIONS.realtime_priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(OPTIONS.realtime_priority))
+
+
+def start_load(count):
+    """count busy-loop processes at normal priority (killed by stop_load)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"],
+                             preexec_fn=normal_priority) for _ in range(count)]
+
+
+def stop_load(processes):
+    for p in processes:
+        p.kill()
+        p.wait()
+
+
 def main():
+    global OPTIONS
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="mode", required=True)
     rt = sub.add_parser("realtime")
@@ -251,9 +289,25 @@ def main():
     rt.add_argument("--warmup", type=float, default=5.0, help="wait before measuring [s]")
     fa = sub.add_parser("fast")
     fa.add_argument("--duration", type=float, default=120.0, help="simulated duration [s]")
+    for p in (rt, fa):
+        p.add_argument("--load", type=int, default=0, help="busy-loop processes during the run")
+        p.add_argument("--realtime-priority", type=int, default=0,
+                       help="SCHED_FIFO priority of the nodes and the probe (0 = normal)")
     options = parser.parse_args()
+    OPTIONS = options
+    if options.realtime_priority:
+        # Fails here, before anything starts, without the privilege; the probe takes the priority
+        # only after roslaunch and the load have started (children inherit the policy).
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(options.realtime_priority))
+        normal_priority()
     load = os.getloadavg()
-    result = realtime(options) if options.mode == "realtime" else fast(options)
+    load_processes = start_load(options.load)
+    try:
+        result = realtime(options) if options.mode == "realtime" else fast(options)
+    finally:
+        stop_load(load_processes)
+    result["load_processes"] = options.load
+    result["realtime_priority"] = options.realtime_priority
     result["loadavg_before"] = load
     result["loadavg_after"] = os.getloadavg()
     result["command"] = " ".join(["scripts/benchmark_ros.py"] + sys.argv[1:])

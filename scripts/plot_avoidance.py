@@ -112,7 +112,7 @@ def clearance_plot(ts, compare, title, path):
     for i in range(n):
         ax[0].plot(t, 1000 * ts[f"obstacle_{i}_clearance"], label=f"obstacle {i}: true body")
         ax[0].plot(t, 1000 * ts[f"obstacle_{i}_rho_hat"], linestyle="--", linewidth=0.8,
-                   label=f"obstacle {i}: rho on the estimate")
+                   label=f"obstacle {i}: controller's rho (estimate, look-ahead)")
     if compare is not None:
         for i in range(count(compare, "obstacle_", "_clearance")):
             ax[0].plot(compare["t"], 1000 * compare[f"obstacle_{i}_clearance"], color="grey",

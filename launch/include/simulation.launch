@@ -38,12 +38,15 @@
   <arg name="plant" default="true" doc="start plant_simulator here"/>
   <arg name="estimator" default="true" doc="start pose_estimator here"/>
   <arg name="controller" default="true" doc="start avoidance_controller here"/>
+  <arg name="node_prefix" default=""
+       doc="launch-prefix of the three nodes, e.g. 'chrt -f 50' for real-time priority (root or CAP_SYS_NICE)"/>
 
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <include if="$(eval machines != '')" file="$(arg machines)"/>
 
   <node if="$(arg plant)" name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
-        required="true" output="$(arg output)" machine="$(arg plant_machine)">
+        required="true" output="$(arg output)" machine="$(arg plant_machine)"
+        launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <!-- plant and tracker groups (and the evaluator's scenario defaults, overridden below) -->
     <rosparam command="load" file="$(arg config_dir)/evaluation.yaml"/>
@@ -60,14 +63,16 @@
   </node>
 
   <node if="$(arg estimator)" name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
-        required="true" output="$(arg output)" machine="$(arg estimator_machine)">
+        required="true" output="$(arg output)" machine="$(arg estimator_machine)"
+        launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
   </node>
 
   <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
-        required="true" output="$(arg output)" machine="$(arg controller_machine)">
+        required="true" output="$(arg output)" machine="$(arg controller_machine)"
+        launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>

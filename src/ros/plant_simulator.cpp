@@ -143,8 +143,11 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   rosgraph_msgs::Clock clock;
   clock.clock = ros::Time(start_time_);
   clock_publisher_.publish(clock);
+  // The estimator listens to the tracker, the controller publishes commands, and the observers
+  // that asked to be waited for (monitor, recorder, tests) listen to true_state.
   const bool connected =
-      tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0;
+      tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0 &&
+      static_cast<int>(state_publisher_.getNumSubscribers()) >= wait_for_subscribers_;
   if (connected && connected_since_.isZero()) connected_since_ = now;
   const bool ready = connected && (now - connected_since_).toSec() >= startup_delay_;
   const bool timed_out = (now - startup_begin_).toSec() >= startup_timeout_;
