@@ -5,6 +5,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 #include "continuum_navigation/kinematics.hpp"
 
 #include <Eigen/Core>
@@ -22,6 +24,10 @@ struct TrackerParameters {
 
   /// @throws std::invalid_argument naming the parameter, its value and the allowed range.
   void validate() const;
+  /// Calls the visitor with every field by name (`tracker.<field>` in YAML and `--set`,
+  /// `~tracker/<field>` on the ROS parameter server).
+  void visitFields(FieldVisitor& visitor);
+  static constexpr const char* kGroup = "tracker";
 };
 
 /// One tracker frame: tip positions of all N segments (3 N, bottom first) and their validity.

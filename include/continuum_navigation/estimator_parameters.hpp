@@ -4,6 +4,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 #include <string>
 
 namespace continuum_navigation {
@@ -73,6 +75,10 @@ struct EstimatorParameters {
   void validate() const;
   /// As validate(), and checks init_state against +-state_bound_fraction segment_length [m].
   void validate(double segment_length) const;
+  /// Calls the visitor with every field by name (`estimator.<field>` in YAML and `--set`,
+  /// `~estimator/<field>` on the ROS parameter server).
+  void visitFields(FieldVisitor& visitor);
+  static constexpr const char* kGroup = "estimator";
 };
 
 }  // namespace continuum_navigation

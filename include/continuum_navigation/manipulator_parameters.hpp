@@ -4,6 +4,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 namespace continuum_navigation {
 
 /**
@@ -23,6 +25,10 @@ struct ManipulatorParameters {
 
   /// Throws std::invalid_argument naming the first field out of range, its value and the range.
   void validate() const;
+  /// Calls the visitor with every field by name (`manipulator.<field>` in YAML and `--set`,
+  /// `~manipulator/<field>` on the ROS parameter server).
+  void visitFields(FieldVisitor& visitor);
+  static constexpr const char* kGroup = "manipulator";
 };
 
 }  // namespace continuum_navigation

@@ -5,6 +5,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -25,6 +27,19 @@ class ParameterTable {
   /// Any other type: set parses the text (throwing std::invalid_argument), get prints it.
   void bind(const std::string& key, std::function<void(const std::string&)> set,
             std::function<std::string()> get);
+
+  /**
+   * @brief Binds every field a parameter struct visits (S::visitFields) as "<S::kGroup>.<field>";
+   *        choices parse their names. The struct must outlive the table.
+   * @param skip fields (without the group) that are not bound.
+   */
+  template <typename S>
+  void bindFields(S* parameters, const std::set<std::string>& skip = {}) {
+    bindFields(
+        S::kGroup, [parameters](FieldVisitor& v) { parameters->visitFields(v); }, skip);
+  }
+  void bindFields(const std::string& group, const std::function<void(FieldVisitor&)>& visit,
+                  const std::set<std::string>& skip = {});
 
   bool has(const std::string& key) const { return entries_.count(key) != 0; }
   /// True once set() (or loadYaml()) has assigned the key.

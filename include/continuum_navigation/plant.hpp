@@ -4,6 +4,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 #include <Eigen/Core>
 
 namespace continuum_navigation {
@@ -17,6 +19,10 @@ struct PlantParameters {
   /// @param segment_length L [m], used to check tendon_min > -L (a tendon of positive length).
   /// @throws std::invalid_argument naming the parameter, its value and the allowed range.
   void validate(double segment_length) const;
+  /// Calls the visitor with every field by name (`plant.<field>` in YAML and `--set`,
+  /// `~plant/<field>` on the ROS parameter server).
+  void visitFields(FieldVisitor& visitor);
+  static constexpr const char* kGroup = "plant";
 };
 
 /**

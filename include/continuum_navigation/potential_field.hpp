@@ -6,6 +6,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/parameter_fields.hpp"
+
 #include <Eigen/Core>
 
 #include <string>
@@ -61,12 +63,10 @@ struct AvoidanceParameters {
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;
 
-  /// Names of the numeric fields, as written in YAML and in `--set avoidance.<field>=value`.
-  static std::vector<std::string> fieldNames();
-  /// Sets a field by name. @throws std::invalid_argument on an unknown name.
-  void set(const std::string& field, double value);
-  /// Reads a field by name. @throws std::invalid_argument on an unknown name.
-  double get(const std::string& field) const;
+  /// Calls the visitor with every field by name (`avoidance.<field>` in YAML and `--set`,
+  /// `~avoidance/<field>` on the ROS parameter server); `combination` is a choice.
+  void visitFields(FieldVisitor& visitor);
+  static constexpr const char* kGroup = "avoidance";
 
   /// Name of a combination as written in YAML / `--set avoidance.combination=...`.
   static std::string combinationName(Combination combination);

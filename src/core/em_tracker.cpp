@@ -6,6 +6,12 @@
 
 namespace continuum_navigation {
 
+void TrackerParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("noise_stddev", &noise_stddev);
+  visitor.field("dropout_probability", &dropout_probability);
+  visitor.field("seed", &seed);
+}
+
 void TrackerParameters::validate() const {
   validation::requireInRange("tracker.noise_stddev", noise_stddev, 0.0, 1.0);
   validation::requireInRange("tracker.dropout_probability", dropout_probability, 0.0, 1.0);

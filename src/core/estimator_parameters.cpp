@@ -27,6 +27,23 @@ ActivationCriterion activationCriterionFromString(const std::string& name) {
                               "all_segments (standard)");
 }
 
+void EstimatorParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("process_noise", &process_noise);
+  visitor.field("measurement_noise", &measurement_noise);
+  visitor.field("initial_covariance", &initial_covariance);
+  visitor.field("init_state", &init_state);
+  visitor.field("activation_threshold", &activation_threshold);
+  visitor.choice(
+      "activation", [this] { return toString(activation); },
+      [this](const std::string& name) { activation = activationCriterionFromString(name); });
+  visitor.field("activation_window", &activation_window);
+  visitor.field("activation_tip_stddev", &activation_tip_stddev);
+  visitor.field("state_bound_fraction", &state_bound_fraction);
+  visitor.field("update_iterations", &update_iterations);
+  visitor.field("iteration_tolerance", &iteration_tolerance);
+  visitor.field("dt", &dt);
+}
+
 void EstimatorParameters::validate() const {
   using namespace validation;
   requireInRange("estimator.process_noise", process_noise, 0.0, 1.0);

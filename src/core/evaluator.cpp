@@ -39,33 +39,11 @@ std::string tipName(const char* prefix, int index) {
 // Configuration and metrics
 
 void EvaluationConfig::bind(ParameterTable* table) {
-  ManipulatorParameters& m = manipulator;
-  table->bind("manipulator.num_segments", &m.num_segments);
-  table->bind("manipulator.segment_length", &m.segment_length);
-  table->bind("manipulator.tendon_radius", &m.tendon_radius);
-  table->bind("manipulator.samples_per_segment", &m.samples_per_segment);
-  table->bind("manipulator.psps_per_segment", &m.psps_per_segment);
-  table->bind("plant.dt", &plant.dt);
-  table->bind("plant.tendon_min", &plant.tendon_min);
-  table->bind("plant.tendon_max", &plant.tendon_max);
-  table->bind("tracker.noise_stddev", &tracker.noise_stddev);
-  table->bind("tracker.dropout_probability", &tracker.dropout_probability);
-  EstimatorParameters& e = estimator;
-  table->bind("estimator.process_noise", &e.process_noise);
-  table->bind("estimator.measurement_noise", &e.measurement_noise);
-  table->bind("estimator.initial_covariance", &e.initial_covariance);
-  table->bind("estimator.init_state", &e.init_state);
-  table->bind("estimator.activation_threshold", &e.activation_threshold);
-  table->bind(
-      "estimator.activation",
-      [&e](const std::string& text) { e.activation = activationCriterionFromString(text); },
-      [&e] { return toString(e.activation); });
-  table->bind("estimator.activation_window", &e.activation_window);
-  table->bind("estimator.activation_tip_stddev", &e.activation_tip_stddev);
-  table->bind("estimator.state_bound_fraction", &e.state_bound_fraction);
-  table->bind("estimator.update_iterations", &e.update_iterations);
-  table->bind("estimator.iteration_tolerance", &e.iteration_tolerance);
-  table->bind("estimator.dt", &e.dt);
+  table->bindFields(&manipulator);
+  table->bindFields(&plant);
+  // Each trial seeds its own tracker (trialSeed), so tracker.seed is not a parameter here.
+  table->bindFields(&tracker, {"seed"});
+  table->bindFields(&estimator);
   table->bind("scenario.duration", &duration);
   table->bind("scenario.convergence_tolerance", &convergence_tolerance);
 }

@@ -311,31 +311,7 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
   table->bind("scenario.approach_distance", &s.approach_distance);
   table->bind("scenario.settle_time", &s.settle_time);
   table->bind("scenario.target_tolerance", &s.target_tolerance);
-  table->bind(
-      "avoidance.combination",
-      [this](const std::string& text) {
-        avoidance_.combination = AvoidanceParameters::parseCombination(text);
-      },
-      [this] { return AvoidanceParameters::combinationName(avoidance_.combination); });
-  for (const std::string& field : AvoidanceParameters::fieldNames()) {
-    table->bind(
-        "avoidance." + field,
-        [this, field](const std::string& text) {
-          std::size_t used = 0;
-          double value = 0.0;
-          try {
-            value = std::stod(text, &used);
-          } catch (const std::exception&) {
-            used = 0;
-          }
-          if (used == 0 || used != text.size()) {
-            throw std::invalid_argument("parameter 'avoidance." + field + "' = '" + text +
-                                        "' is not a number");
-          }
-          avoidance_.set(field, value);
-        },
-        [this, field] { return validation::formatValue(avoidance_.get(field)); });
-  }
+  table->bindFields(&avoidance_);
 }
 
 ObstacleTrialConfig ObstacleScenario::trialConfig(const EvaluationConfig& config) const {

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <stdexcept>
+#include <utility>
 
 namespace continuum_navigation {
 
@@ -89,6 +90,38 @@ void ParameterTable::bind(const std::string& key, std::string* value) {
 void ParameterTable::bind(const std::string& key, std::function<void(const std::string&)> set,
                           std::function<std::string()> get) {
   add(key, {std::move(set), std::move(get)});
+}
+
+namespace {
+/// Binds each visited field into a table under "group.field".
+class TableBinder : public FieldVisitor {
+ public:
+  TableBinder(ParameterTable* table, std::string group, const std::set<std::string>& skip)
+      : table_(table), group_(std::move(group)), skip_(skip) {}
+  void field(const char* name, double* value) override { bindIfWanted(name, value); }
+  void field(const char* name, int* value) override { bindIfWanted(name, value); }
+  void field(const char* name, std::uint64_t* value) override { bindIfWanted(name, value); }
+  void choice(const char* name, std::function<std::string()> get,
+              std::function<void(const std::string&)> set) override {
+    if (skip_.count(name) == 0) table_->bind(group_ + "." + name, std::move(set), std::move(get));
+  }
+
+ private:
+  template <typename T>
+  void bindIfWanted(const char* name, T* value) {
+    if (skip_.count(name) == 0) table_->bind(group_ + "." + name, value);
+  }
+  ParameterTable* table_;
+  std::string group_;
+  const std::set<std::string>& skip_;
+};
+}  // namespace
+
+void ParameterTable::bindFields(const std::string& group,
+                                const std::function<void(FieldVisitor&)>& visit,
+                                const std::set<std::string>& skip) {
+  TableBinder binder(this, group, skip);
+  visit(binder);
 }
 
 std::vector<std::string> ParameterTable::keys() const {

@@ -7,6 +7,12 @@
 
 namespace continuum_navigation {
 
+void PlantParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("dt", &dt);
+  visitor.field("tendon_min", &tendon_min);
+  visitor.field("tendon_max", &tendon_max);
+}
+
 void PlantParameters::validate(double segment_length) const {
   using namespace validation;
   requireInRange("plant.dt", dt, 1e-6, 1.0);

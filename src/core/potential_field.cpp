@@ -1,5 +1,6 @@
 #include "continuum_navigation/potential_field.hpp"
 
+#include "continuum_navigation/parameter_table.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -15,42 +16,11 @@ namespace continuum_navigation {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// One table for set/get/fieldNames so that YAML, --set and ROS parameters share the names.
-struct Field {
-  const char* name;
-  double AvoidanceParameters::*member;
-};
-const Field kFields[] = {
-    {"c", &AvoidanceParameters::c},
-    {"eta", &AvoidanceParameters::eta},
-    {"rho0", &AvoidanceParameters::rho0},
-    {"omega", &AvoidanceParameters::omega},
-    {"body_radius", &AvoidanceParameters::body_radius},
-    {"min_distance", &AvoidanceParameters::min_distance},
-    {"damping", &AvoidanceParameters::damping},
-    {"tendon_min", &AvoidanceParameters::tendon_min},
-    {"tendon_max", &AvoidanceParameters::tendon_max},
-    {"tendon_velocity_max", &AvoidanceParameters::tendon_velocity_max},
-    {"dt", &AvoidanceParameters::dt},
-    {"centering_gain", &AvoidanceParameters::centering_gain},
-    {"approach_gain", &AvoidanceParameters::approach_gain},
-    {"prediction_horizon", &AvoidanceParameters::prediction_horizon},
-};
-
 const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] = {
     {AvoidanceParameters::Combination::PaperSum, "paper_sum"},
     {AvoidanceParameters::Combination::Priority, "priority"},
 };
 
-const Field& findField(const std::string& name) {
-  for (const Field& f : kFields) {
-    if (name == f.name) return f;
-  }
-  std::string known;
-  for (const Field& f : kFields) known += std::string(known.empty() ? "" : ", ") + f.name;
-  throw std::invalid_argument("unknown parameter 'avoidance." + name + "': expected one of " +
-                              known);
-}
 }  // namespace
 
 void AvoidanceParameters::validate() const {
@@ -91,18 +61,24 @@ AvoidanceParameters::Combination AvoidanceParameters::parseCombination(const std
                               "' is not valid: expected one of " + known);
 }
 
-std::vector<std::string> AvoidanceParameters::fieldNames() {
-  std::vector<std::string> names;
-  for (const Field& f : kFields) names.emplace_back(f.name);
-  return names;
-}
-
-void AvoidanceParameters::set(const std::string& field, double value) {
-  this->*(findField(field).member) = value;
-}
-
-double AvoidanceParameters::get(const std::string& field) const {
-  return this->*(findField(field).member);
+void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("c", &c);
+  visitor.field("eta", &eta);
+  visitor.field("rho0", &rho0);
+  visitor.field("omega", &omega);
+  visitor.field("body_radius", &body_radius);
+  visitor.field("min_distance", &min_distance);
+  visitor.field("damping", &damping);
+  visitor.field("tendon_min", &tendon_min);
+  visitor.field("tendon_max", &tendon_max);
+  visitor.field("tendon_velocity_max", &tendon_velocity_max);
+  visitor.field("dt", &dt);
+  visitor.field("centering_gain", &centering_gain);
+  visitor.field("approach_gain", &approach_gain);
+  visitor.field("prediction_horizon", &prediction_horizon);
+  visitor.choice(
+      "combination", [this] { return combinationName(combination); },
+      [this](const std::string& name) { combination = parseCombination(name); });
 }
 
 AvoidanceParameters AvoidanceParameters::fromYamlFile(const std::string& path) {
@@ -117,18 +93,15 @@ AvoidanceParameters AvoidanceParameters::fromYamlFile(const std::string& path) {
   const YAML::Node group = root["avoidance"];
   if (!group) return p;
   if (!group.IsMap()) throw std::invalid_argument("'avoidance' in '" + path + "' is not a map");
+  ParameterTable table;
+  table.bindFields(&p);
   for (const auto& item : group) {
     const std::string key = item.first.as<std::string>();
-    if (key == "combination") {
-      p.combination = parseCombination(item.second.as<std::string>());
-      continue;
-    }
-    try {
-      p.set(key, item.second.as<double>());
-    } catch (const YAML::Exception&) {
+    if (!item.second.IsScalar()) {
       throw std::invalid_argument("parameter 'avoidance." + key + "' in '" + path +
-                                  "' is not a number");
+                                  "' must be a scalar");
     }
+    table.set(std::string(kGroup) + "." + key, item.second.as<std::string>());
   }
   p.validate();
   return p;

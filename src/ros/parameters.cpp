@@ -8,6 +8,7 @@
 #include <limits>
 #include <regex>
 #include <sstream>
+#include <utility>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -230,78 +231,64 @@ void validateParameters(const ParameterReader& reader, const std::function<void(
   }
 }
 
-ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader) {
-  ManipulatorParameters p;
-  reader.get("manipulator/num_segments", &p.num_segments);
-  reader.get("manipulator/segment_length", &p.segment_length);
-  reader.get("manipulator/tendon_radius", &p.tendon_radius);
-  reader.get("manipulator/samples_per_segment", &p.samples_per_segment);
-  reader.get("manipulator/psps_per_segment", &p.psps_per_segment);
-  validateParameters(reader, [&p] { p.validate(); });
+namespace {
+/// Reads each visited field from the parameter server as ~group/field (keeping the default
+/// when it is absent); a choice's unknown name becomes a ParameterError naming the parameter.
+class RosFieldReader : public FieldVisitor {
+ public:
+  RosFieldReader(const ParameterReader& reader, std::string group)
+      : reader_(reader), group_(std::move(group)) {}
+  void field(const char* name, double* value) override { reader_.get(key(name), value); }
+  void field(const char* name, int* value) override { reader_.get(key(name), value); }
+  void field(const char* name, std::uint64_t* value) override { reader_.get(key(name), value); }
+  void choice(const char* name, std::function<std::string()> get,
+              std::function<void(const std::string&)> set) override {
+    std::string text = get();
+    reader_.get(key(name), &text);
+    try {
+      set(text);
+    } catch (const std::invalid_argument& e) {
+      throw ParameterError("parameter " + reader_.resolve(key(name)) + " = '" + text +
+                           "': " + e.what());
+    }
+  }
+
+ private:
+  std::string key(const char* name) const { return group_ + "/" + name; }
+  const ParameterReader& reader_;
+  std::string group_;
+};
+
+/// Every field of a parameter struct from the parameter server, then validate (with its
+/// arguments). @throws ParameterError.
+template <typename S, typename... Args>
+S loadFields(const ParameterReader& reader, Args... validate_args) {
+  S p;
+  RosFieldReader fields(reader, S::kGroup);
+  p.visitFields(fields);
+  validateParameters(reader, [&p, validate_args...] { p.validate(validate_args...); });
   return p;
+}
+}  // namespace
+
+ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader) {
+  return loadFields<ManipulatorParameters>(reader);
 }
 
 PlantParameters loadPlantParameters(const ParameterReader& reader, double segment_length) {
-  PlantParameters p;
-  reader.get("plant/dt", &p.dt);
-  reader.get("plant/tendon_min", &p.tendon_min);
-  reader.get("plant/tendon_max", &p.tendon_max);
-  validateParameters(reader, [&p, segment_length] { p.validate(segment_length); });
-  return p;
+  return loadFields<PlantParameters>(reader, segment_length);
 }
 
 TrackerParameters loadTrackerParameters(const ParameterReader& reader) {
-  TrackerParameters p;
-  reader.get("tracker/noise_stddev", &p.noise_stddev);
-  reader.get("tracker/dropout_probability", &p.dropout_probability);
-  reader.get("tracker/seed", &p.seed);
-  validateParameters(reader, [&p] { p.validate(); });
-  return p;
+  return loadFields<TrackerParameters>(reader);
 }
 
 EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, double segment_length) {
-  EstimatorParameters p;
-  reader.get("estimator/process_noise", &p.process_noise);
-  reader.get("estimator/measurement_noise", &p.measurement_noise);
-  reader.get("estimator/initial_covariance", &p.initial_covariance);
-  reader.get("estimator/init_state", &p.init_state);
-  reader.get("estimator/activation_threshold", &p.activation_threshold);
-  std::string activation = toString(p.activation);
-  reader.get("estimator/activation", &activation);
-  try {
-    p.activation = activationCriterionFromString(activation);
-  } catch (const std::invalid_argument& e) {
-    throw ParameterError("parameter " + reader.resolve("estimator/activation") + " = '" +
-                         activation + "': " + e.what());
-  }
-  reader.get("estimator/activation_window", &p.activation_window);
-  reader.get("estimator/activation_tip_stddev", &p.activation_tip_stddev);
-  reader.get("estimator/state_bound_fraction", &p.state_bound_fraction);
-  reader.get("estimator/update_iterations", &p.update_iterations);
-  reader.get("estimator/iteration_tolerance", &p.iteration_tolerance);
-  reader.get("estimator/dt", &p.dt);
-  validateParameters(reader, [&p, segment_length] { p.validate(segment_length); });
-  return p;
+  return loadFields<EstimatorParameters>(reader, segment_length);
 }
 
 AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader) {
-  AvoidanceParameters p;
-  for (const std::string& field : AvoidanceParameters::fieldNames()) {
-    double value = p.get(field);
-    reader.get("avoidance/" + field, &value);
-    p.set(field, value);
-  }
-  // The one non-numeric field: the task combination (paper_sum = Eq. 14, priority = default).
-  std::string combination = AvoidanceParameters::combinationName(p.combination);
-  reader.get("avoidance/combination", &combination);
-  try {
-    p.combination = AvoidanceParameters::parseCombination(combination);
-  } catch (const std::invalid_argument& e) {
-    throw ParameterError("parameter " + reader.resolve("avoidance/combination") + " = '" +
-                         combination + "': " + e.what());
-  }
-  validateParameters(reader, [&p] { p.validate(); });
-  return p;
+  return loadFields<AvoidanceParameters>(reader);
 }
 
 }  // namespace ros_glue

@@ -1,6 +1,8 @@
 // Potential field (Eq. 12, 13, 15), damped pseudo-inverse, command limits and parameters.
 #include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/parameter_table.hpp"
 #include "continuum_navigation/potential_field.hpp"
+#include "continuum_navigation/validation.hpp"
 
 #include <gtest/gtest.h>
 #include <Eigen/SVD>
@@ -131,7 +133,9 @@ TEST(PotentialField, LimitsKeepDirectionAndNeverExceedBounds) {
 namespace {
 void expectRejected(const std::string& field, double value, const std::string& fragment) {
   AvoidanceParameters p;
-  p.set(field, value);
+  ParameterTable table;
+  table.bindFields(&p);
+  table.set("avoidance." + field, validation::formatValue(value));
   try {
     p.validate();
     FAIL() << "accepted avoidance." << field << " = " << value;
@@ -167,17 +171,26 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("approach_gain", -1.0, "'avoidance.approach_gain' = -1");
   expectRejected("prediction_horizon", -0.5, "'avoidance.prediction_horizon' = -0.5");
   AvoidanceParameters p;
-  EXPECT_THROW(p.set("rho_0", 1.0), std::invalid_argument);
-  EXPECT_THROW(p.get("nope"), std::invalid_argument);
-  for (const std::string& f : AvoidanceParameters::fieldNames()) EXPECT_NO_THROW(p.get(f));
+  ParameterTable table;
+  table.bindFields(&p);
+  EXPECT_THROW(table.set("avoidance.rho_0", "1"), std::invalid_argument);
+  EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
+  EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
+  EXPECT_EQ(table.keys().size(), 15u);  // 14 numbers and the combination
+  table.set("avoidance.rho0", "0.05");
+  table.set("avoidance.combination", "paper_sum");
+  EXPECT_EQ(p.rho0, 0.05);
+  EXPECT_EQ(p.combination, AvoidanceParameters::Combination::PaperSum);
+  EXPECT_EQ(table.get("avoidance.combination"), "paper_sum");
 }
 
 TEST(AvoidanceParameters, ReadsTheConfigFile) {
-  const AvoidanceParameters p = AvoidanceParameters::fromYamlFile("config/avoidance.yaml");
-  const AvoidanceParameters defaults;
-  for (const std::string& f : AvoidanceParameters::fieldNames()) {
-    EXPECT_EQ(p.get(f), defaults.get(f)) << f;
-  }
+  AvoidanceParameters p = AvoidanceParameters::fromYamlFile("config/avoidance.yaml");
+  AvoidanceParameters defaults;
+  ParameterTable read, built_in;
+  read.bindFields(&p);
+  built_in.bindFields(&defaults);
+  for (const std::string& key : built_in.keys()) EXPECT_EQ(read.get(key), built_in.get(key)) << key;
   const std::string bad = testing::TempDir() + "avoidance_bad.yaml";
   std::ofstream(bad) << "avoidance:\n  rho_zero: 0.1\n";
   EXPECT_THROW(AvoidanceParameters::fromYamlFile(bad), std::invalid_argument);
