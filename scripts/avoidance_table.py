@@ -12,8 +12,8 @@ SCENARIOS = [("obstacle_bottom", "obstacle_bottom (Fig. 6a)"),
              ("obstacle_middle", "obstacle_middle (Fig. 6b)"),
              ("obstacles_multi", "obstacles_multi (3 spheres)")]
 CONFIGS = [("paper", "paper: Eq. 14 sum, no centering, no look-ahead"),
-           ("no_lookahead", "priority + centering, no look-ahead"),
-           ("default", "**default**: priority + centering + 1 s look-ahead")]
+           ("no_lookahead", "default without the look-ahead"),
+           ("default", "**default**: priority, centering, unwinding, 1 s look-ahead")]
 
 
 def load(directory, scenario, config, seed):

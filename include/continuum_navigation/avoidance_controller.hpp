@@ -58,6 +58,7 @@ struct AvoidanceDiagnostics {
   Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
                                         ///< limit, 3 N [m/s]
   potential_field::LimitReport limits;  ///< what the limits did
+  bool unwinding = false;  ///< this step unwound the tendons toward mid-range (unwind_delay)
 };
 
 class AvoidanceController {
@@ -99,6 +100,8 @@ class AvoidanceController {
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
   CollisionWorld world_;
+  int blocked_steps_ = 0;   // consecutive steps with the attraction blocked by tendon limits
+  bool unwinding_ = false;  // unwinding toward mid-range (see AvoidanceParameters::unwind_delay)
   std::vector<Obstacle> swept_;           // pieces of the swept volumes (prediction_horizon > 0)
   std::vector<std::size_t> swept_owner_;  // obstacle index of each piece
   // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.

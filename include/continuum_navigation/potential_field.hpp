@@ -59,6 +59,12 @@ struct AvoidanceParameters {
   /// its current velocity (Obstacle::sweptVolume), so that the arm starts to give way earlier and
   /// more to the side of the obstacle's path. A static obstacle is unaffected.
   double prediction_horizon = 1.0;
+  /// Escape from constrained local minima, not in the paper [s], >= 0 (0: never): once tendons
+  /// held at their limits have kept the tip from moving toward the target (less than half of the
+  /// attraction realised) for this long with no obstacle within rho0, the arm unwinds, u =
+  /// centering_gain (l_mid - l), until every tendon is within a quarter of its range of the
+  /// middle or an obstacle comes within rho0; then Eq. 14 resumes. Needs centering_gain > 0.
+  double unwind_delay = 1.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -154,10 +154,30 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     diag.obstacles.push_back(std::move(inf));
   }
 
+  const Eigen::Index m = estimated_state.size();
+  const Eigen::VectorXd middle = Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max));
+  const bool any_active = std::any_of(diag.obstacles.begin(), diag.obstacles.end(),
+                                      [](const ObstacleInfluence& inf) { return inf.active; });
+  if (unwinding_) {
+    // Leave the unwinding as soon as an obstacle needs the arm, or once every tendon is back
+    // within half of its half-range around the middle.
+    const double near = 0.25 * (p.tendon_max - p.tendon_min);
+    if (any_active || w <= 0.0 || (estimated_state - middle).cwiseAbs().maxCoeff() <= near) {
+      unwinding_ = false;
+    }
+  }
+  if (unwinding_) {
+    diag.unwinding = true;
+    u = w * p.centering_gain * (middle - estimated_state);
+    diag.unlimited_command = u;
+    u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
+    if (diagnostics) *diagnostics = std::move(diag);
+    return u;
+  }
+
   // Eq. 14 with damped pseudo-inverses. A tendon that would cross a length limit is held there
   // (moved at most up to the limit) and removed from every Jacobian; the others are re-solved so
   // that they still realise the task velocities instead of being cut afterwards.
-  const Eigen::Index m = estimated_state.size();
   Eigen::VectorXd held = Eigen::VectorXd::Zero(m);  // commands of the held tendons
   std::vector<bool> free(m, true);
   for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
@@ -215,6 +235,20 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
   u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
   diag.limits.saturated = saturated;
+
+  // A constrained local minimum: no obstacle near, but tendons held at their limits keep the tip
+  // from moving toward the target (less than half of the attraction realised). After
+  // unwind_delay of it, unwind toward mid-range, from where the attraction can converge.
+  const Eigen::Vector3d& wanted = term_velocities_[0];
+  const double realised = wanted.squaredNorm() > 0.0
+                              ? (term_jacobians_[0] * u).dot(wanted) / wanted.squaredNorm()
+                              : 1.0;
+  const bool blocked = w > 0.0 && !any_active && saturated > 0 && realised < 0.5;
+  blocked_steps_ = blocked ? blocked_steps_ + 1 : 0;
+  if (p.unwind_delay > 0.0 && p.centering_gain > 0.0 && blocked_steps_ * p.dt >= p.unwind_delay) {
+    unwinding_ = true;
+    blocked_steps_ = 0;
+  }
   if (diagnostics) *diagnostics = std::move(diag);
   return u;
 }

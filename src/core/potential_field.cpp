@@ -39,6 +39,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.centering_gain", centering_gain, 0.0, 1e3);
   requireInRange("avoidance.approach_gain", approach_gain, 0.0, 1e3);
   requireInRange("avoidance.prediction_horizon", prediction_horizon, 0.0, 60.0);
+  requireInRange("avoidance.unwind_delay", unwind_delay, 0.0, 3600.0);
   combinationName(combination);  // throws on a value outside the enum
 }
 
@@ -76,6 +77,7 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("centering_gain", &centering_gain);
   visitor.field("approach_gain", &approach_gain);
   visitor.field("prediction_horizon", &prediction_horizon);
+  visitor.field("unwind_delay", &unwind_delay);
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });

@@ -281,6 +281,9 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else if (diagnostics_.gate <= 0.0 && scenario_.mode != ControllerMode::kZero) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    "gate closed: waiting for the estimate to converge (Eq. 15)");
+  } else if (diagnostics_.unwinding) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK,
+                   "unwinding: tendon limits blocked the tip, returning toward mid-range");
   } else {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "commanding");
   }
@@ -292,6 +295,7 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("repelling obstacles", repelling);
   status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
   status.add("tendons at a length limit", diagnostics_.limits.length_limited);
+  status.add("unwinding", diagnostics_.unwinding);
   status.add("commands", commands_);
   status.add("rejected estimates", rejected_estimates_);
   status.add("rejected obstacle arrays", rejected_obstacles_);

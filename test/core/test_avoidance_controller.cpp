@@ -333,6 +333,54 @@ TEST(AvoidanceController, PredictionReactsToWhereTheObstacleIsGoing) {
   EXPECT_LT((ds.obstacles[0].gradient - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
 }
 
+TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const AvoidanceParameters p;  // defaults: unwind_delay 1 s, centering_gain 1 1/s
+  // Every tendon at a limit (a pose a hard dodge left behind in obstacle_bottom), target far.
+  Eigen::VectorXd q(9);
+  q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
+  const Eigen::Vector3d target(0.0215, 0.0214, 0.352);
+  const int delay_steps = static_cast<int>(std::lround(p.unwind_delay / p.dt));
+  for (const bool obstacle_near : {false, true}) {
+    AvoidanceController controller(kinematics, p);
+    std::vector<Obstacle> obstacles;
+    const ChainState chain(kinematics, q);
+    if (obstacle_near) {
+      obstacles.push_back(
+          Obstacle::sphere("s", 0.01, chain.position({1, 0.5}) + Eigen::Vector3d(0.0, 0.0, 0.05)));
+    }
+    AvoidanceDiagnostics diag;
+    Eigen::VectorXd u;
+    for (int k = 0; k < delay_steps; ++k) {
+      u = controller.step(q, 0.0, target, obstacles, &diag);
+      EXPECT_FALSE(diag.unwinding) << "step " << k;
+    }
+    ASSERT_GT(diag.limits.saturated, 0);
+    u = controller.step(q, 0.0, target, obstacles, &diag);
+    if (obstacle_near) {
+      // An obstacle within rho0 needs the arm: Eq. 14 as usual.
+      EXPECT_TRUE(diag.obstacles[0].active);
+      EXPECT_FALSE(diag.unwinding);
+      continue;
+    }
+    EXPECT_TRUE(diag.unwinding);
+    // u = k (l_mid - l): every tendon toward the middle, 30 mm/s from a limit.
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      EXPECT_NEAR(u[j], -p.centering_gain * q[j], 1e-15) << j;
+    }
+    // It goes on until every tendon is within a quarter of its range of the middle.
+    Eigen::VectorXd state = q;
+    int steps = 0;
+    while (diag.unwinding && steps < 1000) {
+      state += p.dt * u;
+      u = controller.step(state, 0.0, target, obstacles, &diag);
+      ++steps;
+    }
+    EXPECT_FALSE(diag.unwinding);
+    EXPECT_LE(state.cwiseAbs().maxCoeff(), 0.015 + 0.05 * p.dt);
+  }
+}
+
 TEST(AvoidanceController, RejectsBadInputs) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters bad;

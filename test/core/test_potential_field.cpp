@@ -170,13 +170,14 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("dt", 0.0, "'avoidance.dt'");
   expectRejected("approach_gain", -1.0, "'avoidance.approach_gain' = -1");
   expectRejected("prediction_horizon", -0.5, "'avoidance.prediction_horizon' = -0.5");
+  expectRejected("unwind_delay", -1.0, "'avoidance.unwind_delay' = -1");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
   EXPECT_THROW(table.set("avoidance.rho_0", "1"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
-  EXPECT_EQ(table.keys().size(), 15u);  // 14 numbers and the combination
+  EXPECT_EQ(table.keys().size(), 16u);  // 15 numbers and the combination
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
