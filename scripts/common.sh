@@ -13,7 +13,11 @@ DEBIAN_PACKAGES=(
   libbenchmark-dev libdiagnostic-updater-dev libinteractive-markers-dev libyaml-cpp-dev
   python3-numpy python3-matplotlib python3-yaml xvfb x11-apps imagemagick xauth
   python3-diagnostic-msgs python3-visualization-msgs iproute2 python3-pil xdotool x11-utils
+  openssh-server openssh-client python3-paramiko
 )
+# openssh-server only provides the sshd binary for test/ros/multimachine.py, which runs its own
+# sshd inside a network namespace: the host's ssh service must not start (see install_dependencies).
+SSH_SERVER_PACKAGE=openssh-server
 
 log() { printf '\033[1m[continuum_navigation]\033[0m %s\n' "$*" >&2; }
 
@@ -30,9 +34,35 @@ install_dependencies() {
   log "installing ${#missing[@]} Debian packages: ${missing[*]}"
   local sudo=()
   if [ "$(id -u)" -ne 0 ]; then sudo=(sudo); fi
-  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
-  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-    "${missing[@]}" >/dev/null
+  # A newly installed openssh-server would start and enable the host's ssh service (port 22 on
+  # every interface). invoke-rc.d and deb-systemd-invoke ask /usr/sbin/policy-rc.d first: if
+  # there is none, a temporary one denies every start during the install; afterwards the service
+  # is disabled (and stopped, should an existing policy have let it start).
+  local new_sshd=0 temporary_policy=0
+  if [[ " ${missing[*]} " == *" ${SSH_SERVER_PACKAGE} "* ]]; then new_sshd=1; fi
+  if [ "${new_sshd}" -eq 1 ] && [ ! -e /usr/sbin/policy-rc.d ]; then
+    printf '#!/bin/sh\n# temporary, continuum_navigation scripts/common.sh\nexit 101\n' |
+      "${sudo[@]}" tee /usr/sbin/policy-rc.d >/dev/null
+    "${sudo[@]}" chmod 755 /usr/sbin/policy-rc.d
+    temporary_policy=1
+  fi
+  local status=0
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq || status=$?
+  if [ "${status}" -eq 0 ]; then
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+      --no-install-recommends "${missing[@]}" >/dev/null || status=$?
+  fi
+  if [ "${temporary_policy}" -eq 1 ]; then "${sudo[@]}" rm -f /usr/sbin/policy-rc.d; fi
+  if [ "${new_sshd}" -eq 1 ] && [ "${status}" -eq 0 ]; then
+    log "${SSH_SERVER_PACKAGE}: disabling the host's ssh service (only the tests' own sshd is used)"
+    if [ -d /run/systemd/system ]; then
+      "${sudo[@]}" systemctl disable --now ssh.service ssh.socket >/dev/null 2>&1 || true
+    else
+      "${sudo[@]}" update-rc.d ssh disable >/dev/null 2>&1 || true
+      "${sudo[@]}" /etc/init.d/ssh stop >/dev/null 2>&1 || true
+    fi
+  fi
+  return "${status}"
 }
 
 build_package() {
