@@ -282,8 +282,9 @@ def log_tail(path, lines=15):
 class TwoMachineRun:
     """One run of the scenario on the two machines, and the checks shared by both ways of
     starting it. Subclasses set MASTER (the side whose roslaunch runs the master), SIDES (node ->
-    side), NAME and start_nodes(); the checker always runs on the desk."""
-    MASTER = SIDES = NAME = None
+    side), NAME (log directory), NAME_SUFFIX (scenario result file) and start_nodes(); the checker
+    always runs on the desk."""
+    MASTER = SIDES = NAME = NAME_SUFFIX = None
     error = None  # why the run could not be set up / finished, reported by every case
     graph = {}
     reach = {}  # side -> {"host:port": connection accepted}
@@ -309,7 +310,6 @@ class TwoMachineRun:
             cls.error = "%s: %s" % (type(e).__name__, e)
         finally:
             machines.remove()
-            cls.cleanup()
         print("multimachine %s: %.1f s wall, logs in %s" % (cls.NAME, time.time() - cls.begin,
                                                             cls.workdir))
         if os.path.exists(cls.scenario_xml):
@@ -319,10 +319,6 @@ class TwoMachineRun:
     @classmethod
     def missing_prerequisite(cls):
         return None
-
-    @classmethod
-    def cleanup(cls):
-        pass
 
     @classmethod
     def launch(cls, machines, side, args):
