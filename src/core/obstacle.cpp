@@ -114,11 +114,12 @@ std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
                                 " is out of range: expected [0, inf)");
   }
   const Eigen::Vector3d travel = horizon * linear_velocity;
-  const bool rotates = horizon * angular_velocity.norm() > 0.0;
+  // A sphere looks the same at any rotation.
+  const bool rotates = shape != ObstacleShape::SPHERE && horizon * angular_velocity.norm() > 0.0;
   const double length = travel.norm();
   if (length == 0.0 && !rotates) return {*this};
   const Eigen::Vector3d start = pose.translation();
-  if (shape == ObstacleShape::SPHERE || (shape == ObstacleShape::CAPSULE && !rotates)) {
+  if (!rotates && (shape == ObstacleShape::SPHERE || shape == ObstacleShape::CAPSULE)) {
     const Eigen::Vector3d axis =
         shape == ObstacleShape::SPHERE ? travel / length : Eigen::Vector3d(pose.linear().col(2));
     const bool along_axis =

@@ -94,6 +94,13 @@ TEST(Obstacle, SweptVolumeOfOtherShapesIsCoveredByCopies) {
   EXPECT_EQ(box.sweptVolume(2.0)[0].id, "box");
   const Obstacle s = Obstacle::sphere("s", 0.01, {0.0, 0.0, 0.0}, {0.1, 0.0, 0.0});
   EXPECT_EQ(s.sweptVolume(0.0)[0].shape, ObstacleShape::SPHERE);
+  // A sphere that only spins sweeps nothing more than itself.
+  Obstacle spinning = Obstacle::sphere("spin", 0.01, {0.1, 0.0, 0.2});
+  spinning.angular_velocity = {0.0, 0.0, 2.0};
+  const std::vector<Obstacle> spun = spinning.sweptVolume(1.0);
+  ASSERT_EQ(spun.size(), 1u);
+  EXPECT_EQ(spun[0].shape, ObstacleShape::SPHERE);
+  EXPECT_NO_THROW(spun[0].validate());
   EXPECT_THROW(s.sweptVolume(-1.0), std::invalid_argument);
   EXPECT_THROW(s.sweptVolume(std::nan("")), std::invalid_argument);
 }
