@@ -59,13 +59,10 @@ def free_port():
     return port
 
 
-OPTIONS = None  # parsed command line (main)
-
-
-def start_pipeline(args, log_path):
+def start_pipeline(options, args, log_path):
     """roslaunch of the scenario on a fresh master; returns the Popen."""
-    if OPTIONS.realtime_priority:
-        args = args + ["node_prefix:=chrt -f %d" % OPTIONS.realtime_priority]
+    if options.realtime_priority:
+        args = args + ["node_prefix:=chrt -f %d" % options.realtime_priority]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
     os.environ["ROS_HOSTNAME"] = "localhost"
@@ -174,10 +171,10 @@ def realtime(options):
     import rospy
     log = tempfile.NamedTemporaryFile(prefix="benchmark_realtime_", suffix=".log", delete=False)
     total = options.warmup + options.window + 5.0
-    launch = start_pipeline(["sim_time:=false", "duration:=%g" % total], log.name)
+    launch = start_pipeline(options, ["sim_time:=false", "duration:=%g" % total], log.name)
     try:
         wait_for_master()
-        probe_priority()
+        probe_priority(options)
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
         pids = {name: node_pid(name) for name in NODES}
         probe = Probe()
@@ -222,11 +219,11 @@ def realtime(options):
 def fast(options):
     import rospy
     log = tempfile.NamedTemporaryFile(prefix="benchmark_fast_", suffix=".log", delete=False)
-    launch = start_pipeline(["sim_time:=true", "speed:=0", "duration:=%g" % options.duration],
-                            log.name)
+    launch = start_pipeline(
+        options, ["sim_time:=true", "speed:=0", "duration:=%g" % options.duration], log.name)
     try:
         wait_for_master()
-        probe_priority()
+        probe_priority(options)
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
         probe = Probe()
         launch.wait(timeout=600)
@@ -262,10 +259,10 @@ def normal_priority():
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
 
-def probe_priority():
+def probe_priority(options):
     """The probe's receive threads (created by rospy.init_node) at the nodes' priority."""
-    if OPTIONS.realtime_priority:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(OPTIONS.realtime_priority))
+    if options.realtime_priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(options.realtime_priority))
 
 
 def start_load(count):
@@ -281,7 +278,6 @@ def stop_load(processes):
 
 
 def main():
-    global OPTIONS
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="mode", required=True)
     rt = sub.add_parser("realtime")
@@ -294,7 +290,6 @@ def main():
         p.add_argument("--realtime-priority", type=int, default=0,
                        help="SCHED_FIFO priority of the nodes and the probe (0 = normal)")
     options = parser.parse_args()
-    OPTIONS = options
     if options.realtime_priority:
         # Fails here, before anything starts, without the privilege; the probe takes the priority
         # only after roslaunch and the load have started (children inherit the policy).

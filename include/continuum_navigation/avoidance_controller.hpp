@@ -88,7 +88,8 @@ class AvoidanceController {
   const AvoidanceParameters& parameters() const { return parameters_; }
   /// The PSPs lambda_i, tip first within each segment (Kinematics::psps()).
   const std::vector<BackbonePoint>& psps() const { return psps_; }
-  /// The collision world of the estimated body as of the last step.
+  /// The collision world of the estimated body as of the last step (with prediction_horizon > 0
+  /// its obstacles are the swept pieces, Obstacle::sweptVolume).
   const CollisionWorld& world() const { return world_; }
 
   /// Index into psps() of the PSP nearest (along the backbone) to a backbone point.

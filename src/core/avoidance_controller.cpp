@@ -190,9 +190,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     }
     Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
     if (p.centering_gain > 0.0 && w > 0.0) {
-      centre =
-          w * p.centering_gain *
-          (Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max)) - estimated_state);
+      centre = w * p.centering_gain * (middle - estimated_state);
       for (Eigen::Index j = 0; j < m; ++j) {
         if (!free[j]) centre[j] = 0.0;
       }

@@ -199,11 +199,10 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
   // Lower bounds from the obstacle's bounding sphere order the FCL queries and prune them: the
   // capsule closest to the centre is exact for a sphere, so one FCL call usually suffices.
   std::vector<double> lower(capsules);
-  std::vector<double> axis_distance(capsules);
   for (int k = 0; k < capsules; ++k) {
     const double t = closestParameter(samples_[k], samples_[k + 1], centre);
-    axis_distance[k] = (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm();
-    lower[k] = axis_distance[k] - bound - body_radius_;
+    lower[k] =
+        (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm() - bound - body_radius_;
   }
   std::vector<int> order(capsules);
   std::iota(order.begin(), order.end(), 0);
