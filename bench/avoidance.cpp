@@ -14,13 +14,16 @@ Eigen::VectorXd benchState() {
   return q;
 }
 // Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead); 1: the default
-// (priority, centering, 1 s look-ahead).
+// (config/avoidance.yaml: qp, centering, look-ahead); 2: the default with the priority
+// combination instead of qp.
 AvoidanceParameters parametersFor(const benchmark::State& state) {
   AvoidanceParameters p;
   if (state.range(0) == 0) {
     p.combination = AvoidanceParameters::Combination::PaperSum;
     p.centering_gain = 0.0;
     p.prediction_horizon = 0.0;
+  } else if (state.range(0) == 2) {
+    p.combination = AvoidanceParameters::Combination::Priority;
   }
   return p;
 }
@@ -43,7 +46,7 @@ static void BM_ControlStepOneSphere(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepOneSphere)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepOneSphere)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 /// Same with three spheres (obstacles_multi).
 static void BM_ControlStepThreeSpheres(benchmark::State& state) {
@@ -63,7 +66,7 @@ static void BM_ControlStepThreeSpheres(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepThreeSpheres)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepThreeSpheres)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 /// FCL part alone: move 30 capsules and query one sphere.
 static void BM_BodyDistanceOneSphere(benchmark::State& state) {

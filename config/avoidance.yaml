@@ -12,7 +12,8 @@ avoidance:
   tendon_velocity_max: 0.05   # limit of every |dl_ij/dt| [m/s]
   dt: 0.025                   # control period [s]
   centering_gain: 1.0         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
-  combination: priority       # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space
+  combination: qp             # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space; qp = bounded QPs per step, repulsions as inequalities, tendon limits as bounds
   approach_gain: 0.0          # velocity feed-forward k max(0, v_O . n) n added to Eq. 13 [-] (not in the paper; 0 = off)
   unwind_delay: 1.0           # tendon limits blocking the tip this long, no obstacle within rho0: unwind toward mid-range [s] (not in the paper; 0 = never)
-  prediction_horizon: 1.0     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)
+  prediction_horizon: 0.5     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)
+  repulsion_weight: 1000000.0 # weight of a repulsion inequality against the tip task, combination qp only [-]

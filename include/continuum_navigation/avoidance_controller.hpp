@@ -17,6 +17,7 @@
  */
 #pragma once
 
+#include "continuum_navigation/box_qp.hpp"
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/obstacle.hpp"
@@ -110,7 +111,15 @@ class AvoidanceController {
   std::vector<Eigen::Vector3d> term_velocities_;
   std::vector<Eigen::Matrix3Xd> masked_;  // term_jacobians_ with the held tendons' columns zeroed
   Eigen::MatrixXd stacked_;               // [J_R; J_e] of the priority combination
+  BoxQpProblem qp_;                       // the qp combination's problem (allocations reused)
 
+  /// Eq. 14 with the length limits of paper_sum and priority: a tendon that would cross one is
+  /// held there and removed from every Jacobian, and the rest is solved again.
+  Eigen::VectorXd heldCommand(const Eigen::VectorXd& estimated_state, double w,
+                              const Eigen::VectorXd& middle, AvoidanceDiagnostics* diag);
+  /// Combination::Qp: one bounded QP (box_qp.hpp) with the limits as bounds.
+  Eigen::VectorXd qpCommand(const Eigen::VectorXd& estimated_state, double w,
+                            const Eigen::VectorXd& middle, AvoidanceDiagnostics* diag);
   /// Combination::Priority on masked_ / term_velocities_: u without the held tendons' commands
   /// `held`; `centre` is the centering velocity (zero for held tendons).
   Eigen::VectorXd priorityCommand(const Eigen::VectorXd& held, const Eigen::VectorXd& centre,

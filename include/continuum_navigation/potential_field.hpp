@@ -28,9 +28,14 @@ struct AvoidanceParameters {
     /// Task priority: the repulsions of all active obstacles stacked as the primary task (one
     /// damped least-squares solve), the attraction and the centering in its null space.
     Priority,
+    /// One quadratic program per step (box_qp.hpp): the attraction and the centering as the
+    /// objective, every active repulsion as the inequality n_a^T J_a u >= n_a^T v_a (the PSP
+    /// leaves the obstacle at least as fast as Eq. 13 asks), the length and velocity limits of
+    /// every tendon as bounds, so that the limits never cascade into held tendons.
+    Qp,
   };
-  /// `avoidance.combination`: `paper_sum` or `priority`.
-  Combination combination = Combination::Priority;
+  /// `avoidance.combination`: `paper_sum`, `priority` or `qp`.
+  Combination combination = Combination::Qp;
   double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
   double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
                         ///< 0 disables avoidance, for comparisons)
@@ -58,13 +63,17 @@ struct AvoidanceParameters {
   /// d rho / d p are measured to the volume each obstacle sweeps over the next horizon seconds at
   /// its current velocity (Obstacle::sweptVolume), so that the arm starts to give way earlier and
   /// more to the side of the obstacle's path. A static obstacle is unaffected.
-  double prediction_horizon = 1.0;
+  double prediction_horizon = 0.5;
   /// Escape from constrained local minima, not in the paper [s], >= 0 (0: never): once tendons
   /// held at their limits have kept the tip from moving toward the target (less than half of the
   /// attraction realised) for this long with no obstacle within rho0, the arm unwinds, u =
   /// centering_gain (l_mid - l), until every tendon is within a quarter of its range of the
   /// middle or an obstacle comes within rho0; then Eq. 14 resumes. Needs centering_gain > 0.
   double unwind_delay = 1.0;
+  /// Weight of a repulsion inequality relative to the tip task in the `qp` combination [-], in
+  /// [1e-6, 1e9] (both are squared velocities): large enough that a repulsion the limits allow
+  /// is met almost exactly, and one they do not allow is realised as far as they do.
+  double repulsion_weight = 1e6;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;
@@ -120,7 +129,9 @@ Eigen::VectorXd dampedInverseTimes(const Eigen::Matrix3Xd& jacobian, const Eigen
 struct LimitReport {
   double velocity_scale = 1.0;  ///< factor applied to the whole command (<= 1)
   int length_limited = 0;       ///< tendons whose command was cut at a length limit
-  int saturated = 0;            ///< tendons held at a limit and removed from Eq. 14 (controller)
+  int saturated = 0;            ///< tendons held at a length limit (controller; with `qp`:
+                                ///< tendons whose bound from a length limit is active)
+  int velocity_limited = 0;     ///< `qp` only: tendons at their velocity bound
 };
 
 /**

@@ -1,5 +1,6 @@
 #include "continuum_navigation/avoidance_controller.hpp"
 
+#include "continuum_navigation/box_qp.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <Eigen/Cholesky>
@@ -175,59 +176,9 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     return u;
   }
 
-  // Eq. 14 with damped pseudo-inverses. A tendon that would cross a length limit is held there
-  // (moved at most up to the limit) and removed from every Jacobian; the others are re-solved so
-  // that they still realise the task velocities instead of being cut afterwards.
-  Eigen::VectorXd held = Eigen::VectorXd::Zero(m);  // commands of the held tendons
-  std::vector<bool> free(m, true);
-  for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
-    u = held;
-    for (std::size_t k = 0; k < term_jacobians_.size(); ++k) {
-      masked_[k] = term_jacobians_[k];
-      for (Eigen::Index j = 0; j < m; ++j) {
-        if (!free[j]) masked_[k].col(j).setZero();
-      }
-    }
-    Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
-    if (p.centering_gain > 0.0 && w > 0.0) {
-      centre = w * p.centering_gain * (middle - estimated_state);
-      for (Eigen::Index j = 0; j < m; ++j) {
-        if (!free[j]) centre[j] = 0.0;
-      }
-    }
-    if (p.combination == AvoidanceParameters::Combination::PaperSum) {
-      for (std::size_t k = 0; k < masked_.size(); ++k) {
-        const Eigen::VectorXd uk =
-            potential_field::dampedInverseTimes(masked_[k], term_velocities_[k], p.damping);
-        u += uk;
-        if (k > 0) diag.obstacles[k - 1].tendon_velocity = uk;
-      }
-      if (p.centering_gain > 0.0 && w > 0.0) {
-        // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
-        const Eigen::Vector3d task = masked_[0] * centre;
-        u += centre - potential_field::dampedInverseTimes(masked_[0], task, p.damping);
-      }
-    } else {
-      u += priorityCommand(held, centre, &diag);
-    }
-    bool changed = false;
-    for (Eigen::Index j = 0; j < m; ++j) {
-      if (!free[j]) continue;
-      const double next = estimated_state[j] + p.dt * u[j];
-      const bool above = next > p.tendon_max && u[j] > 0.0;
-      const bool below = next < p.tendon_min && u[j] < 0.0;
-      if (above || below) {
-        const double limit = above ? p.tendon_max : p.tendon_min;
-        const double allowed = (limit - estimated_state[j]) / p.dt;
-        // Toward the limit: travel up to it; already beyond it: stay.
-        held[j] = allowed * u[j] > 0.0 ? allowed : 0.0;
-        free[j] = false;
-        ++diag.limits.saturated;
-        changed = true;
-      }
-    }
-    if (!changed) break;
-  }
+  u = p.combination == AvoidanceParameters::Combination::Qp
+          ? qpCommand(estimated_state, w, middle, &diag)
+          : heldCommand(estimated_state, w, middle, &diag);
   diag.unlimited_command = u;
   const int saturated = diag.limits.saturated;
   // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
@@ -254,6 +205,137 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
 }  // namespace continuum_navigation
 
 namespace continuum_navigation {
+
+Eigen::VectorXd AvoidanceController::qpCommand(const Eigen::VectorXd& estimated_state, double w,
+                                               const Eigen::VectorXd& middle,
+                                               AvoidanceDiagnostics* diag) {
+  // Two bounded QPs (box_qp.hpp), the limits as bounds on u in both, so that no tendon is held
+  // and no task is re-solved around it:
+  // 1. the repulsions alone, damped as in the priority combination: minimise
+  //    sum_a max(0, n_a^T v_a - n_a^T J_a u)^2 + lambda^2 |u|^2 -> u_1;
+  // 2. the attraction, the damping and the centering u_c (which acts in the null space of J_e):
+  //    minimise |J_e u - v_e|^2 + lambda^2 |u - u_c|^2 subject to n_a^T J_a u >= n_a^T J_a u_1
+  //    (weight repulsion_weight): every PSP leaves its obstacle at least as fast as in 1.
+  const AvoidanceParameters& p = parameters_;
+  const Eigen::Index m = estimated_state.size();
+  const double lambda2 = p.damping * p.damping;
+  Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
+  if (p.centering_gain > 0.0 && w > 0.0) centre = w * p.centering_gain * (middle - estimated_state);
+  std::vector<std::size_t> active;
+  for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
+    diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
+    if (diag->obstacles[i].active) active.push_back(i);
+  }
+  const Eigen::Index rows = static_cast<Eigen::Index>(active.size());
+  qp_.G.resize(rows, m);
+  qp_.r.resize(rows);
+  for (Eigen::Index a = 0; a < rows; ++a) {
+    const Eigen::Vector3d& n = diag->obstacles[active[a]].gradient;
+    qp_.G.row(a) = n.transpose() * term_jacobians_[1 + active[a]];
+    qp_.r[a] = n.dot(term_velocities_[1 + active[a]]);
+  }
+  // Bounds: |u_j| <= v_max and l_j + dt u_j within the length limits; a tendon already beyond a
+  // limit may stay or move back, never further out.
+  const double v_max = p.tendon_velocity_max;
+  qp_.lo.resize(m);
+  qp_.hi.resize(m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    qp_.lo[j] = std::max(-v_max, std::min(0.0, (p.tendon_min - estimated_state[j]) / p.dt));
+    qp_.hi[j] = std::min(v_max, std::max(0.0, (p.tendon_max - estimated_state[j]) / p.dt));
+  }
+  if (rows > 0) {
+    qp_.H = lambda2 * Eigen::MatrixXd::Identity(m, m);
+    qp_.b = Eigen::VectorXd::Zero(m);
+    qp_.weights = Eigen::VectorXd::Ones(rows);
+    const Eigen::VectorXd u_1 = solveBoxQp(qp_).u;
+    qp_.r = qp_.G * u_1;
+  }
+  const Eigen::Matrix3Xd& j_e = term_jacobians_[0];
+  qp_.H = j_e.transpose() * j_e + lambda2 * Eigen::MatrixXd::Identity(m, m);
+  qp_.b = j_e.transpose() * term_velocities_[0] + lambda2 * centre;
+  qp_.weights = Eigen::VectorXd::Constant(rows, p.repulsion_weight);
+  // Cold start: the minimiser is unique, and the step does not depend on the previous one.
+  const Eigen::VectorXd u = solveBoxQp(qp_).u;
+  for (Eigen::Index a = 0; a < rows; ++a) {
+    // The part of u that moves PSP a along its gradient.
+    const Eigen::VectorXd g = qp_.G.row(a).transpose();
+    const double g2 = g.squaredNorm();
+    if (g2 > 0.0) diag->obstacles[active[a]].tendon_velocity = g * (g.dot(u) / g2);
+  }
+  for (Eigen::Index j = 0; j < m; ++j) {
+    // A tendon stopped by a length limit, or by the velocity limit.
+    const double slack = 1e-9 * v_max;
+    const bool at_hi = u[j] >= qp_.hi[j] - slack, at_lo = u[j] <= qp_.lo[j] + slack;
+    if ((at_hi && qp_.hi[j] < v_max) || (at_lo && qp_.lo[j] > -v_max)) {
+      ++diag->limits.saturated;
+    } else if (at_hi || at_lo) {
+      ++diag->limits.velocity_limited;
+    }
+  }
+  return u;
+}
+
+Eigen::VectorXd AvoidanceController::heldCommand(const Eigen::VectorXd& estimated_state, double w,
+                                                 const Eigen::VectorXd& middle,
+                                                 AvoidanceDiagnostics* diag) {
+  const AvoidanceParameters& p = parameters_;
+  const Eigen::Index m = estimated_state.size();
+  Eigen::VectorXd u;
+  // Eq. 14 with damped pseudo-inverses. A tendon that would cross a length limit is held there
+  // (moved at most up to the limit) and removed from every Jacobian; the others are re-solved so
+  // that they still realise the task velocities instead of being cut afterwards.
+  Eigen::VectorXd held = Eigen::VectorXd::Zero(m);  // commands of the held tendons
+  std::vector<bool> free(m, true);
+  for (Eigen::Index iteration = 0; iteration <= m; ++iteration) {
+    u = held;
+    for (std::size_t k = 0; k < term_jacobians_.size(); ++k) {
+      masked_[k] = term_jacobians_[k];
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) masked_[k].col(j).setZero();
+      }
+    }
+    Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
+    if (p.centering_gain > 0.0 && w > 0.0) {
+      centre = w * p.centering_gain * (middle - estimated_state);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!free[j]) centre[j] = 0.0;
+      }
+    }
+    if (p.combination == AvoidanceParameters::Combination::PaperSum) {
+      for (std::size_t k = 0; k < masked_.size(); ++k) {
+        const Eigen::VectorXd uk =
+            potential_field::dampedInverseTimes(masked_[k], term_velocities_[k], p.damping);
+        u += uk;
+        if (k > 0) diag->obstacles[k - 1].tendon_velocity = uk;
+      }
+      if (p.centering_gain > 0.0 && w > 0.0) {
+        // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
+        const Eigen::Vector3d task = masked_[0] * centre;
+        u += centre - potential_field::dampedInverseTimes(masked_[0], task, p.damping);
+      }
+    } else {
+      u += priorityCommand(held, centre, diag);
+    }
+    bool changed = false;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (!free[j]) continue;
+      const double next = estimated_state[j] + p.dt * u[j];
+      const bool above = next > p.tendon_max && u[j] > 0.0;
+      const bool below = next < p.tendon_min && u[j] < 0.0;
+      if (above || below) {
+        const double limit = above ? p.tendon_max : p.tendon_min;
+        const double allowed = (limit - estimated_state[j]) / p.dt;
+        // Toward the limit: travel up to it; already beyond it: stay.
+        held[j] = allowed * u[j] > 0.0 ? allowed : 0.0;
+        free[j] = false;
+        ++diag->limits.saturated;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  return u;
+}
 
 Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held,
                                                      const Eigen::VectorXd& centre,

@@ -197,7 +197,10 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
     const Eigen::VectorXd u =
         controller.step(estimator.state(), estimator.estimationError(), target, now, &diag);
     if (diag.gate > 0.0 && std::isnan(result.gate_open_time)) result.gate_open_time = t;
-    if (diag.limits.length_limited > 0 || diag.limits.velocity_scale < 1.0) ++result.limit_steps;
+    if (diag.limits.length_limited > 0 || diag.limits.velocity_scale < 1.0 ||
+        diag.limits.velocity_limited > 0 || diag.limits.saturated > 0) {
+      ++result.limit_steps;
+    }
     plant.step(u);
     const TrackerFrame frame = tracker.measure(plant.state());
     estimator.step(u, frame);

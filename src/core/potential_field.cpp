@@ -19,6 +19,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] = {
     {AvoidanceParameters::Combination::PaperSum, "paper_sum"},
     {AvoidanceParameters::Combination::Priority, "priority"},
+    {AvoidanceParameters::Combination::Qp, "qp"},
 };
 
 }  // namespace
@@ -40,6 +41,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.approach_gain", approach_gain, 0.0, 1e3);
   requireInRange("avoidance.prediction_horizon", prediction_horizon, 0.0, 60.0);
   requireInRange("avoidance.unwind_delay", unwind_delay, 0.0, 3600.0);
+  requireInRange("avoidance.repulsion_weight", repulsion_weight, 1e-6, 1e9);
   combinationName(combination);  // throws on a value outside the enum
 }
 
@@ -78,6 +80,7 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("approach_gain", &approach_gain);
   visitor.field("prediction_horizon", &prediction_horizon);
   visitor.field("unwind_delay", &unwind_delay);
+  visitor.field("repulsion_weight", &repulsion_weight);
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });

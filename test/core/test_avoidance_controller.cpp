@@ -49,39 +49,50 @@ TEST(AvoidanceController, GateClosedOrPartialEstimateGivesZero) {
 }
 
 TEST(AvoidanceController, AttractionAloneIsDampedInverseOfEquationTwelve) {
+  // Every combination: qp solves the normal equations of the same least-squares problem.
   const Kinematics kinematics{ManipulatorParameters{}};
-  const AvoidanceParameters p = unlimited();
-  AvoidanceController controller(kinematics, p);
-  const Eigen::Vector3d target(0.05, 0.02, 0.32);
-  AvoidanceDiagnostics diag;
-  const Eigen::VectorXd u = controller.step(state(), 0.01, target, {}, &diag);
-  const ChainState chain(kinematics, state());
-  const Eigen::Vector3d tip = chain.position(tipOf(2));
-  const Eigen::VectorXd expected = potential_field::dampedInverseTimes(
-      chain.jacobian(tipOf(2)), 2.0 * (target - tip), p.damping);
-  EXPECT_LT((u - expected).norm(), 1e-12);
-  EXPECT_EQ(diag.gate, 1.0);
-  EXPECT_LT((diag.attractive_velocity - 2.0 * (target - tip)).norm(), 1e-15);
-  // An obstacle beyond rho0 changes nothing.
-  const Eigen::VectorXd far =
-      controller.step(state(), 0.01, target, {Obstacle::sphere("s", 0.01, {0.3, 0.0, 0.1})});
-  EXPECT_EQ((far - u).norm(), 0.0);
+  for (const auto combination :
+       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority,
+        AvoidanceParameters::Combination::Qp}) {
+    AvoidanceParameters p = unlimited();
+    p.combination = combination;
+    AvoidanceController controller(kinematics, p);
+    const Eigen::Vector3d target(0.05, 0.02, 0.32);
+    AvoidanceDiagnostics diag;
+    const Eigen::VectorXd u = controller.step(state(), 0.01, target, {}, &diag);
+    const ChainState chain(kinematics, state());
+    const Eigen::Vector3d tip = chain.position(tipOf(2));
+    const Eigen::VectorXd expected = potential_field::dampedInverseTimes(
+        chain.jacobian(tipOf(2)), 2.0 * (target - tip), p.damping);
+    EXPECT_LT((u - expected).norm(), 1e-10 * expected.norm()) << p.combinationName(combination);
+    EXPECT_EQ(diag.gate, 1.0);
+    EXPECT_LT((diag.attractive_velocity - 2.0 * (target - tip)).norm(), 1e-15);
+    // An obstacle beyond rho0 changes nothing.
+    const Eigen::VectorXd far =
+        controller.step(state(), 0.01, target, {Obstacle::sphere("s", 0.01, {0.3, 0.0, 0.1})});
+    EXPECT_EQ((far - u).norm(), 0.0);
+  }
 }
 
 TEST(AvoidanceController, CenteringActsInTheNullSpaceOfTheTip) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  AvoidanceParameters p;
-  p.c = 0.0;
-  p.damping = 1e-4;
-  AvoidanceController controller(kinematics, p);
-  const ChainState chain(kinematics, state());
-  const Eigen::VectorXd u = controller.step(state(), 0.0, chain.position(tipOf(2)), {});
-  ASSERT_GT(u.norm(), 0.0);
-  EXPECT_LT((chain.jacobian(tipOf(2)) * u).norm(), 1e-6 * u.norm());  // tip does not move
-  EXPECT_LT(u.dot(state()), 0.0);                                     // toward mid-range (0)
-  p.centering_gain = 0.0;
-  AvoidanceController plain(kinematics, p);
-  EXPECT_EQ(plain.step(state(), 0.0, chain.position(tipOf(2)), {}).norm(), 0.0);
+  for (const auto combination :
+       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority,
+        AvoidanceParameters::Combination::Qp}) {
+    AvoidanceParameters p;
+    p.combination = combination;
+    p.c = 0.0;
+    p.damping = 1e-4;
+    AvoidanceController controller(kinematics, p);
+    const ChainState chain(kinematics, state());
+    const Eigen::VectorXd u = controller.step(state(), 0.0, chain.position(tipOf(2)), {});
+    ASSERT_GT(u.norm(), 0.0) << p.combinationName(combination);
+    EXPECT_LT((chain.jacobian(tipOf(2)) * u).norm(), 1e-6 * u.norm());  // tip does not move
+    EXPECT_LT(u.dot(state()), 0.0);                                     // toward mid-range (0)
+    p.centering_gain = 0.0;
+    AvoidanceController plain(kinematics, p);
+    EXPECT_EQ(plain.step(state(), 0.0, chain.position(tipOf(2)), {}).norm(), 0.0);
+  }
 }
 
 TEST(AvoidanceController, ClosedLoopReachesTarget) {
@@ -177,7 +188,8 @@ TEST(AvoidanceController, OverlapPushesOutWithoutNaN) {
 TEST(AvoidanceController, ClosedLoopNeverExceedsLimits) {
   const Kinematics kinematics{ManipulatorParameters{}};
   for (const auto combination :
-       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority}) {
+       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority,
+        AvoidanceParameters::Combination::Qp}) {
     AvoidanceParameters p;
     p.combination = combination;
     p.tendon_min = -0.012;
@@ -277,6 +289,79 @@ TEST(AvoidanceController, PriorityRealisesOppositeRepulsions) {
   EXPECT_GT(dp.obstacles[0].tendon_velocity.norm(), 0.0);
 }
 
+TEST(AvoidanceController, QpWithoutObstaclesOrLimitsIsTheDampedInverse) {
+  // No repulsion row and bounds far away: minimising |J_e u - v_e|^2 + lambda^2 |u|^2 gives
+  // (J^T J + lambda^2 I)^-1 J^T v_e = J^T (J J^T + lambda^2 I)^-1 v_e, the paper's first term.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  AvoidanceParameters p = unlimited();
+  p.combination = AvoidanceParameters::Combination::Qp;
+  AvoidanceController controller(kinematics, p);
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, -0.02, 0.005);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = controller.step(q, 0.0, target, {}, &diag);
+  const Eigen::VectorXd expected = potential_field::dampedInverseTimes(
+      chain.jacobian(tipOf(2)), diag.attractive_velocity, p.damping);
+  EXPECT_LT((u - expected).norm(), 1e-9 * expected.norm());
+}
+
+TEST(AvoidanceController, QpRealisesRepulsionsAgainstAttractionAndEachOther) {
+  // The two situations of the priority tests: an attraction through an obstacle, and two
+  // obstacles on opposite sides. Every PSP leaves its obstacle (nearly) as fast as Eq. 13 asks.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d tip = chain.position(tipOf(2));
+  AvoidanceParameters p = unlimited();
+  p.combination = AvoidanceParameters::Combination::Qp;
+  AvoidanceController controller(kinematics, p);
+  const Eigen::Vector3d through = tip + Eigen::Vector3d(0.2, 0.0, 0.0);
+  const std::vector<std::pair<Eigen::Vector3d, std::vector<Obstacle>>> cases = {
+      {through, {Obstacle::sphere("s", 0.01, tip + Eigen::Vector3d(0.055, 0.0, 0.0))}},
+      {tip,
+       {Obstacle::sphere("a", 0.01, chain.position({1, 0.8}) + Eigen::Vector3d(0.04, 0.0, 0.0)),
+        Obstacle::sphere("b", 0.01, chain.position({2, 0.4}) + Eigen::Vector3d(-0.045, 0, 0))}}};
+  for (const auto& c : cases) {
+    AvoidanceDiagnostics diag;
+    const Eigen::VectorXd u = controller.step(q, 0.0, c.first, c.second, &diag);
+    for (const ObstacleInfluence& inf : diag.obstacles) {
+      ASSERT_TRUE(inf.active) << inf.id;
+      const double wanted = inf.repulsive_velocity.norm();
+      // At least 99 %: stage 1 damps the repulsion rows as the priority combination does.
+      EXPECT_GE(awaySpeed(kinematics, controller, q, inf, u), 0.99 * wanted) << inf.id;
+      EXPECT_GT(inf.tendon_velocity.norm(), 0.0) << inf.id;
+    }
+  }
+  // The attraction still acts where it does not cost the repulsion: the tip moves toward p_d.
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = controller.step(q, 0.0, through, cases[0].second, &diag);
+  EXPECT_GT((chain.jacobian(tipOf(2)) * u).dot(through - tip), 0.0);
+}
+
+TEST(AvoidanceController, QpUsesTheFreeTendonsWhenOthersAreAtTheirLimits) {
+  // Segment 1's tendons at their limits, a sphere beside it: the bounds keep those tendons in
+  // range, the PSP still moves away, and no tendon exceeds its speed.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  p.combination = AvoidanceParameters::Combination::Qp;
+  p.prediction_horizon = 0.0;
+  AvoidanceController controller(kinematics, p);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  q.head(3) << p.tendon_max, p.tendon_max, p.tendon_min;
+  const ChainState chain(kinematics, q);
+  const Obstacle o =
+      Obstacle::sphere("s", 0.01, chain.position({0, 0.8}) + Eigen::Vector3d(0.035, 0.0, 0.0));
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = controller.step(q, 0.0, chain.position(tipOf(2)), {o}, &diag);
+  ASSERT_TRUE(diag.obstacles[0].active);
+  EXPECT_GT(awaySpeed(kinematics, controller, q, diag.obstacles[0], u), 0.0);
+  EXPECT_LE(u.cwiseAbs().maxCoeff(), p.tendon_velocity_max);
+  const Eigen::VectorXd next = q + p.dt * u;
+  EXPECT_LE(next.maxCoeff(), p.tendon_max);
+  EXPECT_GE(next.minCoeff(), p.tendon_min);
+}
+
 TEST(AvoidanceController, ApproachGainAddsTheApproachSpeed) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();
@@ -335,7 +420,10 @@ TEST(AvoidanceController, PredictionReactsToWhereTheObstacleIsGoing) {
 
 TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  const AvoidanceParameters p;  // defaults: unwind_delay 1 s, centering_gain 1 1/s
+  // Defaults (unwind_delay 1 s, centering_gain 1 1/s) with the priority combination, whose held
+  // tendons stay stuck in this pose; qp moves them off their limits by itself (checked below).
+  AvoidanceParameters p;
+  p.combination = AvoidanceParameters::Combination::Priority;
   // Every tendon at a limit (a pose a hard dodge left behind in obstacle_bottom), target far.
   Eigen::VectorXd q(9);
   q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
@@ -379,6 +467,16 @@ TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {
     EXPECT_FALSE(diag.unwinding);
     EXPECT_LE(state.cwiseAbs().maxCoeff(), 0.015 + 0.05 * p.dt);
   }
+  // The qp combination (default) leaves this pose without unwinding: its bounds let every tendon
+  // move back from its limit, and the tip reaches the target.
+  AvoidanceController qp(kinematics, AvoidanceParameters{});
+  Eigen::VectorXd state = q;
+  AvoidanceDiagnostics diag;
+  for (int k = 0; k < 400; ++k) {
+    state += p.dt * qp.step(state, 0.0, target, {}, &diag);
+    ASSERT_FALSE(diag.unwinding) << "step " << k;
+  }
+  EXPECT_LT((ChainState(kinematics, state).position(tipOf(2)) - target).norm(), 1e-3);
 }
 
 TEST(AvoidanceController, RejectsBadInputs) {

@@ -49,16 +49,18 @@ TEST(ObstacleScenario, BottomAndMiddleMeetTheGoals) {
   }
 }
 
-TEST(ObstacleScenario, MultiKeepsCollisionsRareAndReachesTarget) {
-  // Goal collisions = 0 is NOT met by obstacles_multi at 1000 trials, with either combination
-  // (docs/avoidance.md reports the measured rates); this asserts the documented level on a small
-  // batch, for the default (priority) and for the paper's sum.
+TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
+  // The default (qp) meets the goals on 24 trials; at 1000 trials per seed it does not always
+  // (docs/avoidance.md reports the measured rates). The other combinations keep the documented
+  // level.
   const EvaluationResult r = run("obstacles_multi", 24);
-  EXPECT_LE(r.summary.get("collision_fraction"), 0.05);
+  EXPECT_EQ(r.summary.get("collisions"), 0.0);
   EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
-  const EvaluationResult paper = run("obstacles_multi", 24, "avoidance.combination", "paper_sum");
-  EXPECT_LE(paper.summary.get("collision_fraction"), 0.05);
-  EXPECT_LE(paper.summary.get("final_tip_error_p95"), 5e-3);
+  for (const char* combination : {"priority", "paper_sum"}) {
+    const EvaluationResult other = run("obstacles_multi", 24, "avoidance.combination", combination);
+    EXPECT_LE(other.summary.get("collision_fraction"), 0.05) << combination;
+    EXPECT_LE(other.summary.get("final_tip_error_p95"), 5e-3) << combination;
+  }
 }
 
 TEST(ObstacleScenario, WithoutAvoidanceTheObstaclesHitTheBody) {

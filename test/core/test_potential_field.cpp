@@ -171,18 +171,21 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("approach_gain", -1.0, "'avoidance.approach_gain' = -1");
   expectRejected("prediction_horizon", -0.5, "'avoidance.prediction_horizon' = -0.5");
   expectRejected("unwind_delay", -1.0, "'avoidance.unwind_delay' = -1");
+  expectRejected("repulsion_weight", 0.0, "'avoidance.repulsion_weight' = 0");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
   EXPECT_THROW(table.set("avoidance.rho_0", "1"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
-  EXPECT_EQ(table.keys().size(), 16u);  // 15 numbers and the combination
+  EXPECT_EQ(table.keys().size(), 17u);  // 16 numbers and the combination
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
   EXPECT_EQ(p.combination, AvoidanceParameters::Combination::PaperSum);
   EXPECT_EQ(table.get("avoidance.combination"), "paper_sum");
+  table.set("avoidance.combination", "qp");
+  EXPECT_EQ(p.combination, AvoidanceParameters::Combination::Qp);
 }
 
 TEST(AvoidanceParameters, ReadsTheConfigFile) {
@@ -205,9 +208,11 @@ TEST(AvoidanceParameters, ReadsTheConfigFile) {
 
 TEST(AvoidanceParameters, CombinationIsANamedOption) {
   using C = AvoidanceParameters::Combination;
-  EXPECT_EQ(AvoidanceParameters{}.combination, C::Priority);
+  EXPECT_EQ(AvoidanceParameters{}.combination, C::Qp);
   EXPECT_EQ(AvoidanceParameters::parseCombination("paper_sum"), C::PaperSum);
   EXPECT_EQ(AvoidanceParameters::parseCombination("priority"), C::Priority);
+  EXPECT_EQ(AvoidanceParameters::parseCombination("qp"), C::Qp);
+  EXPECT_EQ(AvoidanceParameters::combinationName(C::Qp), "qp");
   EXPECT_EQ(AvoidanceParameters::combinationName(C::PaperSum), "paper_sum");
   try {
     AvoidanceParameters::parseCombination("sum");
@@ -215,7 +220,7 @@ TEST(AvoidanceParameters, CombinationIsANamedOption) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(
                   "'avoidance.combination' = 'sum' is not valid: expected one of paper_sum, "
-                  "priority"),
+                  "priority, qp"),
               std::string::npos)
         << e.what();
   }
