@@ -13,17 +13,20 @@ Eigen::VectorXd benchState() {
   q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
   return q;
 }
-// Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead); 1: the default
-// (config/avoidance.yaml: qp, centering, look-ahead); 2: the default with the priority
-// combination instead of qp.
+// Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead, no sideways escape);
+// 1: the default (qp, centering, 0.5 s look-ahead, sideways escape); 2: the previous default
+// (priority, centering, 1 s look-ahead).
 AvoidanceParameters parametersFor(const benchmark::State& state) {
   AvoidanceParameters p;
   if (state.range(0) == 0) {
     p.combination = AvoidanceParameters::Combination::PaperSum;
     p.centering_gain = 0.0;
     p.prediction_horizon = 0.0;
+    p.lateral_escape = 0.0;
   } else if (state.range(0) == 2) {
     p.combination = AvoidanceParameters::Combination::Priority;
+    p.prediction_horizon = 1.0;
+    p.lateral_escape = 0.0;
   }
   return p;
 }

@@ -17,3 +17,4 @@ avoidance:
   unwind_delay: 1.0           # tendon limits blocking the tip this long, no obstacle within rho0: unwind toward mid-range [s] (not in the paper; 0 = never)
   prediction_horizon: 0.5     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)
   repulsion_weight: 1000000.0 # weight of a repulsion inequality against the tip task, combination qp only [-]
+  lateral_escape: 0.5         # fraction of the push along an approaching obstacle's velocity removed: give way sideways, not ahead of it [-] (not in the paper; 0 = d rho / d p)

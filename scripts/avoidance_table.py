@@ -14,8 +14,8 @@ SCENARIOS = [("obstacle_bottom", "obstacle_bottom (Fig. 6a)"),
 CONFIGS = [("paper", "paper: Eq. 14 sum, no centering, no look-ahead"),
            ("priority", "priority, centering, unwinding, 1 s look-ahead (the default before qp)"),
            ("no_lookahead", "default without the look-ahead"),
-           ("default", "**default**: qp, centering, unwinding, 0.5 s look-ahead")]
-HELD_OUT = range(4, 11)
+           ("no_lateral", "default without the sideways escape"),
+           ("default", "**default**: qp, centering, unwinding, 0.5 s look-ahead, sideways escape 0.5")]
 
 
 def load(directory, scenario, config, seed):
@@ -47,24 +47,39 @@ def main():
                 joined(runs, "min_clearance_p5", lambda v: "%.1f" % (1e3 * v)),
                 joined(runs, "final_tip_error_p95", lambda v: "%.2f" % (1e3 * v)),
                 joined(runs, "time_to_target_p50", lambda v: "%.1f" % v)))
+    extra(directory, range(4, 11),
+          "Default on seeds 4-10. Not held out: seeds 1-10 were looked at (with intermediate "
+          "versions) to choose the 0.5 s look-ahead over 1 s, and the cells with a collision "
+          "before the sideways escape (bottom seeds 3, 8; multi seeds 1, 2, 3, 7, 9) to choose "
+          "its 0.5.")
+    extra(directory, range(11, 21),
+          "Default on seeds 11-20, held out: run after every parameter was fixed. Its one "
+          "collision (seed 18, trial 845) first was a sphere spawned 8 mm inside the body; with "
+          "the spawn rule fixed (docs/avoidance.md) it is a real one: segments 1 and 2 pinned at "
+          "their tendon limits by the dodge of the bottom sphere when the middle sphere arrives.")
+
+
+def extra(directory, seeds, caption):
+    runs_by_scenario = [(label, [load(directory, scenario, "default", seed) for seed in seeds])
+                        for scenario, label in SCENARIOS]
+    if all(r is None for _, runs in runs_by_scenario for r in runs):
+        return
     print()
-    print("Default on the held-out seeds %d-%d (not used to choose any parameter):" %
-          (HELD_OUT[0], HELD_OUT[-1]))
+    print(caption)
     print()
     print("| scenario | collisions per seed | total | min clearance p5 [mm], lowest | "
-          "final tip error p95 [mm], highest |")
-    print("|---|---|---|---|---|")
-    for scenario, label in SCENARIOS:
-        runs = [load(directory, scenario, "default", seed) for seed in HELD_OUT]
+          "smallest clearance of any trial [mm] | final tip error p95 [mm], highest |")
+    print("|---|---|---|---|---|---|")
+    for label, runs in runs_by_scenario:
         done = [r for r in runs if r is not None]
         if not done:
             continue
-        print("| %s | %s | %d / %d | %.1f | %.2f |" % (
+        print("| %s | %s | %d / %d | %.1f | %.1f | %.2f |" % (
             label, joined(runs, "collisions", lambda v: "%d" % v),
             sum(r["collisions"] for r in done), 1000 * len(done),
             1e3 * min(r["min_clearance_p5"] for r in done),
+            1e3 * min(r["min_clearance_min"] for r in done),
             1e3 * max(r["final_tip_error_p95"] for r in done)))
-
 
 if __name__ == "__main__":
     main()

@@ -96,6 +96,14 @@ class AvoidanceController {
   /// Index into psps() of the PSP nearest (along the backbone) to a backbone point.
   int closestPsp(const BackbonePoint& point) const;
 
+  /**
+   * @brief The push direction with AvoidanceParameters::lateral_escape: d rho / d p without
+   *        `lateral` times its component along the obstacle's velocity, when the obstacle comes
+   *        toward the body point; unchanged for a static or receding obstacle. Unit.
+   */
+  static Eigen::Vector3d lateralNormal(const Obstacle& obstacle, const BodyDistance& distance,
+                                       double lateral);
+
  private:
   const Kinematics* kinematics_;
   AvoidanceParameters parameters_;

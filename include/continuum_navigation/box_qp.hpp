@@ -37,7 +37,8 @@ struct BoxQpResult {
 };
 
 /**
- * @brief Solves the problem from the starting point clamp(start, lo, hi) (zero if start is empty).
+ * @brief Solves the problem from the starting point clamp(start, lo, hi); with an empty start, from
+ *        the clamped minimiser of the piece of f at 0 without the bounds.
  * @throws std::invalid_argument on inconsistent sizes, lo > hi, a weight <= 0 or a non-finite
  *         entry.
  */

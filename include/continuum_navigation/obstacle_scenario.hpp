@@ -9,7 +9,9 @@
  * static target. At a random spawn time each obstacle is aimed at a random point of its segment
  * of the TRUE body (the scenario knows the truth, the controller never does): its straight path
  * passes that point with a random lateral miss distance smaller than r_obstacle + body_radius, so
- * a body that did not move would be hit. It starts outside rho0 and moves at constant velocity
+ * a body that did not move would be hit. It starts approach_distance before the closest approach
+ * (further back along its path if the body, moved by earlier dodges, is within rho0 of that point,
+ * so that it never appears inside the range of influence) and moves at constant velocity
  * (random horizontal direction, random speed). The trial ends settle_time after every obstacle
  * has left again. Metrics are measured on the TRUE body.
  *
@@ -95,6 +97,8 @@ struct ObstacleAim {
   double azimuth = 0.0;     ///< direction of motion about world z [rad]
   double elevation = 0.0;   ///< above the horizontal plane [rad]
   double miss = 0.0;        ///< signed lateral miss distance of the path [m]
+  double extension = 0.0;   ///< extra path length before approach_distance, so that the start
+                            ///< is outside rho0 of the true body at spawn time [m] (set then)
 };
 
 /// One time step of a trial (for --timeseries and the figures).
@@ -167,6 +171,7 @@ ObstacleBatchSummary summarize(const std::vector<ObstacleTrialResult>& results);
  *
  * Per-trial metrics: collision (0/1), min_clearance [m], final_tip_error [m], time_to_target [s]
  * (NaN if never), gate_open_time [s], gate_open_at_spawn (0/1), limit_steps, duration [s],
+ * starts_moved_back (obstacles whose start was moved back out of rho0 of the body),
  * min_clearance_<k> per obstacle. Summary keys added: collisions (count), collision_fraction,
  * min_clearance_p5, min_clearance_min [m], target_not_reached (count); final_tip_error_p95 and
  * time_to_target_p50 come from the evaluator's automatic percentiles.

@@ -74,6 +74,11 @@ struct AvoidanceParameters {
   /// [1e-6, 1e9] (both are squared velocities): large enough that a repulsion the limits allow
   /// is met almost exactly, and one they do not allow is realised as far as they do.
   double repulsion_weight = 1e6;
+  /// Sideways escape, not in the paper [-], in [0, 1] (0: d rho / d p as it is): when an obstacle
+  /// moves toward the body point, this fraction of the gradient's component along the obstacle's
+  /// velocity is removed, so that the body gives way sideways, out of the obstacle's path, instead
+  /// of fleeing ahead of it along the path (which a body fixed at its base cannot do for long).
+  double lateral_escape = 0.5;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -27,6 +27,30 @@ AvoidanceController::AvoidanceController(const Kinematics& kinematics,
       chain_(kinematics),
       world_(kinematics, parameters.body_radius) {}
 
+Eigen::Vector3d AvoidanceController::lateralNormal(const Obstacle& obstacle, const BodyDistance& d,
+                                                   double lateral) {
+  // Velocity of the obstacle's nearest point; the push is only turned when the obstacle comes
+  // toward the body point (n . v > 0: the point is ahead of it on its path).
+  const Eigen::Vector3d v =
+      obstacle.linear_velocity +
+      obstacle.angular_velocity.cross(d.obstacle_point - obstacle.pose.translation());
+  const double speed = v.norm();
+  if (!(speed > 0.0)) return d.normal;
+  const Eigen::Vector3d along = v / speed;
+  const double ahead = d.normal.dot(along);
+  if (ahead <= 0.0) return d.normal;
+  const Eigen::Vector3d turned = d.normal - lateral * ahead * along;
+  const double norm = turned.norm();
+  // Exactly on the path with lateral = 1: no side is preferred by the geometry; take the one
+  // perpendicular to the path and to world z (then x), a fixed choice, so that it does not flip.
+  if (norm < 1e-9) {
+    Eigen::Vector3d side = along.cross(Eigen::Vector3d::UnitZ());
+    if (side.norm() < 1e-6) side = along.cross(Eigen::Vector3d::UnitX());
+    return side.normalized();
+  }
+  return turned / norm;
+}
+
 int AvoidanceController::closestPsp(const BackbonePoint& point) const {
   // Position along the backbone in segments: segment index + fraction.
   const double g = point.segment + point.fraction;
@@ -129,6 +153,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     } else {
       d = world_.distance(i);
     }
+    if (p.lateral_escape > 0.0) d.normal = lateralNormal(obstacles[i], d, p.lateral_escape);
     ObstacleInfluence inf;
     inf.id = obstacles[i].id;
     inf.rho = d.distance;

@@ -43,9 +43,25 @@ std::vector<AimRange> aimRanges(ObstacleScenarioKind kind, const ObstacleScenari
   return {};
 }
 
-/// Places an aimed obstacle relative to the TRUE body at its spawn time.
-Obstacle placeObstacle(const ObstacleAim& aim, const ChainState& true_chain, double radius,
-                       double approach_distance, int index) {
+/// Smallest distance from a point to the TRUE backbone (sampled finely) [m].
+double backboneDistance(const ChainState& chain, const Eigen::Vector3d& point) {
+  constexpr int kSamples = 60;  // per segment: < 2 mm apart for 0.12 m segments
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < chain.numSegments(); ++i) {
+    for (int k = 0; k <= kSamples; ++k) {
+      best =
+          std::min(best, (chain.position({i, static_cast<double>(k) / kSamples}) - point).norm());
+    }
+  }
+  return best;
+}
+
+/// Places an aimed obstacle relative to the TRUE body at its spawn time. It starts
+/// approach_distance before the closest approach, or further back along the same path if the
+/// body (moved by earlier dodges) is within rho0 of that point, so that it never appears inside
+/// the range of influence, let alone inside the body; *extension is the extra path length [m].
+Obstacle placeObstacle(ObstacleAim& aim, const ChainState& true_chain, double radius,
+                       double approach_distance, double rho0, double body_radius, int index) {
   const Eigen::Isometry3d pose = true_chain.pose({aim.segment, aim.fraction});
   const Eigen::Vector3d b = pose.translation();
   const Eigen::Vector3d tangent = pose.linear().col(2);
@@ -57,7 +73,14 @@ Obstacle placeObstacle(const ObstacleAim& aim, const ChainState& true_chain, dou
   Eigen::Vector3d side = dir.cross(tangent);
   if (side.norm() < 1e-6) side = dir.cross(Eigen::Vector3d::UnitX());
   side.normalize();
-  const Eigen::Vector3d start = b + aim.miss * side - approach_distance * dir;
+  Eigen::Vector3d start = b + aim.miss * side - approach_distance * dir;
+  constexpr double kStep = 0.005, kMaxExtension = 1.0;  // [m]
+  aim.extension = 0.0;
+  while (backboneDistance(true_chain, start) - radius - body_radius < rho0 &&
+         aim.extension < kMaxExtension) {
+    start -= kStep * dir;
+    aim.extension += kStep;
+  }
   return Obstacle::sphere("obstacle_" + std::to_string(index), radius, start, aim.speed * dir,
                           aim.spawn_time);
 }
@@ -173,8 +196,7 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
   result.obstacle_min_clearance.assign(result.aims.size(), kInf);
   std::vector<bool> spawned(result.aims.size(), false);
   std::vector<std::size_t> placed_aim;  // aim index of each placed obstacle
-  const long steps = static_cast<long>(std::ceil(end_time / dt));
-  result.duration = steps * dt;
+  long steps = static_cast<long>(std::ceil(end_time / dt));
   result.min_clearance = kInf;
   result.time_to_target = kNaN;
   result.gate_open_time = kNaN;
@@ -186,7 +208,15 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
       if (!spawned[a] && t >= result.aims[a].spawn_time) {
         spawned[a] = true;
         placed.push_back(placeObstacle(result.aims[a], true_chain, s.obstacle_radius,
-                                       s.approach_distance, static_cast<int>(a)));
+                                       s.approach_distance, config.avoidance.rho0,
+                                       config.avoidance.body_radius, static_cast<int>(a)));
+        // A start moved back delays the pass: the trial still ends settle_time after it.
+        const ObstacleAim& aim = result.aims[a];
+        steps = std::max(
+            steps, static_cast<long>(std::ceil(
+                       (aim.spawn_time + (2.0 * s.approach_distance + aim.extension) / aim.speed +
+                        s.settle_time) /
+                       dt)));
         placed_aim.push_back(a);
         if (first_spawn) result.gate_open_at_spawn = std::isfinite(result.gate_open_time);
         first_spawn = false;
@@ -257,6 +287,7 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
     if (timeseries) timeseries->push_back(std::move(sample));
     if (k + 1 == steps) result.final_tip_error = tip_error;
   }
+  result.duration = steps * dt;
   return result;
 }
 
@@ -356,6 +387,9 @@ void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
   m.set("gate_open_at_spawn", r.gate_open_at_spawn ? 1.0 : 0.0);
   m.set("limit_steps", r.limit_steps);
   m.set("duration", r.duration);
+  int moved = 0;
+  for (const ObstacleAim& aim : r.aims) moved += aim.extension > 0.0 ? 1 : 0;
+  m.set("starts_moved_back", moved);
   for (std::size_t a = 0; a < r.aims.size(); ++a) {
     m.set("min_clearance_" + std::to_string(a), r.obstacle_min_clearance[a]);
   }

@@ -23,6 +23,7 @@ AvoidanceParameters unlimited() {
   p.tendon_max = 1.0;
   p.centering_gain = 0.0;      // Eq. 14 exactly
   p.prediction_horizon = 0.0;  // rho to the obstacle as it is now (Eq. 13)
+  p.lateral_escape = 0.0;      // the push along d rho / d p (Eq. 13)
   return p;
 }
 }  // namespace
@@ -230,6 +231,22 @@ double awaySpeed(const Kinematics& kinematics, const AvoidanceController& contro
 }
 }  // namespace
 
+namespace {
+// One step at the straight arm toward the origin with `variant` and with unlimited() (Eq. 13).
+struct Compared {
+  AvoidanceDiagnostics variant, plain;
+};
+Compared compareAtStraightArm(const AvoidanceParameters& variant, const Obstacle& obstacle) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceController a(kinematics, variant), b(kinematics, unlimited());
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  Compared c;
+  a.step(q, 0.0, Eigen::Vector3d::Zero(), {obstacle}, &c.variant);
+  b.step(q, 0.0, Eigen::Vector3d::Zero(), {obstacle}, &c.plain);
+  return c;
+}
+}  // namespace
+
 TEST(AvoidanceController, PriorityRealisesRepulsionAgainstTheAttraction) {
   // A strong attraction pulls the tip straight through an obstacle: the paper's sum (Eq. 14) lets
   // the PSP approach it, the priority combination realises the repulsion along the gradient.
@@ -380,42 +397,79 @@ TEST(AvoidanceController, ApproachGainAddsTheApproachSpeed) {
 }
 
 TEST(AvoidanceController, PredictionReactsToWhereTheObstacleIsGoing) {
-  const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();
   p.prediction_horizon = 1.0;
-  AvoidanceController predicting(kinematics, p);
-  AvoidanceController now(kinematics, unlimited());
-  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
   // A sphere 9 cm from the body surface (beyond rho0 = 7 cm), heading for it at 5 cm/s: in one
   // second it will be 4 cm away, so only the predicting controller repels.
-  const Obstacle coming = Obstacle::sphere("s", 0.01, {0.115, 0.0, 0.174}, {-0.05, 0.0, 0.0});
-  AvoidanceDiagnostics dp, dn;
-  predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {coming}, &dp);
-  now.step(q, 0.0, Eigen::Vector3d::Zero(), {coming}, &dn);
-  EXPECT_FALSE(dn.obstacles[0].active);
-  EXPECT_NEAR(dn.obstacles[0].rho, 0.09, 1e-6);
-  EXPECT_TRUE(dp.obstacles[0].active);
-  EXPECT_NEAR(dp.obstacles[0].rho, 0.04, 1e-6);
-  EXPECT_LT((dp.obstacles[0].gradient - Eigen::Vector3d::UnitX() * -1.0).norm(), 1e-6);
+  const Compared coming =
+      compareAtStraightArm(p, Obstacle::sphere("s", 0.01, {0.115, 0.0, 0.174}, {-0.05, 0.0, 0.0}));
+  EXPECT_FALSE(coming.plain.obstacles[0].active);
+  EXPECT_NEAR(coming.plain.obstacles[0].rho, 0.09, 1e-6);
+  EXPECT_TRUE(coming.variant.obstacles[0].active);
+  EXPECT_NEAR(coming.variant.obstacles[0].rho, 0.04, 1e-6);
+  EXPECT_LT((coming.variant.obstacles[0].gradient - Eigen::Vector3d::UnitX() * -1.0).norm(), 1e-6);
   // The same sphere moving away, or standing still: Eq. 13 on the obstacle as it is.
   for (const Eigen::Vector3d& v :
        {Eigen::Vector3d(0.05, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.0)}) {
-    const Obstacle o = Obstacle::sphere("s", 0.01, {0.065, 0.0, 0.174}, v);
-    AvoidanceDiagnostics a, b;
-    predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &a);
-    now.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &b);
-    EXPECT_NEAR(a.obstacles[0].rho, b.obstacles[0].rho, 1e-9);
-    EXPECT_LT((a.obstacles[0].repulsive_velocity - b.obstacles[0].repulsive_velocity).norm(),
+    const Compared c = compareAtStraightArm(p, Obstacle::sphere("s", 0.01, {0.065, 0.0, 0.174}, v));
+    EXPECT_NEAR(c.variant.obstacles[0].rho, c.plain.obstacles[0].rho, 1e-9);
+    EXPECT_LT((c.variant.obstacles[0].repulsive_velocity - c.plain.obstacles[0].repulsive_velocity)
+                  .norm(),
               1e-12);
   }
   // Passing beside the arm, 3 cm off the backbone: the swept capsule is closest straight to
   // the side, so the push is across the path (-y), not along it.
-  const Obstacle passing = Obstacle::sphere("s", 0.01, {0.03, -0.045, 0.174}, {0.0, 0.05, 0.0});
-  AvoidanceDiagnostics ds;
-  predicting.step(q, 0.0, Eigen::Vector3d::Zero(), {passing}, &ds);
-  EXPECT_TRUE(ds.obstacles[0].active);
-  EXPECT_NEAR(ds.obstacles[0].rho, 0.03 - 0.01 - 0.015, 1e-6);
-  EXPECT_LT((ds.obstacles[0].gradient - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
+  const Compared passing =
+      compareAtStraightArm(p, Obstacle::sphere("s", 0.01, {0.03, -0.045, 0.174}, {0.0, 0.05, 0.0}));
+  EXPECT_TRUE(passing.variant.obstacles[0].active);
+  EXPECT_NEAR(passing.variant.obstacles[0].rho, 0.03 - 0.01 - 0.015, 1e-6);
+  EXPECT_LT((passing.variant.obstacles[0].gradient - Eigen::Vector3d(-1.0, 0.0, 0.0)).norm(), 1e-6);
+}
+
+TEST(AvoidanceController, LateralEscapeTurnsThePushOutOfTheObstaclesPath) {
+  // A sphere heading along +x for a body point 3 cm ahead of it and 1 cm to the side (+y):
+  // d rho / d p points mostly along the path; lateral = 0.5 removes half of that component.
+  BodyDistance d;
+  d.obstacle_point = Eigen::Vector3d(0.01, 0.0, 0.0);
+  d.normal = Eigen::Vector3d(0.03, 0.01, 0.0).normalized();
+  const Obstacle coming = Obstacle::sphere("s", 0.01, Eigen::Vector3d::Zero(), {0.02, 0.0, 0.0});
+  const Eigen::Vector3d n = AvoidanceController::lateralNormal(coming, d, 0.5);
+  const Eigen::Vector3d expected =
+      (d.normal - 0.5 * d.normal.x() * Eigen::Vector3d::UnitX()).normalized();
+  EXPECT_LT((n - expected).norm(), 1e-12);
+  EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+  EXPECT_LT(n.x(), d.normal.x());  // less along the path
+  EXPECT_GT(n.y(), d.normal.y());  // more to the side it is already on
+  // lateral = 1: straight to the side; on the path itself a fixed side, perpendicular to the
+  // path and to z.
+  EXPECT_LT((AvoidanceController::lateralNormal(coming, d, 1.0) - Eigen::Vector3d::UnitY()).norm(),
+            1e-12);
+  BodyDistance on_path = d;
+  on_path.normal = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d side = AvoidanceController::lateralNormal(coming, on_path, 1.0);
+  EXPECT_NEAR(side.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(side.dot(Eigen::Vector3d::UnitX()), 0.0, 1e-12);
+  EXPECT_NEAR(side.dot(Eigen::Vector3d::UnitZ()), 0.0, 1e-12);
+  // Unchanged for a static or a receding obstacle.
+  const Obstacle still = Obstacle::sphere("s", 0.01, Eigen::Vector3d::Zero());
+  const Obstacle leaving = Obstacle::sphere("s", 0.01, Eigen::Vector3d::Zero(), {-0.02, 0, 0});
+  EXPECT_EQ(AvoidanceController::lateralNormal(still, d, 0.5), d.normal);
+  EXPECT_EQ(AvoidanceController::lateralNormal(leaving, d, 0.5), d.normal);
+  // In a step: the diagnostics' gradient is the turned one, and 0 gives d rho / d p. Straight
+  // arm along z; a sphere 2.5 cm beside segment 2 (+x), coming at it obliquely.
+  AvoidanceParameters p = unlimited();
+  p.lateral_escape = 0.5;
+  const Obstacle toward = Obstacle::sphere("s", 0.01, {0.05, 0.0, 0.174}, {-0.02, 0.01, 0.0});
+  const Compared c = compareAtStraightArm(p, toward);
+  ASSERT_TRUE(c.plain.obstacles[0].active);
+  EXPECT_LT((c.plain.obstacles[0].gradient + Eigen::Vector3d::UnitX()).norm(), 1e-6);  // away: -x
+  BodyDistance measured;
+  measured.normal = c.plain.obstacles[0].gradient;
+  measured.obstacle_point = c.plain.obstacles[0].obstacle_point;
+  const Eigen::Vector3d expected_step = AvoidanceController::lateralNormal(toward, measured, 0.5);
+  EXPECT_LT((c.variant.obstacles[0].gradient - expected_step).norm(), 1e-12);
+  EXPECT_LT(c.variant.obstacles[0].gradient.y(), -0.1);  // turned toward -y, out of the path
+  EXPECT_NEAR(c.variant.obstacles[0].rho, c.plain.obstacles[0].rho, 1e-15);  // same distance
 }
 
 TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {

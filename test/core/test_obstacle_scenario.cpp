@@ -63,6 +63,30 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   }
 }
 
+TEST(ObstacleScenario, ObstaclesNeverStartWithinRho0OfTheBody) {
+  // With a 1 mm approach every sphere would appear on the body; its start is moved back along
+  // its path until it is rho0 from the true body (the trial is lengthened accordingly).
+  const EvaluationResult r = run("obstacle_middle", 2, "scenario.approach_distance", "0.001", 0);
+  const Timeseries& ts = r.timeseries;
+  const auto it = std::find(ts.columns.begin(), ts.columns.end(), "obstacle_0_clearance");
+  ASSERT_NE(it, ts.columns.end());
+  const std::size_t clearance = static_cast<std::size_t>(it - ts.columns.begin());
+  double first = NAN;
+  for (const std::vector<double>& row : ts.rows) {
+    if (std::isfinite(row[clearance])) {
+      first = row[clearance];
+      break;
+    }
+  }
+  // rho0 = 70 mm at spawn, less one step of the sphere (<= 0.75 mm) and of the arm.
+  EXPECT_GE(first, 0.07 - 0.003);
+  EXPECT_EQ(r.trials[0].metrics.get("starts_moved_back"), 1.0);
+  EXPECT_EQ(r.summary.get("collisions"), 0.0);
+  // The default approach (110 mm) on a resting arm needs no move.
+  const EvaluationResult d = run("obstacle_middle", 2);
+  EXPECT_EQ(d.trials[0].metrics.get("starts_moved_back"), 0.0);
+}
+
 TEST(ObstacleScenario, WithoutAvoidanceTheObstaclesHitTheBody) {
   // The scenarios aim every obstacle at the body: with eta = 0 they collide.
   for (const char* name : {"obstacle_bottom", "obstacle_middle"}) {
