@@ -122,12 +122,13 @@ class AvoidanceController {
   BoxQpProblem qp_;                       // the qp combination's problem (allocations reused)
 
   /// Eq. 14 with the length limits of paper_sum and priority: a tendon that would cross one is
-  /// held there and removed from every Jacobian, and the rest is solved again.
+  /// held there and removed from every Jacobian, and the rest is solved again. `centre` is the
+  /// centering velocity, w the gate of Eq. 15.
   Eigen::VectorXd heldCommand(const Eigen::VectorXd& estimated_state, double w,
-                              const Eigen::VectorXd& middle, AvoidanceDiagnostics* diag);
-  /// Combination::Qp: one bounded QP (box_qp.hpp) with the limits as bounds.
-  Eigen::VectorXd qpCommand(const Eigen::VectorXd& estimated_state, double w,
-                            const Eigen::VectorXd& middle, AvoidanceDiagnostics* diag);
+                              const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
+  /// Combination::Qp: two bounded QPs (box_qp.hpp) with the limits as bounds.
+  Eigen::VectorXd qpCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& centre,
+                            AvoidanceDiagnostics* diag);
   /// Combination::Priority on masked_ / term_velocities_: u without the held tendons' commands
   /// `held`; `centre` is the centering velocity (zero for held tendons).
   Eigen::VectorXd priorityCommand(const Eigen::VectorXd& held, const Eigen::VectorXd& centre,

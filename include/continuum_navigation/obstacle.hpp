@@ -61,6 +61,10 @@ struct Obstacle {
   /// Copy moved to time t [s] (pose = poseAt(t), reference_time = t).
   Obstacle at(double t) const;
 
+  /// Velocity of a point of the (rigid) obstacle at its current pose: v + omega x (p - origin)
+  /// [m/s], point in world [m].
+  Eigen::Vector3d velocityAt(const Eigen::Vector3d& point) const;
+
   /**
    * @brief Obstacles that together cover the volume this one sweeps from reference_time to
    *        reference_time + horizon (not in the paper; used to react to where an obstacle is

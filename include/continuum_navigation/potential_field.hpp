@@ -28,10 +28,11 @@ struct AvoidanceParameters {
     /// Task priority: the repulsions of all active obstacles stacked as the primary task (one
     /// damped least-squares solve), the attraction and the centering in its null space.
     Priority,
-    /// One quadratic program per step (box_qp.hpp): the attraction and the centering as the
-    /// objective, every active repulsion as the inequality n_a^T J_a u >= n_a^T v_a (the PSP
-    /// leaves the obstacle at least as fast as Eq. 13 asks), the length and velocity limits of
-    /// every tendon as bounds, so that the limits never cascade into held tendons.
+    /// Two bounded quadratic programs per step (box_qp.hpp): the repulsions alone (damped least
+    /// squares along each gradient), then the attraction and the centering with every active
+    /// repulsion as the inequality n_a^T J_a u >= (what the first realised), the length and
+    /// velocity limits of every tendon as bounds of both, so that the limits never cascade into
+    /// held tendons.
     Qp,
   };
   /// `avoidance.combination`: `paper_sum`, `priority` or `qp`.

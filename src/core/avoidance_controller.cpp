@@ -13,6 +13,16 @@
 namespace continuum_navigation {
 
 namespace {
+/// Indices of the active obstacles; clears every obstacle's tendon_velocity (m entries).
+std::vector<std::size_t> activeObstacles(AvoidanceDiagnostics* diag, Eigen::Index m) {
+  std::vector<std::size_t> active;
+  for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
+    diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
+    if (diag->obstacles[i].active) active.push_back(i);
+  }
+  return active;
+}
+
 const AvoidanceParameters& validated(const AvoidanceParameters& p) {
   p.validate();
   return p;
@@ -31,9 +41,7 @@ Eigen::Vector3d AvoidanceController::lateralNormal(const Obstacle& obstacle, con
                                                    double lateral) {
   // Velocity of the obstacle's nearest point; the push is only turned when the obstacle comes
   // toward the body point (n . v > 0: the point is ahead of it on its path).
-  const Eigen::Vector3d v =
-      obstacle.linear_velocity +
-      obstacle.angular_velocity.cross(d.obstacle_point - obstacle.pose.translation());
+  const Eigen::Vector3d v = obstacle.velocityAt(d.obstacle_point);
   const double speed = v.norm();
   if (!(speed > 0.0)) return d.normal;
   const Eigen::Vector3d along = v / speed;
@@ -171,9 +179,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
     if (inf.active && p.approach_gain > 0.0) {
       // Velocity feed-forward: the body point also moves away as fast as the obstacle approaches.
-      const Obstacle& o = obstacles[i];
-      const Eigen::Vector3d v_o =
-          o.linear_velocity + o.angular_velocity.cross(d.obstacle_point - o.pose.translation());
+      const Eigen::Vector3d v_o = obstacles[i].velocityAt(d.obstacle_point);
       inf.repulsive_velocity += w * p.approach_gain * std::max(0.0, v_o.dot(d.normal)) * d.normal;
     }
     term_velocities_[1 + i] = inf.repulsive_velocity;
@@ -182,6 +188,11 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
 
   const Eigen::Index m = estimated_state.size();
   const Eigen::VectorXd middle = Eigen::VectorXd::Constant(m, 0.5 * (p.tendon_min + p.tendon_max));
+  // The centering velocity k (l_mid - l), off with the gate closed (Eq. 15) or k = 0.
+  const Eigen::VectorXd centre =
+      p.centering_gain > 0.0 && w > 0.0
+          ? Eigen::VectorXd(w * p.centering_gain * (middle - estimated_state))
+          : Eigen::VectorXd::Zero(m);
   const bool any_active = std::any_of(diag.obstacles.begin(), diag.obstacles.end(),
                                       [](const ObstacleInfluence& inf) { return inf.active; });
   if (unwinding_) {
@@ -194,7 +205,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   }
   if (unwinding_) {
     diag.unwinding = true;
-    u = w * p.centering_gain * (middle - estimated_state);
+    u = centre;  // w > 0 and centering_gain > 0 while unwinding
     diag.unlimited_command = u;
     u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
     if (diagnostics) *diagnostics = std::move(diag);
@@ -202,8 +213,8 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   }
 
   u = p.combination == AvoidanceParameters::Combination::Qp
-          ? qpCommand(estimated_state, w, middle, &diag)
-          : heldCommand(estimated_state, w, middle, &diag);
+          ? qpCommand(estimated_state, centre, &diag)
+          : heldCommand(estimated_state, w, centre, &diag);
   diag.unlimited_command = u;
   const int saturated = diag.limits.saturated;
   // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
@@ -231,8 +242,8 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
 
 namespace continuum_navigation {
 
-Eigen::VectorXd AvoidanceController::qpCommand(const Eigen::VectorXd& estimated_state, double w,
-                                               const Eigen::VectorXd& middle,
+Eigen::VectorXd AvoidanceController::qpCommand(const Eigen::VectorXd& estimated_state,
+                                               const Eigen::VectorXd& centre,
                                                AvoidanceDiagnostics* diag) {
   // Two bounded QPs (box_qp.hpp), the limits as bounds on u in both, so that no tendon is held
   // and no task is re-solved around it:
@@ -244,13 +255,7 @@ Eigen::VectorXd AvoidanceController::qpCommand(const Eigen::VectorXd& estimated_
   const AvoidanceParameters& p = parameters_;
   const Eigen::Index m = estimated_state.size();
   const double lambda2 = p.damping * p.damping;
-  Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
-  if (p.centering_gain > 0.0 && w > 0.0) centre = w * p.centering_gain * (middle - estimated_state);
-  std::vector<std::size_t> active;
-  for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
-    diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
-    if (diag->obstacles[i].active) active.push_back(i);
-  }
+  const std::vector<std::size_t> active = activeObstacles(diag, m);
   const Eigen::Index rows = static_cast<Eigen::Index>(active.size());
   qp_.G.resize(rows, m);
   qp_.r.resize(rows);
@@ -301,7 +306,7 @@ Eigen::VectorXd AvoidanceController::qpCommand(const Eigen::VectorXd& estimated_
 }
 
 Eigen::VectorXd AvoidanceController::heldCommand(const Eigen::VectorXd& estimated_state, double w,
-                                                 const Eigen::VectorXd& middle,
+                                                 const Eigen::VectorXd& centre,
                                                  AvoidanceDiagnostics* diag) {
   const AvoidanceParameters& p = parameters_;
   const Eigen::Index m = estimated_state.size();
@@ -319,12 +324,9 @@ Eigen::VectorXd AvoidanceController::heldCommand(const Eigen::VectorXd& estimate
         if (!free[j]) masked_[k].col(j).setZero();
       }
     }
-    Eigen::VectorXd centre = Eigen::VectorXd::Zero(m);
-    if (p.centering_gain > 0.0 && w > 0.0) {
-      centre = w * p.centering_gain * (middle - estimated_state);
-      for (Eigen::Index j = 0; j < m; ++j) {
-        if (!free[j]) centre[j] = 0.0;
-      }
+    Eigen::VectorXd free_centre = centre;  // the held tendons do not take part
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (!free[j]) free_centre[j] = 0.0;
     }
     if (p.combination == AvoidanceParameters::Combination::PaperSum) {
       for (std::size_t k = 0; k < masked_.size(); ++k) {
@@ -335,11 +337,11 @@ Eigen::VectorXd AvoidanceController::heldCommand(const Eigen::VectorXd& estimate
       }
       if (p.centering_gain > 0.0 && w > 0.0) {
         // Null space of the (masked) tip Jacobian: (I - J_e^+ J_e) k (q_mid - q).
-        const Eigen::Vector3d task = masked_[0] * centre;
-        u += centre - potential_field::dampedInverseTimes(masked_[0], task, p.damping);
+        const Eigen::Vector3d task = masked_[0] * free_centre;
+        u += free_centre - potential_field::dampedInverseTimes(masked_[0], task, p.damping);
       }
     } else {
-      u += priorityCommand(held, centre, diag);
+      u += priorityCommand(held, free_centre, diag);
     }
     bool changed = false;
     for (Eigen::Index j = 0; j < m; ++j) {
@@ -370,11 +372,7 @@ Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held
   // null space of J_R, (J_e N_R)^+ (v_e - J_e u_R). Last: the centering in the null space of both.
   const Eigen::Index m = centre.size();
   const double lambda2 = parameters_.damping * parameters_.damping;
-  std::vector<std::size_t> active;
-  for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
-    diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
-    if (diag->obstacles[i].active) active.push_back(i);
-  }
+  const std::vector<std::size_t> active = activeObstacles(diag, m);
   // One row per obstacle: only the component of the PSP velocity along the gradient n_a is
   // prescribed, n_a^T J_a u = n_a^T v_a, so that a weak repulsion does not pin its PSP sideways.
   const Eigen::Index rows = static_cast<Eigen::Index>(active.size());

@@ -118,7 +118,7 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
   } else {
     // Default start: the minimiser of the piece of f that 0 lies on, without the bounds, clamped
     // to them. Its clamped variables are usually the active bounds, which saves most of the
-    // active-set iterations of a start at 0 (18 -> 3 in bench_avoidance).
+    // active-set iterations of a start at 0 (18 -> 13 in bench_avoidance).
     Eigen::MatrixXd h0 = p.H;
     Eigen::VectorXd b0 = p.b;
     for (Eigen::Index a = 0; a < k; ++a) {
@@ -144,7 +144,7 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
       fixed[j] = 1;
     }
   }
-  Eigen::VectorXd gradient(n);
+  Eigen::VectorXd gradient(n), smooth_gradient(n);
   Eigen::MatrixXd hessian(n, n);
   LineDerivative derivative;
   derivative.s.resize(k);
@@ -154,12 +154,14 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
   free.reserve(n);
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
     result.iterations = iteration;
-    gradient = p.H * u - p.b;
+    smooth_gradient = p.H * u - p.b;  // the quadratic's part, reused by the line search
+    gradient = smooth_gradient;
     hessian = p.H;
     double term_scale = p.b.cwiseAbs().maxCoeff() + h_max * u.cwiseAbs().maxCoeff();
     for (Eigen::Index a = 0; a < k; ++a) {
       const double g_u = p.G.row(a).dot(u);
       const double s = p.r[a] - g_u;
+      derivative.s[a] = s;
       if (s > 0.0) {
         gradient -= p.weights[a] * s * p.G.row(a).transpose();
         hessian += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
@@ -217,12 +219,9 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
         blocking = j;
       }
     }
-    derivative.linear = direction.dot(p.H * u - p.b);
+    derivative.linear = direction.dot(smooth_gradient);
     derivative.curvature = direction.dot(p.H * direction);
-    for (Eigen::Index a = 0; a < k; ++a) {
-      derivative.c[a] = p.G.row(a).dot(direction);
-      derivative.s[a] = p.r[a] - p.G.row(a).dot(u);
-    }
+    for (Eigen::Index a = 0; a < k; ++a) derivative.c[a] = p.G.row(a).dot(direction);
     const double alpha = exactStep(derivative, alpha_max);
     u = clamp(u + alpha * direction, p);
     if (blocking >= 0 && alpha >= alpha_max) {

@@ -101,6 +101,10 @@ Eigen::Isometry3d Obstacle::poseAt(double t) const {
   return result;
 }
 
+Eigen::Vector3d Obstacle::velocityAt(const Eigen::Vector3d& point) const {
+  return linear_velocity + angular_velocity.cross(point - pose.translation());
+}
+
 Obstacle Obstacle::at(double t) const {
   Obstacle moved = *this;
   moved.pose = poseAt(t);
