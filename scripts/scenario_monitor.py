@@ -53,6 +53,7 @@ class ScenarioMonitor:
         self.tip_error = float("nan")          # last-segment tip, estimated vs true [m]
         self.all_tips_error = float("nan")     # max over active tips [m]
         self.tip_errors_after_activation = []  # (t, error of all tips, max) after full activation
+        self.estimate_times_after_activation = []  # t of every full estimate, paired or not
         self.target_error = float("nan")
         self.target_errors = []                # (t, error)
         self.nonfinite = 0
@@ -100,8 +101,10 @@ class ScenarioMonitor:
                 self.active = msg.active_segments
                 self.num_segments = msg.num_segments
                 self.epsilon = msg.estimation_error
-            if msg.active_segments == msg.num_segments and self.full_activation_time is None:
-                self.full_activation_time = t
+            if msg.active_segments == msg.num_segments:
+                if self.full_activation_time is None:
+                    self.full_activation_time = t
+                self.estimate_times_after_activation.append(t)
             self.estimates[key] = (msg.active_segments, msg.num_segments, list(msg.tip_positions),
                                    list(msg.deviations))
             self._pair_estimate(key)
@@ -194,8 +197,11 @@ class ScenarioMonitor:
             }
 
 
-def _trim(table, keep=400):
-    """Drops the oldest entries of a stamp-keyed table beyond `keep`."""
+def _trim(table, keep=8000):
+    """Drops the oldest entries of a stamp-keyed table beyond `keep` (200 s of 40 Hz stamps).
+    Generous on purpose: rospy runs each subscriber in its own thread, and under load one of them
+    can fall seconds (of simulated time) behind another; an entry trimmed before its partner
+    arrives is an estimate that is never paired (a CI run lost 8 of 80 with keep = 400)."""
     if len(table) > keep:
         for k in sorted(table)[:len(table) - keep // 2]:
             del table[k]

@@ -87,7 +87,11 @@ class ScenarioTest(unittest.TestCase):
                          "not all segments active")
         errors = [max(e) for t, e in self.monitor.tip_errors_after_activation
                   if t >= self.until - window]
-        self.assertGreater(len(errors), 0.9 * window / 0.025, "too few paired estimates")
+        received = [t for t in self.monitor.estimate_times_after_activation
+                    if t >= self.until - window]
+        self.assertGreater(len(errors), 0.9 * window / 0.025,
+                           "too few paired estimates: %d, of %d estimates received"
+                           % (len(errors), len(received)))
         self.assertLess(max(errors), limit,
                         "tip error %.2f mm over the last %.1f s" % (1e3 * max(errors), window))
 

@@ -79,13 +79,24 @@ def run(argv, **kwargs):
     return subprocess.run(argv, capture_output=True, text=True, timeout=20, **kwargs)
 
 
-def connects(host, port):
-    """True if a TCP connection to host:port is accepted, False if it is refused/unreachable."""
+def answering_pid(host, port):
+    """Process id of the ROS XML-RPC server (node or master) at host:port; None if the
+    connection is refused or unreachable, -1 if something else answers there. A bare connect
+    would not do: a process of this side may listen on the same (random) port number."""
     try:
-        with socket.create_connection((host, port), timeout=2.0):
-            return True
+        with socket.create_connection((host, int(port)), timeout=2.0):
+            pass
     except OSError:
-        return False
+        return None
+    previous = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(2.0)
+    try:
+        code, _, pid = ServerProxy("http://%s:%s/" % (host, port)).getPid("/multimachine_probe")
+        return pid if code == 1 else -1
+    except Exception:  # noqa: BLE001 - not an XML-RPC server of ROS
+        return -1
+    finally:
+        socket.setdefaulttimeout(previous)
 
 
 # --- Probes: run inside a namespace by the test (argv[1] = probe-desk / probe-robot). ---------
@@ -94,7 +105,7 @@ def probe_graph():
     """Address, process id and bus connections of every node, from the master."""
     import rosgraph
     master = rosgraph.Master("/multimachine_probe")
-    out = {"uris": {}, "pids": {}, "bus": {}}
+    out = {"uris": {}, "pids": {}, "bus": {}, "master_pid": master.getPid()}
     for node in NODES:
         try:
             uri = master.lookupNode(node)
@@ -123,7 +134,7 @@ def wait_for_master(timeout):
 
 
 def probe_connect(endpoints):
-    print(json.dumps({e: connects(*e.rsplit(":", 1)) for e in endpoints}))
+    print(json.dumps({e: answering_pid(*e.rsplit(":", 1)) for e in endpoints}))
 
 
 def ancestors(pid):
@@ -287,7 +298,7 @@ class TwoMachineRun:
     MASTER = SIDES = NAME = NAME_SUFFIX = None
     error = None  # why the run could not be set up / finished, reported by every case
     graph = {}
-    reach = {}  # side -> {"host:port": connection accepted}
+    reach = {}  # side -> {"host:port": pid of the ROS server answering there, None, or -1}
     ns_pids = {}  # side -> process ids in that namespace, while the pipeline ran
     checker_rc = None
 
@@ -401,19 +412,24 @@ class TwoMachineRun:
                                                                         self.logs))
 
     def test_machines_are_separated(self):
-        # Loopback is private to each side: only the link leads to the other machine.
+        # Loopback is private to each side: only the link leads to the other machine. A port
+        # number is compared by who answers there (getPid), since a process of the probing side
+        # may listen on the same random port.
         far = "desk" if self.MASTER == "robot" else "robot"
         master = "%s:%d" % (IP[self.MASTER], MASTER_PORT)
-        self.assertFalse(self.reach[far]["127.0.0.1:%d" % MASTER_PORT],
-                         "%s reaches a master on 127.0.0.1" % far)
-        self.assertTrue(self.reach[far][master], "%s does not reach the master %s" % (far, master))
+        master_pid = self.graph["master_pid"]
+        self.assertNotEqual(self.reach[far]["127.0.0.1:%d" % MASTER_PORT], master_pid,
+                            "%s reaches the master on 127.0.0.1" % far)
+        self.assertEqual(self.reach[far][master], master_pid,
+                         "%s does not reach the master %s" % (far, master))
         port = self.far_port
-        self.assertFalse(self.reach[self.MASTER]["127.0.0.1:%d" % port],
-                         "%s reaches %s's port %d on its own loopback"
-                         % (self.MASTER, self.far_node, port))
-        self.assertTrue(self.reach[self.MASTER]["%s:%d" % (IP[far], port)],
-                        "%s does not reach %s at %s:%d" % (self.MASTER, self.far_node, IP[far],
-                                                           port))
+        far_pid = self.graph["pids"][self.far_node]
+        self.assertNotEqual(self.reach[self.MASTER]["127.0.0.1:%d" % port], far_pid,
+                            "%s reaches %s (port %d) on its own loopback"
+                            % (self.MASTER, self.far_node, port))
+        self.assertEqual(self.reach[self.MASTER]["%s:%d" % (IP[far], port)], far_pid,
+                         "%s does not reach %s at %s:%d" % (self.MASTER, self.far_node, IP[far],
+                                                            port))
 
     def test_nodes_advertise_their_machine_address(self):
         for node in NODES:
