@@ -55,8 +55,16 @@ def main():
     extra(directory, range(11, 21),
           "Default on seeds 11-20, held out: run after every parameter was fixed. Its one "
           "collision (seed 18, trial 845) first was a sphere spawned 8 mm inside the body; with "
-          "the spawn rule fixed (docs/avoidance.md) it is a real one: segments 1 and 2 pinned at "
-          "their tendon limits by the dodge of the bottom sphere when the middle sphere arrives.")
+          "the spawn rule fixed (docs/avoidance.md) it is a real one: the dodge of the bottom "
+          "sphere leaves 8 of the 9 tendons within 0.5 mm of their limits, segment 1 bent hard "
+          "away from the base axis, and the middle sphere's path then crosses the base axis "
+          "6.6 mm from it at 49 mm height; from the pinned pose no allowed tendon motion moves "
+          "the body away from it (|u| <= 1.6 mm/s over the 2 s before the contact; "
+          "scripts/trial_report.py on `evaluate --scenario obstacles_multi --trials 846 --seed 18 "
+          "--timeseries t.csv --timeseries-trial 845`).")
+    extra(directory, range(21, 31),
+          "Default on seeds 21-30, held out a second time: run after the analysis of seed 18, "
+          "with the same code and parameters (nothing was changed for that trial).")
 
 
 def extra(directory, seeds, caption):

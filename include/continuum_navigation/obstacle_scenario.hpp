@@ -67,6 +67,12 @@ struct ObstacleScenarioParameters {
   double elevation_max = 0.3;       ///< |angle of the path above the horizontal plane| [rad]
   double approach_distance = 0.11;  ///< path length before and after closest approach [m]
   double settle_time = 4.0;         ///< trial continues this long after the last pass [s]
+  /// Length of the base axis (from the base, along its z) kept clear of paths [m], in [0, 10]
+  /// (0: no rule). A sphere whose centre passes within r_o + r_body of it would touch the body
+  /// whatever the tendons do (the backbone's first base_keepout stays within 2 mm of it over
+  /// the whole tendon range, test_obstacle_scenario); such a path is turned about the vertical
+  /// through its aim point (ObstacleAim::turns).
+  double base_keepout = 0.01;
   double target_tolerance = 0.005;  ///< time_to_target: first time |p_tip - p_d| below [m]
 
   /// @throws std::invalid_argument naming `scenario.<field>`, its value and the allowed range.
@@ -99,7 +105,28 @@ struct ObstacleAim {
   double miss = 0.0;        ///< signed lateral miss distance of the path [m]
   double extension = 0.0;   ///< extra path length before approach_distance, so that the start
                             ///< is outside rho0 of the true body at spawn time [m] (set then)
+  int turns = 0;            ///< 30 degree turns of the azimuth that took the path clear of the base
+                            ///< (ObstacleScenarioParameters::base_keepout; set at spawn time)
 };
+
+/// Smallest distance between the segments [p0, p1] and [q0, q1] [m] (either may be a point).
+double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1);
+
+/**
+ * @brief Places an aimed obstacle relative to the TRUE body at its spawn time: a sphere of
+ *        s.obstacle_radius that passes the backbone point aimed at with the aim's miss distance.
+ *        It starts s.approach_distance before that point, or further back along its path if the
+ *        body (moved by earlier dodges) is within rho0 of there (aim->extension), so that it never
+ *        appears inside the range of influence. If its path (from the start to where it is
+ *        settle_time after the pass) comes within r_o + body_radius of the first s.base_keepout
+ *        of the base axis, the azimuth is turned by 30 degrees until it does not (aim->turns; at
+ *        most 11 turns, then the last one is kept).
+ * @param index obstacle id suffix ("obstacle_<index>").
+ */
+Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
+                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                       int index);
 
 /// One time step of a trial (for --timeseries and the figures).
 struct ObstacleTrialSample {

@@ -56,35 +56,76 @@ double backboneDistance(const ChainState& chain, const Eigen::Vector3d& point) {
   return best;
 }
 
-/// Places an aimed obstacle relative to the TRUE body at its spawn time. It starts
-/// approach_distance before the closest approach, or further back along the same path if the
-/// body (moved by earlier dodges) is within rho0 of that point, so that it never appears inside
-/// the range of influence, let alone inside the body; *extension is the extra path length [m].
-Obstacle placeObstacle(ObstacleAim& aim, const ChainState& true_chain, double radius,
-                       double approach_distance, double rho0, double body_radius, int index) {
-  const Eigen::Isometry3d pose = true_chain.pose({aim.segment, aim.fraction});
+}  // namespace
+
+double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+  // Closest points p0 + s d1, q0 + t d2 with s, t in [0, 1] (Ericson, Real-Time Collision
+  // Detection, 5.1.9): minimise over s for the clamped t, then clamp s back.
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  constexpr double kTiny = 1e-24;
+  double sp = 0.0, tq = 0.0;
+  if (a <= kTiny && e <= kTiny) return r.norm();
+  if (a <= kTiny) {
+    tq = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= kTiny) {
+      sp = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      sp = denom > kTiny ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      tq = (b * sp + f) / e;
+      if (tq < 0.0) {
+        tq = 0.0;
+        sp = std::clamp(-c / a, 0.0, 1.0);
+      } else if (tq > 1.0) {
+        tq = 1.0;
+        sp = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return (p0 + sp * d1 - (q0 + tq * d2)).norm();
+}
+
+Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
+                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                       int index) {
+  const Eigen::Isometry3d pose = true_chain.pose({aim->segment, aim->fraction});
   const Eigen::Vector3d b = pose.translation();
   const Eigen::Vector3d tangent = pose.linear().col(2);
-  const Eigen::Vector3d dir(std::cos(aim.elevation) * std::cos(aim.azimuth),
-                            std::cos(aim.elevation) * std::sin(aim.azimuth),
-                            std::sin(aim.elevation));
-  // Offset perpendicular to both the path and the backbone: the miss distance is then the
-  // distance between the path and the backbone near b.
-  Eigen::Vector3d side = dir.cross(tangent);
-  if (side.norm() < 1e-6) side = dir.cross(Eigen::Vector3d::UnitX());
-  side.normalize();
-  Eigen::Vector3d start = b + aim.miss * side - approach_distance * dir;
+  // The first base_keepout of the base axis: the body near its fixed base hugs it in any pose.
+  const Eigen::Isometry3d& base = true_chain.segmentBase(0);
+  const Eigen::Vector3d base0 = base.translation();
+  const Eigen::Vector3d base1 = base0 + s.base_keepout * base.linear().col(2);
   constexpr double kStep = 0.005, kMaxExtension = 1.0;  // [m]
-  aim.extension = 0.0;
-  while (backboneDistance(true_chain, start) - radius - body_radius < rho0 &&
-         aim.extension < kMaxExtension) {
-    start -= kStep * dir;
-    aim.extension += kStep;
+  constexpr int kMaxTurns = 11;
+  Eigen::Vector3d start, dir;
+  for (aim->turns = 0;; ++aim->turns) {
+    const double azimuth = aim->azimuth + aim->turns * M_PI / 6.0;
+    dir = Eigen::Vector3d(std::cos(aim->elevation) * std::cos(azimuth),
+                          std::cos(aim->elevation) * std::sin(azimuth), std::sin(aim->elevation));
+    // Offset perpendicular to both the path and the backbone: the miss distance is then the
+    // distance between the path and the backbone near b.
+    Eigen::Vector3d side = dir.cross(tangent);
+    if (side.norm() < 1e-6) side = dir.cross(Eigen::Vector3d::UnitX());
+    side.normalize();
+    start = b + aim->miss * side - s.approach_distance * dir;
+    aim->extension = 0.0;
+    while (backboneDistance(true_chain, start) - s.obstacle_radius - body_radius < rho0 &&
+           aim->extension < kMaxExtension) {
+      start -= kStep * dir;
+      aim->extension += kStep;
+    }
+    if (s.base_keepout <= 0.0 || aim->turns == kMaxTurns) break;
+    const Eigen::Vector3d end =
+        start + (2.0 * s.approach_distance + aim->extension + aim->speed * s.settle_time) * dir;
+    if (segmentDistance(start, end, base0, base1) >= s.obstacle_radius + body_radius) break;
   }
-  return Obstacle::sphere("obstacle_" + std::to_string(index), radius, start, aim.speed * dir,
-                          aim.spawn_time);
+  return Obstacle::sphere("obstacle_" + std::to_string(index), s.obstacle_radius, start,
+                          aim->speed * dir, aim->spawn_time);
 }
-}  // namespace
 
 const char* scenarioName(ObstacleScenarioKind kind) {
   switch (kind) {
@@ -113,6 +154,7 @@ void ObstacleScenarioParameters::validate() const {
   requireInRange("scenario.elevation_max", elevation_max, 0.0, 1.2);
   requireInRange("scenario.approach_distance", approach_distance, 1e-3, 10.0);
   requireInRange("scenario.settle_time", settle_time, 0.0, 1e4);
+  requireInRange("scenario.base_keepout", base_keepout, 0.0, 10.0);
   requireInRange("scenario.target_tolerance", target_tolerance, 1e-6, 1.0);
 }
 
@@ -207,8 +249,7 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
     for (std::size_t a = 0; a < result.aims.size(); ++a) {
       if (!spawned[a] && t >= result.aims[a].spawn_time) {
         spawned[a] = true;
-        placed.push_back(placeObstacle(result.aims[a], true_chain, s.obstacle_radius,
-                                       s.approach_distance, config.avoidance.rho0,
+        placed.push_back(placeObstacle(&result.aims[a], true_chain, s, config.avoidance.rho0,
                                        config.avoidance.body_radius, static_cast<int>(a)));
         // A start moved back delays the pass: the trial still ends settle_time after it.
         const ObstacleAim& aim = result.aims[a];
@@ -344,6 +385,7 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
   table->bind("scenario.elevation_max", &s.elevation_max);
   table->bind("scenario.approach_distance", &s.approach_distance);
   table->bind("scenario.settle_time", &s.settle_time);
+  table->bind("scenario.base_keepout", &s.base_keepout);
   table->bind("scenario.target_tolerance", &s.target_tolerance);
   table->bindFields(&avoidance_);
 }
@@ -390,6 +432,9 @@ void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
   int moved = 0;
   for (const ObstacleAim& aim : r.aims) moved += aim.extension > 0.0 ? 1 : 0;
   m.set("starts_moved_back", moved);
+  int turned = 0;
+  for (const ObstacleAim& aim : r.aims) turned += aim.turns > 0 ? 1 : 0;
+  m.set("paths_turned", turned);
   for (std::size_t a = 0; a < r.aims.size(); ++a) {
     m.set("min_clearance_" + std::to_string(a), r.obstacle_min_clearance[a]);
   }

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 using namespace continuum_navigation;
 
@@ -85,6 +87,119 @@ TEST(ObstacleScenario, ObstaclesNeverStartWithinRho0OfTheBody) {
   // The default approach (110 mm) on a resting arm needs no move.
   const EvaluationResult d = run("obstacle_middle", 2);
   EXPECT_EQ(d.trials[0].metrics.get("starts_moved_back"), 0.0);
+}
+
+TEST(SegmentDistance, MatchesClosedForms) {
+  const Eigen::Vector3d o = Eigen::Vector3d::Zero(), x = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d y = Eigen::Vector3d::UnitY(), z = Eigen::Vector3d::UnitZ();
+  // Skew segments crossing above each other: the distance of their lines.
+  EXPECT_NEAR(segmentDistance(-x, x, 2 * z - y, 2 * z + y), 2.0, 1e-15);
+  // Parallel and overlapping, parallel and apart along their direction.
+  EXPECT_NEAR(segmentDistance(o, x, y, y + 2 * x), 1.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(o, x, 3 * x + y, 4 * x + y), std::sqrt(5.0), 1e-15);
+  // End point to interior, and the closest points at two end points.
+  EXPECT_NEAR(segmentDistance(o, x, 0.5 * x + y, 0.5 * x + 3 * y), 1.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(o, x, 2 * x + z, 2 * x + 5 * z), std::sqrt(2.0), 1e-15);
+  // Degenerate segments: point-segment and point-point.
+  EXPECT_NEAR(segmentDistance(2 * y, 2 * y, -x, x), 2.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(-x, x, 2 * y, 2 * y), 2.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(x, x, y, y), std::sqrt(2.0), 1e-15);
+  // Against a dense sampling of both segments.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3d p0(uni(rng), uni(rng), uni(rng)), p1(uni(rng), uni(rng), uni(rng));
+    const Eigen::Vector3d q0(uni(rng), uni(rng), uni(rng)), q1(uni(rng), uni(rng), uni(rng));
+    double sampled = INFINITY;
+    for (int a = 0; a <= 400; ++a) {
+      for (int b = 0; b <= 400; ++b) {
+        sampled =
+            std::min(sampled, (p0 + (p1 - p0) * (a / 400.0) - q0 - (q1 - q0) * (b / 400.0)).norm());
+      }
+    }
+    const double exact = segmentDistance(p0, p1, q0, q1);
+    EXPECT_LE(exact, sampled + 1e-12);
+    EXPECT_GE(exact, sampled - 1e-2);  // the sampling is 1/400 of segments up to 3.5 long
+  }
+}
+
+TEST(ObstacleScenario, TheBodyNearTheBaseStaysOnTheBaseAxis) {
+  // Why base_keepout removes only unavoidable paths: over the whole tendon range (+-30 mm,
+  // corners included) the backbone's first 10 mm stays within 2 mm of the base axis' first 10 mm.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const double keepout = ObstacleScenarioParameters{}.base_keepout, limit = 0.03;
+  ASSERT_EQ(keepout, 0.01);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uni(-limit, limit);
+  double worst = 0.0;
+  for (int i = 0; i < 2000 + 27; ++i) {
+    Eigen::VectorXd q(kinematics.stateSize());
+    for (Eigen::Index j = 0; j < q.size(); ++j) q[j] = uni(rng);
+    if (i >= 2000) {  // every corner of segment 1's tendon range (and one with a zero)
+      const int c = i - 2000;
+      for (int j = 0; j < 3; ++j) q[j] = limit * ((c / (j == 0 ? 1 : j == 1 ? 3 : 9)) % 3 - 1);
+    }
+    const ChainState chain(kinematics, q);
+    const double arc = chain.configuration(0).length;
+    for (int k = 0; k <= 20; ++k) {
+      const Eigen::Vector3d p = chain.position({0, keepout / arc * k / 20.0});
+      worst = std::max(worst, segmentDistance(p, p, Eigen::Vector3d::Zero(),
+                                              keepout * Eigen::Vector3d::UnitZ()));
+    }
+  }
+  std::printf("backbone within %.3f mm of the base axis over its first %.0f mm\n", 1e3 * worst,
+              1e3 * keepout);
+  EXPECT_LT(worst, 2e-3);
+  EXPECT_GT(worst, 1e-3);  // the bound is not loose: bending moves it by more than 1 mm
+}
+
+TEST(ObstacleScenario, PathsThroughTheBaseAreTurned) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  // A body curled back toward its base: segment 2's middle is near the base axis.
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  q.head<3>() << 0.03, -0.015, -0.015;
+  q.segment<3>(3) << 0.03, -0.015, -0.015;
+  const ChainState chain(kinematics, q);
+  ObstacleScenarioParameters s;
+  const double rho0 = 0.07, body_radius = 0.015, clear = s.obstacle_radius + body_radius;
+  const auto clearOfBase = [&](const ObstacleAim& aim, const Obstacle& o) {
+    const Eigen::Vector3d start = o.pose.translation(), v = o.linear_velocity;
+    const Eigen::Vector3d end =
+        start +
+        v.normalized() * (2.0 * s.approach_distance + aim.extension + aim.speed * s.settle_time);
+    return segmentDistance(start, end, Eigen::Vector3d::Zero(),
+                           s.base_keepout * Eigen::Vector3d::UnitZ());
+  };
+  // Search the aims for some whose path (unturned) runs through the base's keep-out.
+  int through = 0, turned_clear = 0, untouched = 0;
+  for (int i = 0; i < 72; ++i) {
+    for (double elevation : {-0.3, 0.0, 0.3}) {
+      ObstacleAim aim;
+      aim.segment = 1;
+      aim.fraction = 0.5;
+      aim.speed = 0.02;
+      aim.azimuth = i * M_PI / 36.0;
+      aim.elevation = elevation;
+      ObstacleScenarioParameters off = s;
+      off.base_keepout = 0.0;
+      ObstacleAim plain = aim;
+      const Obstacle unturned = placeObstacle(&plain, chain, off, rho0, body_radius, 0);
+      EXPECT_EQ(plain.turns, 0);
+      const Obstacle o = placeObstacle(&aim, chain, s, rho0, body_radius, 0);
+      if (clearOfBase(plain, unturned) < clear) {
+        ++through;
+        EXPECT_GT(aim.turns, 0);
+        if (clearOfBase(aim, o) >= clear) ++turned_clear;
+      } else {
+        ++untouched;
+        EXPECT_EQ(aim.turns, 0);
+        EXPECT_TRUE(o.pose.translation().isApprox(unturned.pose.translation()));
+      }
+    }
+  }
+  EXPECT_GT(through, 0);
+  EXPECT_EQ(turned_clear, through);
+  EXPECT_GT(untouched, 0);
 }
 
 TEST(ObstacleScenario, WithoutAvoidanceTheObstaclesHitTheBody) {
