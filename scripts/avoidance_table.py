@@ -63,8 +63,14 @@ def main():
           "scripts/trial_report.py on `evaluate --scenario obstacles_multi --trials 846 --seed 18 "
           "--timeseries t.csv --timeseries-trial 845`).")
     extra(directory, range(21, 31),
-          "Default on seeds 21-30, held out a second time: run after the analysis of seed 18, "
-          "with the same code and parameters (nothing was changed for that trial).")
+          "Default on seeds 21-30, held out a second time: first run after the analysis of seed "
+          "18, with the same code and parameters. Its one collision then (seed 26, trial 940, "
+          "-4.9 mm) was a sphere passing 19.6 mm from the base axis at 5 mm height, which touches "
+          "the body whatever the tendons do; it led to the base keep-out rule of the scenarios "
+          "(docs/avoidance.md), with which these rows were run.")
+    extra(directory, range(31, 41),
+          "Default on seeds 31-40, held out a third time: run once, after the base keep-out "
+          "rule, with the same controller.")
 
 
 def extra(directory, seeds, caption):
