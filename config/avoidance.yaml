@@ -18,3 +18,4 @@ avoidance:
   prediction_horizon: 0.5     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)
   repulsion_weight: 1000000.0 # weight of a repulsion inequality against the tip task, combination qp only [-]
   lateral_escape: 0.5         # fraction of the push along an approaching obstacle's velocity removed: give way sideways, not ahead of it [-] (not in the paper; 0 = d rho / d p)
+  escape_horizon: 2.0         # pinned by the tendon limits within rho0/2 of an obstacle: try one tendon at full speed, keep the move whose pose held for up to T seconds stays clearest [s] (not in the paper; 0 = off)

@@ -15,7 +15,9 @@ CONFIGS = [("paper", "paper: Eq. 14 sum, no centering, no look-ahead"),
            ("priority", "priority, centering, unwinding, 1 s look-ahead (the default before qp)"),
            ("no_lookahead", "default without the look-ahead"),
            ("no_lateral", "default without the sideways escape"),
-           ("default", "**default**: qp, centering, unwinding, 0.5 s look-ahead, sideways escape 0.5")]
+           ("no_escape", "default without the escape from pinned poses (the default before it)"),
+           ("default", "**default**: qp, centering, unwinding, 0.5 s look-ahead, sideways escape 0.5, "
+            "escape from pinned poses 2 s")]
 
 
 def load(directory, scenario, config, seed):

@@ -60,6 +60,7 @@ struct AvoidanceDiagnostics {
                                         ///< limit, 3 N [m/s]
   potential_field::LimitReport limits;  ///< what the limits did
   bool unwinding = false;  ///< this step unwound the tendons toward mid-range (unwind_delay)
+  bool escaping = false;   ///< this step's command is an escape move (escape_horizon)
 };
 
 class AvoidanceController {
@@ -110,6 +111,8 @@ class AvoidanceController {
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
   CollisionWorld world_;
+  ChainState predicted_chain_;  // escape: the pose a candidate command leads to
+  CollisionWorld predicted_world_;
   int blocked_steps_ = 0;   // consecutive steps with the attraction blocked by tendon limits
   bool unwinding_ = false;  // unwinding toward mid-range (see AvoidanceParameters::unwind_delay)
   std::vector<Obstacle> swept_;           // pieces of the swept volumes (prediction_horizon > 0)
@@ -126,6 +129,13 @@ class AvoidanceController {
   /// centering velocity, w the gate of Eq. 15.
   Eigen::VectorXd heldCommand(const Eigen::VectorXd& estimated_state, double w,
                               const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
+  /// AvoidanceParameters::escape_horizon h: the smallest clearance to `obstacles` (each moved
+  /// ahead as far) of the poses that u held for h/8, 2h/8, ..., h leads to [m].
+  double predictedClearance(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
+                            const std::vector<Obstacle>& obstacles);
+  /// The escape move, or u if none is better by 1 mm.
+  Eigen::VectorXd escapeCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
+                                const std::vector<Obstacle>& obstacles);
   /// Combination::Qp: two bounded QPs (box_qp.hpp) with the limits as bounds.
   Eigen::VectorXd qpCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& centre,
                             AvoidanceDiagnostics* diag);

@@ -80,6 +80,13 @@ struct AvoidanceParameters {
   /// velocity is removed, so that the body gives way sideways, out of the obstacle's path, instead
   /// of fleeing ahead of it along the path (which a body fixed at its base cannot do for long).
   double lateral_escape = 0.5;
+  /// Escape from a pinned pose, not in the paper [s], >= 0 (0: off). When an active repulsion
+  /// within rho0 / 2 is realised by less than a quarter of what Eq. 13 asks for (the tendon
+  /// limits block every direction that would increase rho), each tendon in turn is set to full
+  /// speed in either direction on top of the command; the candidate whose pose, held for up to
+  /// escape_horizon, keeps the largest clearance to the obstacles moved ahead as far (8 instants)
+  /// replaces the command if it beats the command's own prediction by 1 mm.
+  double escape_horizon = 2.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -35,7 +35,9 @@ AvoidanceController::AvoidanceController(const Kinematics& kinematics,
       parameters_(validated(parameters)),
       psps_(kinematics.psps()),
       chain_(kinematics),
-      world_(kinematics, parameters.body_radius) {}
+      world_(kinematics, parameters.body_radius),
+      predicted_chain_(kinematics),
+      predicted_world_(kinematics, parameters.body_radius) {}
 
 Eigen::Vector3d AvoidanceController::lateralNormal(const Obstacle& obstacle, const BodyDistance& d,
                                                    double lateral) {
@@ -220,6 +222,23 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   // Velocity limit (uniform scaling keeps the direction) and the final length guarantee.
   u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
   diag.limits.saturated = saturated;
+  if (p.escape_horizon > 0.0 && any_active) {
+    bool pinned = false;
+    for (std::size_t i = 0; i < diag.obstacles.size(); ++i) {
+      const ObstacleInfluence& inf = diag.obstacles[i];
+      if (!inf.active) continue;
+      const double wanted_push = inf.gradient.dot(inf.repulsive_velocity);
+      const double realised_push = inf.gradient.dot(term_jacobians_[1 + i] * u);
+      if (wanted_push > 0.0 && realised_push < 0.25 * wanted_push && inf.rho < 0.5 * p.rho0) {
+        pinned = true;
+      }
+    }
+    if (pinned) {
+      const Eigen::VectorXd escape = escapeCommand(estimated_state, u, obstacles);
+      diag.escaping = escape != u;
+      u = escape;
+    }
+  }
 
   // A constrained local minimum: no obstacle near, but tendons held at their limits keep the tip
   // from moving toward the target (less than half of the attraction realised). After
@@ -420,6 +439,57 @@ Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held
     }
   }
   return u + std::max(0.0, scale) * secondary;
+}
+
+double AvoidanceController::predictedClearance(const Eigen::VectorXd& estimated_state,
+                                               const Eigen::VectorXd& u,
+                                               const std::vector<Obstacle>& obstacles) {
+  const AvoidanceParameters& p = parameters_;
+  double worst = std::numeric_limits<double>::infinity();
+  std::vector<Obstacle> ahead(obstacles.size());
+  for (const double fraction : {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0}) {
+    const double tau = fraction * p.escape_horizon;
+    const Eigen::VectorXd q =
+        (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
+    try {
+      predicted_chain_.update(q);
+    } catch (const std::domain_error&) {
+      // Limits so wide that a segment would shrink to nothing: not a pose to escape to.
+      return -std::numeric_limits<double>::infinity();
+    }
+    predicted_world_.updateBody(predicted_chain_);
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      ahead[i] = obstacles[i].at(obstacles[i].reference_time + tau);
+    }
+    predicted_world_.setObstacles(ahead);
+    worst = std::min(worst, predicted_world_.minClearance());
+  }
+  return worst;
+}
+
+Eigen::VectorXd AvoidanceController::escapeCommand(const Eigen::VectorXd& estimated_state,
+                                                   const Eigen::VectorXd& u,
+                                                   const std::vector<Obstacle>& obstacles) {
+  // A pinned pose: every direction that increases rho at the PSP is blocked by the limits. Look
+  // a little further: one tendon moved at full speed may lead, through a closer pass now, to a
+  // pose the obstacle misses (e.g. a segment bent sideways across the obstacle's path).
+  const AvoidanceParameters& p = parameters_;
+  const double v_max = p.tendon_velocity_max;
+  Eigen::VectorXd best = u;
+  double best_clearance = predictedClearance(estimated_state, u, obstacles) + 1e-3;
+  Eigen::VectorXd candidate(u.size());
+  for (Eigen::Index j = 0; j < u.size(); ++j) {
+    for (const double sign : {1.0, -1.0}) {
+      candidate = u;
+      candidate[j] = sign * v_max;
+      const double clearance = predictedClearance(estimated_state, candidate, obstacles);
+      if (clearance > best_clearance) {
+        best_clearance = clearance;
+        best = candidate;
+      }
+    }
+  }
+  return potential_field::limitCommand(estimated_state, best, p, nullptr);
 }
 
 }  // namespace continuum_navigation

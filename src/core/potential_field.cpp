@@ -43,6 +43,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.unwind_delay", unwind_delay, 0.0, 3600.0);
   requireInRange("avoidance.repulsion_weight", repulsion_weight, 1e-6, 1e9);
   requireInRange("avoidance.lateral_escape", lateral_escape, 0.0, 1.0);
+  requireInRange("avoidance.escape_horizon", escape_horizon, 0.0, 60.0);
   combinationName(combination);  // throws on a value outside the enum
 }
 
@@ -83,6 +84,7 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("unwind_delay", &unwind_delay);
   visitor.field("repulsion_weight", &repulsion_weight);
   visitor.field("lateral_escape", &lateral_escape);
+  visitor.field("escape_horizon", &escape_horizon);
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });

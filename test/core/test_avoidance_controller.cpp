@@ -24,6 +24,7 @@ AvoidanceParameters unlimited() {
   p.centering_gain = 0.0;      // Eq. 14 exactly
   p.prediction_horizon = 0.0;  // rho to the obstacle as it is now (Eq. 13)
   p.lateral_escape = 0.0;      // the push along d rho / d p (Eq. 13)
+  p.escape_horizon = 0.0;      // no escape from pinned poses
   return p;
 }
 }  // namespace
@@ -531,6 +532,85 @@ TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {
     ASSERT_FALSE(diag.unwinding) << "step " << k;
   }
   EXPECT_LT((ChainState(kinematics, state).position(tipOf(2)) - target).norm(), 1e-3);
+}
+
+namespace {
+/// The smallest clearance over the next `horizon` of the pose u held leads to (obstacles moved
+/// ahead as far), sampled every 25 ms: how the escape is judged, measured independently.
+double clearanceAhead(const Kinematics& kinematics, const AvoidanceParameters& p,
+                      const Eigen::VectorXd& q, const Eigen::VectorXd& u,
+                      const std::vector<Obstacle>& obstacles, double horizon) {
+  CollisionWorld world(kinematics, p.body_radius);
+  double worst = INFINITY;
+  for (double tau = 0.025; tau <= horizon + 1e-9; tau += 0.025) {
+    const ChainState chain(kinematics, (q + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max));
+    world.updateBody(chain);
+    world.setObstacles(obstaclesAt(obstacles, tau));
+    worst = std::min(worst, world.minClearance());
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(AvoidanceController, EscapesAPinnedPose) {
+  // obstacles_multi seed 18 trial 845 at t = 14 s (evaluate --timeseries, controller without the
+  // escape): the dodge of a first sphere has left 8 tendons at their limits; a second sphere is
+  // 9.7 mm from the estimated body, and every direction that increases rho is blocked.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  Eigen::VectorXd q(9);
+  q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
+  const Eigen::Vector3d target(0.021539, 0.021368, 0.352002);
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
+                       {-0.018279, -0.020371, 0.00782}),
+      Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781}, {-0.028184, 0.000356, 0.005549}),
+      Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
+                       {-0.018801, 0.005126, 0.001578})};
+  AvoidanceParameters off;
+  off.escape_horizon = 0.0;
+  AvoidanceController pinned(kinematics, off);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd blocked = pinned.step(q, 0.027, target, obstacles, &diag);
+  EXPECT_FALSE(diag.escaping);
+  ASSERT_TRUE(diag.obstacles[1].active);
+  EXPECT_LT(diag.obstacles[1].rho, 0.5 * off.rho0);
+  EXPECT_LT(blocked.cwiseAbs().maxCoeff(), 1e-3);  // < 1 mm/s: the limits block the push
+
+  const AvoidanceParameters on;  // the default: escape_horizon 2 s
+  ASSERT_EQ(on.escape_horizon, 2.0);
+  AvoidanceController escaping(kinematics, on);
+  const Eigen::VectorXd u = escaping.step(q, 0.027, target, obstacles, &diag);
+  EXPECT_TRUE(diag.escaping);
+  // One tendon at full speed on top of the blocked command, within every limit.
+  EXPECT_NEAR(u.cwiseAbs().maxCoeff(), on.tendon_velocity_max, 1e-12);
+  int changed = 0;
+  for (Eigen::Index j = 0; j < 9; ++j) {
+    if (std::abs(u[j] - blocked[j]) > 1e-12) ++changed;
+  }
+  EXPECT_EQ(changed, 1);
+  const Eigen::VectorXd limited = potential_field::limitCommand(q, u, on);
+  EXPECT_TRUE(limited.isApprox(u, 1e-12));
+  // Judged on a finer grid than the controller's 8 instants: it keeps more clearance ahead.
+  EXPECT_GT(clearanceAhead(kinematics, on, q, u, obstacles, on.escape_horizon),
+            clearanceAhead(kinematics, on, q, blocked, obstacles, on.escape_horizon) + 1e-3);
+}
+
+TEST(AvoidanceController, EscapeLeavesOrdinaryDodgesAlone) {
+  // A relaxed arm and a sphere coming at its middle segment: the repulsion is realised, so the
+  // escape never runs and the command is the same with or without it.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters off;
+  off.escape_horizon = 0.0;
+  AvoidanceController with(kinematics, AvoidanceParameters{}), without(kinematics, off);
+  const Eigen::Vector3d target = ChainState(kinematics, state()).position(tipOf(2));
+  for (double x = 0.08; x > 0.025; x -= 0.005) {
+    const std::vector<Obstacle> obstacles = {
+        Obstacle::sphere("s", 0.01, {x, 0.0, 0.18}, {-0.02, 0.0, 0.0})};
+    AvoidanceDiagnostics diag;
+    const Eigen::VectorXd a = with.step(state(), 0.0, target, obstacles, &diag);
+    EXPECT_FALSE(diag.escaping) << x;
+    EXPECT_EQ(a, without.step(state(), 0.0, target, obstacles)) << x;
+  }
 }
 
 TEST(AvoidanceController, RejectsBadInputs) {
