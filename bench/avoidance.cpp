@@ -13,9 +13,10 @@ Eigen::VectorXd benchState() {
   q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
   return q;
 }
-// Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead, no sideways escape);
-// 1: the default (qp, centering, 0.5 s look-ahead, sideways escape); 2: the previous default
-// (priority, centering, 1 s look-ahead).
+// Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead, no sideways escape, no
+// escape from pinned poses); 1: the default (qp, centering, 0.5 s look-ahead, sideways escape,
+// escape from pinned poses); 2: an earlier default (priority, centering, 1 s look-ahead); 3: the
+// default without the escape search.
 AvoidanceParameters parametersFor(const benchmark::State& state) {
   AvoidanceParameters p;
   if (state.range(0) == 0) {
@@ -23,10 +24,14 @@ AvoidanceParameters parametersFor(const benchmark::State& state) {
     p.centering_gain = 0.0;
     p.prediction_horizon = 0.0;
     p.lateral_escape = 0.0;
+    p.escape_horizon = 0.0;
   } else if (state.range(0) == 2) {
     p.combination = AvoidanceParameters::Combination::Priority;
     p.prediction_horizon = 1.0;
     p.lateral_escape = 0.0;
+    p.escape_horizon = 0.0;
+  } else if (state.range(0) == 3) {
+    p.escape_horizon = 0.0;  // the default without the escape search (the previous default)
   }
   return p;
 }
@@ -49,7 +54,7 @@ static void BM_ControlStepOneSphere(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepOneSphere)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepOneSphere)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 /// Same with three spheres (obstacles_multi).
 static void BM_ControlStepThreeSpheres(benchmark::State& state) {
@@ -69,7 +74,35 @@ static void BM_ControlStepThreeSpheres(benchmark::State& state) {
     benchmark::DoNotOptimize(u.data());
   }
 }
-BENCHMARK(BM_ControlStepThreeSpheres)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlStepThreeSpheres)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMicrosecond);
+
+/// A pinned step (obstacles_multi seed 18 trial 845 at t = 14 s, as in test_avoidance_controller):
+/// the default runs its escape search (19 candidates x 8 instants); argument 0 without it.
+static void BM_PinnedStep(benchmark::State& state) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  if (state.range(0) == 0) p.escape_horizon = 0.0;
+  AvoidanceController controller(kinematics, p);
+  Eigen::VectorXd q(9);
+  q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
+  const Eigen::Vector3d target(0.021539, 0.021368, 0.352002);
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
+                       {-0.018279, -0.020371, 0.00782}),
+      Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781}, {-0.028184, 0.000356, 0.005549}),
+      Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
+                       {-0.018801, 0.005126, 0.001578})};
+  for (auto _ : state) {
+    Eigen::VectorXd u = controller.step(q, 0.027, target, obstacles);
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+BENCHMARK(BM_PinnedStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 /// FCL part alone: move 30 capsules and query one sphere.
 static void BM_BodyDistanceOneSphere(benchmark::State& state) {

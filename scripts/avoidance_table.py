@@ -51,28 +51,23 @@ def main():
                 joined(runs, "time_to_target_p50", lambda v: "%.1f" % v)))
     extra(directory, range(4, 11),
           "Default on seeds 4-10. Not held out: seeds 1-10 were looked at (with intermediate "
-          "versions) to choose the 0.5 s look-ahead over 1 s, and the cells with a collision "
-          "before the sideways escape (bottom seeds 3, 8; multi seeds 1, 2, 3, 7, 9) to choose "
-          "its 0.5.")
+          "versions) to choose the 0.5 s look-ahead over 1 s, the cells with a collision before "
+          "the sideways escape (bottom seeds 3, 8; multi seeds 1, 2, 3, 7, 9) to choose its 0.5, "
+          "and all of them to check the escape from pinned poses (its 8 instants were chosen on "
+          "seed 1).")
     extra(directory, range(11, 21),
-          "Default on seeds 11-20, held out: run after every parameter was fixed. Its one "
-          "collision (seed 18, trial 845) first was a sphere spawned 8 mm inside the body; with "
-          "the spawn rule fixed (docs/avoidance.md) it is a real one: the dodge of the bottom "
-          "sphere leaves 8 of the 9 tendons within 0.5 mm of their limits, segment 1 bent hard "
-          "away from the base axis, and the middle sphere's path then crosses the base axis "
-          "6.6 mm from it at 49 mm height; from the pinned pose no allowed tendon motion moves "
-          "the body away from it (|u| <= 1.6 mm/s over the 2 s before the contact; "
-          "scripts/trial_report.py on `evaluate --scenario obstacles_multi --trials 846 --seed 18 "
-          "--timeseries t.csv --timeseries-trial 845`).")
+          "Default on seeds 11-20, held out for every parameter but the escape from pinned poses, "
+          "which was made for the one collision they had without it: seed 18 trial 845 (-5.4 mm; "
+          "docs/avoidance.md, \"Escape from pinned poses\"), tried on the first 846 trials of "
+          "seed 18.")
     extra(directory, range(21, 31),
-          "Default on seeds 21-30, held out a second time: first run after the analysis of seed "
-          "18, with the same code and parameters. Its one collision then (seed 26, trial 940, "
-          "-4.9 mm) was a sphere passing 19.6 mm from the base axis at 5 mm height, which touches "
-          "the body whatever the tendons do; it led to the base keep-out rule of the scenarios "
-          "(docs/avoidance.md), with which these rows were run.")
+          "Default on seeds 21-30, held out: first run without the escape, when their one "
+          "collision (seed 26 trial 940, -4.9 mm) was a sphere passing 19.6 mm from the base axis "
+          "at 5 mm height, which touches the body whatever the tendons do; it led to the base "
+          "keep-out rule of the scenarios (docs/avoidance.md). Run again with the escape.")
     extra(directory, range(31, 41),
-          "Default on seeds 31-40, held out a third time: run once, after the base keep-out "
-          "rule, with the same controller.")
+          "Default on seeds 31-40, held out: run once without the escape (0 collisions; smallest "
+          "clearance 4.1 mm bottom, 20.6 mm middle, 3.4 mm multi), then once with it.")
 
 
 def extra(directory, seeds, caption):

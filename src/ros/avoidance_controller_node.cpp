@@ -168,7 +168,9 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, msg.header.stamp.toSec());
   if (scenario_.mode == ControllerMode::kAvoidance) {
     *desired = goal_;
-    return controller_->step(state, epsilon, goal_, obstacles, &diagnostics_);
+    const Eigen::VectorXd u = controller_->step(state, epsilon, goal_, obstacles, &diagnostics_);
+    if (diagnostics_.escaping) ++escape_steps_;
+    return u;
   }
   // Circle (Fig. 5): the attraction of Eq. 12 to the moving point plus its feed-forward
   // velocity through the tip Jacobian, u = J^+ (p_dot_d + c (p_d - p)), then the limits.
@@ -281,6 +283,9 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else if (diagnostics_.gate <= 0.0 && scenario_.mode != ControllerMode::kZero) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    "gate closed: waiting for the estimate to converge (Eq. 15)");
+  } else if (diagnostics_.escaping) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK,
+                   "escaping: tendon limits blocked a repulsion, trying a way out");
   } else if (diagnostics_.unwinding) {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK,
                    "unwinding: tendon limits blocked the tip, returning toward mid-range");
@@ -296,6 +301,7 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
   status.add("tendons at a length limit", diagnostics_.limits.length_limited);
   status.add("unwinding", diagnostics_.unwinding);
+  status.add("escape steps", escape_steps_);
   status.add("commands", commands_);
   status.add("rejected estimates", rejected_estimates_);
   status.add("rejected obstacle arrays", rejected_obstacles_);

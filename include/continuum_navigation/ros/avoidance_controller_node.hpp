@@ -82,6 +82,7 @@ class AvoidanceControllerNode {
   long rejected_estimates_ = 0;
   long rejected_obstacles_ = 0;
   long rejected_targets_ = 0;
+  long escape_steps_ = 0;  // steps whose command was an escape move (escape_horizon)
 };
 
 }  // namespace ros_glue
