@@ -109,10 +109,6 @@ struct ObstacleAim {
                             ///< (ObstacleScenarioParameters::base_keepout; set at spawn time)
 };
 
-/// Smallest distance between the segments [p0, p1] and [q0, q1] [m] (either may be a point).
-double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
-                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1);
-
 /**
  * @brief Places an aimed obstacle relative to the TRUE body at its spawn time: a sphere of
  *        s.obstacle_radius that passes the backbone point aimed at with the aim's miss distance.

@@ -49,8 +49,27 @@ double closestParameter(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return std::clamp((x - a).dot(ab) / len2, 0.0, 1.0);
 }
 
-/// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection,
-/// 5.1.9).
+/// A unit vector perpendicular to axis (any, deterministic).
+Eigen::Vector3d perpendicular(const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d a = axis.norm() > 0.0 ? axis.normalized() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d helper =
+      std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return a.cross(helper).normalized();
+}
+
+/// One FCL distance query; returns FCL's value (-1 on overlap for the analytic sphere paths).
+double fclDistance(const fcl::CollisionObjectd& body, const fcl::CollisionObjectd& obstacle,
+                   Eigen::Vector3d* body_point, Eigen::Vector3d* obstacle_point) {
+  fcl::DistanceRequestd request(true);
+  fcl::DistanceResultd result;  // fresh: update() keeps the smaller of old and new
+  fcl::distance(&body, &obstacle, request, result);
+  *body_point = result.nearest_points[0];
+  *obstacle_point = result.nearest_points[1];
+  return result.min_distance;
+}
+
+}  // namespace
+
 void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const Eigen::Vector3d& b0,
                    const Eigen::Vector3d& b1, Eigen::Vector3d* on_a, Eigen::Vector3d* on_b) {
   const Eigen::Vector3d d1 = a1 - a0, d2 = b1 - b0, r = a0 - b0;
@@ -81,26 +100,12 @@ void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const E
   *on_b = b0 + t * d2;
 }
 
-/// A unit vector perpendicular to axis (any, deterministic).
-Eigen::Vector3d perpendicular(const Eigen::Vector3d& axis) {
-  const Eigen::Vector3d a = axis.norm() > 0.0 ? axis.normalized() : Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d helper =
-      std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return a.cross(helper).normalized();
+double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+  Eigen::Vector3d on_p, on_q;
+  closestPoints(p0, p1, q0, q1, &on_p, &on_q);
+  return (on_p - on_q).norm();
 }
-
-/// One FCL distance query; returns FCL's value (-1 on overlap for the analytic sphere paths).
-double fclDistance(const fcl::CollisionObjectd& body, const fcl::CollisionObjectd& obstacle,
-                   Eigen::Vector3d* body_point, Eigen::Vector3d* obstacle_point) {
-  fcl::DistanceRequestd request(true);
-  fcl::DistanceResultd result;  // fresh: update() keeps the smaller of old and new
-  fcl::distance(&body, &obstacle, request, result);
-  *body_point = result.nearest_points[0];
-  *obstacle_point = result.nearest_points[1];
-  return result.min_distance;
-}
-
-}  // namespace
 
 struct CollisionWorld::Impl {
   // Body capsules of the body radius and radius-0 "axis" capsules (the backbone polyline); the

@@ -1,5 +1,6 @@
 #include "continuum_navigation/obstacle_scenario.hpp"
 
+#include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/segment_kinematics.hpp"
 #include "continuum_navigation/validation.hpp"
@@ -57,37 +58,6 @@ double backboneDistance(const ChainState& chain, const Eigen::Vector3d& point) {
 }
 
 }  // namespace
-
-double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
-                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
-  // Closest points p0 + s d1, q0 + t d2 with s, t in [0, 1] (Ericson, Real-Time Collision
-  // Detection, 5.1.9): minimise over s for the clamped t, then clamp s back.
-  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
-  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
-  constexpr double kTiny = 1e-24;
-  double sp = 0.0, tq = 0.0;
-  if (a <= kTiny && e <= kTiny) return r.norm();
-  if (a <= kTiny) {
-    tq = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = d1.dot(r);
-    if (e <= kTiny) {
-      sp = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = d1.dot(d2), denom = a * e - b * b;
-      sp = denom > kTiny ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
-      tq = (b * sp + f) / e;
-      if (tq < 0.0) {
-        tq = 0.0;
-        sp = std::clamp(-c / a, 0.0, 1.0);
-      } else if (tq > 1.0) {
-        tq = 1.0;
-        sp = std::clamp((b - c) / a, 0.0, 1.0);
-      }
-    }
-  }
-  return (p0 + sp * d1 - (q0 + tq * d2)).norm();
-}
 
 Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
                        const ObstacleScenarioParameters& s, double rho0, double body_radius,

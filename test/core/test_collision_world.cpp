@@ -1,9 +1,11 @@
 // Body-obstacle distances with FCL: closed forms at a straight arm, gradient against finite
-// differences, overlap handling, several shapes and obstacles, bad inputs.
+// differences, overlap handling, several shapes and obstacles, bad inputs; segment-segment
+// distances (closestPoints / segmentDistance).
 #include "continuum_navigation/collision_world.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -208,4 +210,38 @@ TEST(CollisionWorld, RejectsBadInputs) {
   EXPECT_THROW(world.distance(1), std::out_of_range);
   EXPECT_THROW(world.setObstacles({Obstacle::sphere("s", -0.01, Eigen::Vector3d::Zero())}),
                std::invalid_argument);
+}
+
+TEST(SegmentDistance, MatchesClosedForms) {
+  const Eigen::Vector3d o = Eigen::Vector3d::Zero(), x = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d y = Eigen::Vector3d::UnitY(), z = Eigen::Vector3d::UnitZ();
+  // Skew segments crossing above each other: the distance of their lines.
+  EXPECT_NEAR(segmentDistance(-x, x, 2 * z - y, 2 * z + y), 2.0, 1e-15);
+  // Parallel and overlapping, parallel and apart along their direction.
+  EXPECT_NEAR(segmentDistance(o, x, y, y + 2 * x), 1.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(o, x, 3 * x + y, 4 * x + y), std::sqrt(5.0), 1e-15);
+  // End point to interior, and the closest points at two end points.
+  EXPECT_NEAR(segmentDistance(o, x, 0.5 * x + y, 0.5 * x + 3 * y), 1.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(o, x, 2 * x + z, 2 * x + 5 * z), std::sqrt(2.0), 1e-15);
+  // Degenerate segments: point-segment and point-point.
+  EXPECT_NEAR(segmentDistance(2 * y, 2 * y, -x, x), 2.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(-x, x, 2 * y, 2 * y), 2.0, 1e-15);
+  EXPECT_NEAR(segmentDistance(x, x, y, y), std::sqrt(2.0), 1e-15);
+  // Against a dense sampling of both segments.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3d p0(uni(rng), uni(rng), uni(rng)), p1(uni(rng), uni(rng), uni(rng));
+    const Eigen::Vector3d q0(uni(rng), uni(rng), uni(rng)), q1(uni(rng), uni(rng), uni(rng));
+    double sampled = INFINITY;
+    for (int a = 0; a <= 400; ++a) {
+      for (int b = 0; b <= 400; ++b) {
+        sampled =
+            std::min(sampled, (p0 + (p1 - p0) * (a / 400.0) - q0 - (q1 - q0) * (b / 400.0)).norm());
+      }
+    }
+    const double exact = segmentDistance(p0, p1, q0, q1);
+    EXPECT_LE(exact, sampled + 1e-12);
+    EXPECT_GE(exact, sampled - 1e-2);  // the sampling is 1/400 of segments up to 3.5 long
+  }
 }
