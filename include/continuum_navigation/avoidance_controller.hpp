@@ -59,8 +59,9 @@ struct AvoidanceDiagnostics {
   Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
                                         ///< limit, 3 N [m/s]
   potential_field::LimitReport limits;  ///< what the limits did
-  bool unwinding = false;  ///< this step unwound the tendons toward mid-range (unwind_delay)
-  bool escaping = false;   ///< this step's command is an escape move (escape_horizon)
+  bool unwinding = false;        ///< this step unwound the tendons toward mid-range (unwind_delay)
+  bool escape_searched = false;  ///< the push was pinned: this step ran the escape search
+  bool escaping = false;         ///< this step's command is an escape move (escape_horizon)
 };
 
 class AvoidanceController {
@@ -115,6 +116,8 @@ class AvoidanceController {
   CollisionWorld predicted_world_;
   int blocked_steps_ = 0;   // consecutive steps with the attraction blocked by tendon limits
   bool unwinding_ = false;  // unwinding toward mid-range (see AvoidanceParameters::unwind_delay)
+  bool escaping_ = false;   // the last step's command was an escape move
+  std::vector<std::vector<Obstacle>> ahead_;  // escape: the obstacles at its 8 instants
   std::vector<Obstacle> swept_;           // pieces of the swept volumes (prediction_horizon > 0)
   std::vector<std::size_t> swept_owner_;  // obstacle index of each piece
   // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.
@@ -129,10 +132,11 @@ class AvoidanceController {
   /// centering velocity, w the gate of Eq. 15.
   Eigen::VectorXd heldCommand(const Eigen::VectorXd& estimated_state, double w,
                               const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
-  /// AvoidanceParameters::escape_horizon h: the smallest clearance to `obstacles` (each moved
-  /// ahead as far) of the poses that u held for h/8, 2h/8, ..., h leads to [m].
+  /// AvoidanceParameters::escape_horizon h: the smallest clearance to the obstacles of the
+  /// poses that u held for h/8, 2h/8, ..., h leads to [m]; ahead_[k] holds the obstacles moved to
+  /// instant k. Stops at the first instant at or below `give_up` (then returns that clearance).
   double predictedClearance(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
-                            const std::vector<Obstacle>& obstacles);
+                            double give_up);
   /// The escape move, or u if none is better by 1 mm.
   Eigen::VectorXd escapeCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
                                 const std::vector<Obstacle>& obstacles);

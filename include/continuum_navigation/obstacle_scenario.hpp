@@ -126,13 +126,15 @@ Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
 
 /// One time step of a trial (for --timeseries and the figures).
 struct ObstacleTrialSample {
-  double t = 0.0;                                           ///< [s]
-  Eigen::VectorXd true_state;                               ///< 3 N [m]
-  Eigen::VectorXd estimated_state;                          ///< 3 N, MultiStageEkf::fullState() [m]
-  int active_segments = 0;                                  ///< n
-  double epsilon = 0.0;                                     ///< Eq. 15 [m]
-  double gate = 0.0;                                        ///< w
-  Eigen::VectorXd command;                                  ///< u, 3 N [m/s]
+  double t = 0.0;                   ///< [s]
+  Eigen::VectorXd true_state;       ///< 3 N [m]
+  Eigen::VectorXd estimated_state;  ///< 3 N, MultiStageEkf::fullState() [m]
+  int active_segments = 0;          ///< n
+  double epsilon = 0.0;             ///< Eq. 15 [m]
+  double gate = 0.0;                ///< w
+  Eigen::VectorXd command;          ///< u, 3 N [m/s]
+  bool escape_searched = false;     ///< AvoidanceDiagnostics::escape_searched of this step
+  bool escaping = false;            ///< AvoidanceDiagnostics::escaping of this step
   Eigen::Vector3d true_tip = Eigen::Vector3d::Zero();       ///< [m]
   Eigen::Vector3d estimated_tip = Eigen::Vector3d::Zero();  ///< [m]
   // Per obstacle in aim order; NaN (psp -1) before it is placed.
@@ -156,6 +158,9 @@ struct ObstacleTrialResult {
   std::vector<ObstacleAim> aims;    ///< how its obstacles were aimed
   std::vector<double> obstacle_min_clearance;  ///< per obstacle (aim order), min true clearance [m]
   int limit_steps = 0;                         ///< steps in which a tendon limit cut the command
+  int escape_search_steps = 0;                 ///< steps that ran the escape search (a pinned push)
+  int escape_steps = 0;                        ///< steps whose command the escape replaced
+  int control_steps = 0;                       ///< control steps of the trial
 };
 
 /**
@@ -193,10 +198,12 @@ ObstacleBatchSummary summarize(const std::vector<ObstacleTrialResult>& results);
  *        config/avoidance.yaml's values), e.g. --set avoidance.eta=0 disables avoidance.
  *
  * Per-trial metrics: collision (0/1), min_clearance [m], final_tip_error [m], time_to_target [s]
- * (NaN if never), gate_open_time [s], gate_open_at_spawn (0/1), limit_steps, duration [s],
+ * (NaN if never), gate_open_time [s], gate_open_at_spawn (0/1), limit_steps,
+ * escape_search_steps, escape_steps (see AvoidanceDiagnostics), control_steps, duration [s],
  * starts_moved_back (obstacles whose start was moved back out of rho0 of the body),
  * min_clearance_<k> per obstacle. Summary keys added: collisions (count), collision_fraction,
- * min_clearance_p5, min_clearance_min [m], target_not_reached (count); final_tip_error_p95 and
+ * min_clearance_p5, min_clearance_min [m], target_not_reached (count),
+ * escape_search_step_fraction (escape-search steps over all control steps); final_tip_error_p95 and
  * time_to_target_p50 come from the evaluator's automatic percentiles.
  */
 class ObstacleScenario : public Scenario {

@@ -81,9 +81,10 @@ struct AvoidanceParameters {
   /// of fleeing ahead of it along the path (which a body fixed at its base cannot do for long).
   double lateral_escape = 0.5;
   /// Escape from a pinned pose, not in the paper [s], >= 0 (0: off). When an active repulsion
-  /// within rho0 / 2 is realised by less than a quarter of what Eq. 13 asks for (meant for the
-  /// tendon length limits blocking every direction that would increase rho; a push scaled down
-  /// by the velocity limit triggers it too), each tendon in turn is set to full
+  /// within rho0 / 2 is realised by less than a quarter of the push the velocity limit alone
+  /// would leave (the smaller of Eq. 13's push after uniform scaling and v_max |n^T J_a|_1, the
+  /// most any command within the limit gives), i.e. the tendon length limits block the directions
+  /// that would increase rho, each tendon in turn is set to full
   /// speed in either direction on top of the command; the candidate whose pose, held for up to
   /// escape_horizon, keeps the largest clearance to the obstacles moved ahead as far (8 instants)
   /// replaces the command if it beats the command's own prediction by 1 mm.

@@ -206,6 +206,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     }
   }
   if (unwinding_) {
+    escaping_ = false;
     diag.unwinding = true;
     u = centre;  // w > 0 and centering_gain > 0 while unwinding
     diag.unlimited_command = u;
@@ -223,22 +224,33 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
   diag.limits.saturated = saturated;
   if (p.escape_horizon > 0.0 && any_active) {
-    bool pinned = false;
+    // An escape under way is searched again every step while its obstacle is near, so that the
+    // ordinary command (no longer pinned once a tendon left its limit) does not undo it.
+    bool pinned = false, near = false;
     for (std::size_t i = 0; i < diag.obstacles.size(); ++i) {
       const ObstacleInfluence& inf = diag.obstacles[i];
       if (!inf.active) continue;
-      const double wanted_push = inf.gradient.dot(inf.repulsive_velocity);
-      const double realised_push = inf.gradient.dot(term_jacobians_[1 + i] * u);
+      near = near || inf.rho < 0.5 * p.rho0;
+      // Only a pin by the length limits counts: the velocity limit lowers the push without
+      // blocking it, so the reference is the smaller of Eq. 13's push after the uniform scaling
+      // and the largest push any command within the velocity limit gives, v_max |n^T J_a|_1.
+      const Eigen::RowVectorXd push_row = inf.gradient.transpose() * term_jacobians_[1 + i];
+      const double wanted_push =
+          std::min(diag.limits.velocity_scale * inf.gradient.dot(inf.repulsive_velocity),
+                   p.tendon_velocity_max * push_row.lpNorm<1>());
+      const double realised_push = push_row.dot(u);
       if (wanted_push > 0.0 && realised_push < 0.25 * wanted_push && inf.rho < 0.5 * p.rho0) {
         pinned = true;
       }
     }
-    if (pinned) {
+    if (pinned || (escaping_ && near)) {
+      diag.escape_searched = true;
       const Eigen::VectorXd escape = escapeCommand(estimated_state, u, obstacles);
       diag.escaping = escape != u;
       u = escape;
     }
   }
+  escaping_ = diag.escaping;
 
   // A constrained local minimum: no obstacle near, but tendons held at their limits keep the tip
   // from moving toward the target (less than half of the attraction realised). After
@@ -441,14 +453,16 @@ Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held
   return u + std::max(0.0, scale) * secondary;
 }
 
+namespace {
+constexpr std::size_t kEscapeInstants = 8;  // h/8, 2h/8, ..., h
+}  // namespace
+
 double AvoidanceController::predictedClearance(const Eigen::VectorXd& estimated_state,
-                                               const Eigen::VectorXd& u,
-                                               const std::vector<Obstacle>& obstacles) {
+                                               const Eigen::VectorXd& u, double give_up) {
   const AvoidanceParameters& p = parameters_;
   double worst = std::numeric_limits<double>::infinity();
-  std::vector<Obstacle> ahead(obstacles.size());
-  for (const double fraction : {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0}) {
-    const double tau = fraction * p.escape_horizon;
+  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+    const double tau = double(k + 1) / kEscapeInstants * p.escape_horizon;
     const Eigen::VectorXd q =
         (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
     try {
@@ -458,11 +472,10 @@ double AvoidanceController::predictedClearance(const Eigen::VectorXd& estimated_
       return -std::numeric_limits<double>::infinity();
     }
     predicted_world_.updateBody(predicted_chain_);
-    for (std::size_t i = 0; i < obstacles.size(); ++i) {
-      ahead[i] = obstacles[i].at(obstacles[i].reference_time + tau);
-    }
-    predicted_world_.setObstacles(ahead);
+    predicted_world_.setObstacles(ahead_[k]);
     worst = std::min(worst, predicted_world_.minClearance());
+    // The candidate can no longer beat the best one.
+    if (worst <= give_up) break;
   }
   return worst;
 }
@@ -475,14 +488,21 @@ Eigen::VectorXd AvoidanceController::escapeCommand(const Eigen::VectorXd& estima
   // pose the obstacle misses (e.g. a segment bent sideways across the obstacle's path).
   const AvoidanceParameters& p = parameters_;
   const double v_max = p.tendon_velocity_max;
+  ahead_.resize(kEscapeInstants);
+  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+    const double tau = double(k + 1) / kEscapeInstants * p.escape_horizon;
+    ahead_[k].clear();
+    for (const Obstacle& o : obstacles) ahead_[k].push_back(o.at(o.reference_time + tau));
+  }
   Eigen::VectorXd best = u;
-  double best_clearance = predictedClearance(estimated_state, u, obstacles) + 1e-3;
+  double best_clearance =
+      predictedClearance(estimated_state, u, -std::numeric_limits<double>::infinity()) + 1e-3;
   Eigen::VectorXd candidate(u.size());
   for (Eigen::Index j = 0; j < u.size(); ++j) {
     for (const double sign : {1.0, -1.0}) {
       candidate = u;
       candidate[j] = sign * v_max;
-      const double clearance = predictedClearance(estimated_state, candidate, obstacles);
+      const double clearance = predictedClearance(estimated_state, candidate, best_clearance);
       if (clearance > best_clearance) {
         best_clearance = clearance;
         best = candidate;

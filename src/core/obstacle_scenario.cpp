@@ -242,6 +242,8 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
         diag.limits.velocity_limited > 0 || diag.limits.saturated > 0) {
       ++result.limit_steps;
     }
+    if (diag.escape_searched) ++result.escape_search_steps;
+    if (diag.escaping) ++result.escape_steps;
     plant.step(u);
     const TrackerFrame frame = tracker.measure(plant.state());
     estimator.step(u, frame);
@@ -266,6 +268,8 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
       sample.epsilon = estimator.estimationError();
       sample.gate = diag.gate;
       sample.command = u;
+      sample.escape_searched = diag.escape_searched;
+      sample.escaping = diag.escaping;
       sample.true_tip = tip;
       sample.estimated_tip = estimator.tipPositions().tail<3>();
       const std::size_t na = result.aims.size();
@@ -299,6 +303,7 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
     if (k + 1 == steps) result.final_tip_error = tip_error;
   }
   result.duration = steps * dt;
+  result.control_steps = static_cast<int>(steps);
   return result;
 }
 
@@ -398,6 +403,9 @@ void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
   m.set("gate_open_time", r.gate_open_time);
   m.set("gate_open_at_spawn", r.gate_open_at_spawn ? 1.0 : 0.0);
   m.set("limit_steps", r.limit_steps);
+  m.set("escape_search_steps", r.escape_search_steps);
+  m.set("escape_steps", r.escape_steps);
+  m.set("control_steps", r.control_steps);
   m.set("duration", r.duration);
   int moved = 0;
   for (const ObstacleAim& aim : r.aims) moved += aim.extension > 0.0 ? 1 : 0;
@@ -418,16 +426,20 @@ void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
 void ObstacleScenario::summarize(const std::vector<TrialResult>& trials, Metrics* summary) const {
   std::vector<double> clearance;
   int collisions = 0, not_reached = 0;
+  double search_steps = 0.0, steps = 0.0;
   for (const TrialResult& t : trials) {
     if (t.metrics.get("collision") > 0.0) ++collisions;
     if (std::isnan(t.metrics.get("time_to_target"))) ++not_reached;
     clearance.push_back(t.metrics.get("min_clearance"));
+    search_steps += t.metrics.get("escape_search_steps");
+    steps += t.metrics.get("control_steps");
   }
   summary->set("collisions", collisions);
   summary->set("collision_fraction", trials.empty() ? kNaN : double(collisions) / trials.size());
   summary->set("min_clearance_p5", sampleQuantile(clearance, 0.05));
   summary->set("min_clearance_min", sampleQuantile(clearance, 0.0));
   summary->set("target_not_reached", not_reached);
+  summary->set("escape_search_step_fraction", steps > 0.0 ? search_steps / steps : kNaN);
 }
 
 Timeseries toTimeseries(const std::vector<ObstacleTrialSample>& samples,
@@ -444,6 +456,8 @@ Timeseries toTimeseries(const std::vector<ObstacleTrialSample>& samples,
   for (Eigen::Index j = 0; j < m; ++j) c.push_back("q_" + std::to_string(j));
   for (Eigen::Index j = 0; j < m; ++j) c.push_back("q_hat_" + std::to_string(j));
   for (Eigen::Index j = 0; j < m; ++j) c.push_back("u_" + std::to_string(j));
+  c.push_back("escape_searched");
+  c.push_back("escaping");
   for (const char* a : xyz) c.push_back(std::string("tip_") + a);
   for (const char* a : xyz) c.push_back(std::string("tip_hat_") + a);
   for (const char* a : xyz) c.push_back(std::string("target_") + a);
@@ -465,6 +479,8 @@ Timeseries toTimeseries(const std::vector<ObstacleTrialSample>& samples,
     for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.true_state[j]);
     for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.estimated_state[j]);
     for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.command[j]);
+    row.push_back(s.escape_searched ? 1.0 : 0.0);
+    row.push_back(s.escaping ? 1.0 : 0.0);
     for (int a = 0; a < 3; ++a) row.push_back(s.true_tip[a]);
     for (int a = 0; a < 3; ++a) row.push_back(s.estimated_tip[a]);
     for (int a = 0; a < 3; ++a) row.push_back(target[a]);

@@ -595,6 +595,58 @@ TEST(AvoidanceController, EscapesAPinnedPose) {
             clearanceAhead(kinematics, on, q, blocked, obstacles, on.escape_horizon) + 1e-3);
 }
 
+TEST(AvoidanceController, AnEscapeIsSearchedAgainWhileItsObstacleIsNear) {
+  // The pinned state above, one step later: the escape moved a tendon off its limit, so the
+  // ordinary command is no longer pinned and would send it back; a controller that escaped the
+  // step before searches again, a fresh one does not.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const AvoidanceParameters p;
+  Eigen::VectorXd q(9);
+  q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
+  const Eigen::Vector3d target(0.021539, 0.021368, 0.352002);
+  std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
+                       {-0.018279, -0.020371, 0.00782}),
+      Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781}, {-0.028184, 0.000356, 0.005549}),
+      Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
+                       {-0.018801, 0.005126, 0.001578})};
+  AvoidanceController escaping(kinematics, p);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = escaping.step(q, 0.027, target, obstacles, &diag);
+  ASSERT_TRUE(diag.escaping);
+  q += p.dt * u;
+  for (Obstacle& o : obstacles) o = o.at(o.reference_time + p.dt);
+  AvoidanceController fresh(kinematics, p);
+  fresh.step(q, 0.027, target, obstacles, &diag);
+  EXPECT_FALSE(diag.escape_searched);
+  escaping.step(q, 0.027, target, obstacles, &diag);
+  EXPECT_TRUE(diag.escape_searched);
+}
+
+TEST(AvoidanceController, VelocityLimitAloneIsNoPin) {
+  // A sphere 4 mm from the middle segment of a relaxed arm: Eq. 13 asks for a push ~50 times
+  // what the velocity limit allows, so the command realises a small fraction of it, but nothing
+  // blocks its direction: no escape search (bench_avoidance's BM_ControlStepOneSphere state).
+  const Kinematics kinematics{ManipulatorParameters{}};
+  Eigen::VectorXd q(9);
+  q << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0.0, 0.0);
+  const std::vector<Obstacle> obstacles = {Obstacle::sphere(
+      "s", 0.01, chain.position({1, 0.5}) + Eigen::Vector3d(0.04, 0.0, 0.0), {-0.02, 0.0, 0.0})};
+  AvoidanceParameters off;
+  off.escape_horizon = 0.0;
+  AvoidanceController with(kinematics, AvoidanceParameters{}), without(kinematics, off);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = with.step(q, 0.0, target, obstacles, &diag);
+  ASSERT_TRUE(diag.obstacles[0].active);
+  const double wanted = diag.obstacles[0].gradient.dot(diag.obstacles[0].repulsive_velocity);
+  EXPECT_GT(wanted, 10.0 * off.tendon_velocity_max);
+  EXPECT_NEAR(u.cwiseAbs().maxCoeff(), off.tendon_velocity_max, 1e-12);  // at the limit
+  EXPECT_FALSE(diag.escape_searched);
+  EXPECT_EQ(u, without.step(q, 0.0, target, obstacles));
+}
+
 TEST(AvoidanceController, EscapeLeavesOrdinaryDodgesAlone) {
   // A relaxed arm and a sphere coming at its middle segment: the repulsion is realised, so the
   // escape never runs and the command is the same with or without it.
@@ -608,6 +660,7 @@ TEST(AvoidanceController, EscapeLeavesOrdinaryDodgesAlone) {
         Obstacle::sphere("s", 0.01, {x, 0.0, 0.18}, {-0.02, 0.0, 0.0})};
     AvoidanceDiagnostics diag;
     const Eigen::VectorXd a = with.step(state(), 0.0, target, obstacles, &diag);
+    EXPECT_FALSE(diag.escape_searched) << x;
     EXPECT_FALSE(diag.escaping) << x;
     EXPECT_EQ(a, without.step(state(), 0.0, target, obstacles)) << x;
   }

@@ -58,6 +58,16 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   const EvaluationResult r = run("obstacles_multi", 24);
   EXPECT_EQ(r.summary.get("collisions"), 0.0);
   EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
+  // The escape search (~0.9 ms) runs only in the few steps with a pinned push, counted per trial.
+  double searched = 0.0, steps = 0.0;
+  for (const TrialResult& t : r.trials) {
+    EXPECT_LE(t.metrics.get("escape_steps"), t.metrics.get("escape_search_steps"));
+    searched += t.metrics.get("escape_search_steps");
+    steps += t.metrics.get("control_steps");
+  }
+  EXPECT_NEAR(steps, 24 * r.summary.get("duration_mean") / 0.025, 24.0);
+  EXPECT_DOUBLE_EQ(r.summary.get("escape_search_step_fraction"), searched / steps);
+  EXPECT_LT(r.summary.get("escape_search_step_fraction"), 0.05);
   for (const char* combination : {"priority", "paper_sum"}) {
     const EvaluationResult other = run("obstacles_multi", 24, "avoidance.combination", combination);
     EXPECT_LE(other.summary.get("collision_fraction"), 0.05) << combination;
