@@ -169,6 +169,7 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   if (scenario_.mode == ControllerMode::kAvoidance) {
     *desired = goal_;
     const Eigen::VectorXd u = controller_->step(state, epsilon, goal_, obstacles, &diagnostics_);
+    if (diagnostics_.escape_searched) ++escape_search_steps_;
     if (diagnostics_.escaping) ++escape_steps_;
     return u;
   }
@@ -301,6 +302,7 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
   status.add("tendons at a length limit", diagnostics_.limits.length_limited);
   status.add("unwinding", diagnostics_.unwinding);
+  status.add("escape search steps", escape_search_steps_);
   status.add("escape steps", escape_steps_);
   status.add("commands", commands_);
   status.add("rejected estimates", rejected_estimates_);

@@ -550,22 +550,33 @@ double clearanceAhead(const Kinematics& kinematics, const AvoidanceParameters& p
   }
   return worst;
 }
+
+/// obstacles_multi seed 18 trial 845 at t = 14 s (evaluate --timeseries, controller without the
+/// escape): the dodge of a first sphere has left 8 tendons at their limits; a second sphere is
+/// 9.7 mm from the estimated body, and every direction that increases rho is blocked.
+struct PinnedCase {
+  PinnedCase() : q(9), target(0.021539, 0.021368, 0.352002) {
+    q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
+    obstacles = {Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
+                                  {-0.018279, -0.020371, 0.00782}),
+                 Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781},
+                                  {-0.028184, 0.000356, 0.005549}),
+                 Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
+                                  {-0.018801, 0.005126, 0.001578})};
+  }
+  Eigen::VectorXd q;  // estimated state [m]
+  Eigen::Vector3d target;
+  std::vector<Obstacle> obstacles;
+};
 }  // namespace
 
 TEST(AvoidanceController, EscapesAPinnedPose) {
-  // obstacles_multi seed 18 trial 845 at t = 14 s (evaluate --timeseries, controller without the
-  // escape): the dodge of a first sphere has left 8 tendons at their limits; a second sphere is
-  // 9.7 mm from the estimated body, and every direction that increases rho is blocked.
+  // PinnedCase: without the escape the command stays at ~0 and the second sphere hits.
   const Kinematics kinematics{ManipulatorParameters{}};
-  Eigen::VectorXd q(9);
-  q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
-  const Eigen::Vector3d target(0.021539, 0.021368, 0.352002);
-  const std::vector<Obstacle> obstacles = {
-      Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
-                       {-0.018279, -0.020371, 0.00782}),
-      Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781}, {-0.028184, 0.000356, 0.005549}),
-      Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
-                       {-0.018801, 0.005126, 0.001578})};
+  const PinnedCase pinned_case;
+  const Eigen::VectorXd& q = pinned_case.q;
+  const Eigen::Vector3d& target = pinned_case.target;
+  const std::vector<Obstacle>& obstacles = pinned_case.obstacles;
   AvoidanceParameters off;
   off.escape_horizon = 0.0;
   AvoidanceController pinned(kinematics, off);
@@ -601,15 +612,10 @@ TEST(AvoidanceController, AnEscapeIsSearchedAgainWhileItsObstacleIsNear) {
   // step before searches again, a fresh one does not.
   const Kinematics kinematics{ManipulatorParameters{}};
   const AvoidanceParameters p;
-  Eigen::VectorXd q(9);
-  q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
-  const Eigen::Vector3d target(0.021539, 0.021368, 0.352002);
-  std::vector<Obstacle> obstacles = {
-      Obstacle::sphere("o0", 0.01, {-0.025391, -0.040542, 0.096727},
-                       {-0.018279, -0.020371, 0.00782}),
-      Obstacle::sphere("o1", 0.01, {0.030597, 0.006186, 0.042781}, {-0.028184, 0.000356, 0.005549}),
-      Obstacle::sphere("o2", 0.01, {0.005860, 0.010571, 0.236112},
-                       {-0.018801, 0.005126, 0.001578})};
+  const PinnedCase pinned_case;
+  Eigen::VectorXd q = pinned_case.q;
+  const Eigen::Vector3d& target = pinned_case.target;
+  std::vector<Obstacle> obstacles = pinned_case.obstacles;
   AvoidanceController escaping(kinematics, p);
   AvoidanceDiagnostics diag;
   const Eigen::VectorXd u = escaping.step(q, 0.027, target, obstacles, &diag);

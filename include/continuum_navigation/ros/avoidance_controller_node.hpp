@@ -82,7 +82,8 @@ class AvoidanceControllerNode {
   long rejected_estimates_ = 0;
   long rejected_obstacles_ = 0;
   long rejected_targets_ = 0;
-  long escape_steps_ = 0;  // steps whose command was an escape move (escape_horizon)
+  long escape_search_steps_ = 0;  // steps that ran the escape search (a pinned push)
+  long escape_steps_ = 0;         // steps whose command was an escape move (escape_horizon)
 };
 
 }  // namespace ros_glue
