@@ -59,15 +59,22 @@ def main():
           "Default on seeds 11-20, held out for every parameter but the escape from pinned poses, "
           "which was made for the one collision they had without it: seed 18 trial 845 (-5.4 mm; "
           "docs/avoidance.md, \"Escape from pinned poses\"), tried on the first 846 trials of "
-          "seed 18.")
+          "seed 18; with its narrowed test alone that trial collided again, which led to "
+          "searching again while its obstacle is near. The escape's first version passed "
+          "0.2 mm from a sphere in multi seed 14 (this one: 13.3 mm).")
     extra(directory, range(21, 31),
           "Default on seeds 21-30, held out: first run without the escape, when their one "
           "collision (seed 26 trial 940, -4.9 mm) was a sphere passing 19.6 mm from the base axis "
           "at 5 mm height, which touches the body whatever the tendons do; it led to the base "
-          "keep-out rule of the scenarios (docs/avoidance.md). Run again with the escape.")
+          "keep-out rule of the scenarios (docs/avoidance.md). Run again with the escape's first "
+          "version and with this one.")
     extra(directory, range(31, 41),
           "Default on seeds 31-40, held out: run once without the escape (0 collisions; smallest "
-          "clearance 4.1 mm bottom, 20.6 mm middle, 3.4 mm multi), then once with it.")
+          "clearance 4.1 mm bottom, 20.6 mm middle, 3.4 mm multi), then with the escape's first "
+          "version (0 collisions) and with this one.")
+    extra(directory, range(41, 51),
+          "Default on seeds 41-50, held out: first run with this version (the escape search only "
+          "for pins by the length limits, kept while its obstacle is near).")
 
 
 def extra(directory, seeds, caption):
@@ -79,18 +86,21 @@ def extra(directory, seeds, caption):
     print(caption)
     print()
     print("| scenario | collisions per seed | total | min clearance p5 [mm], lowest | "
-          "smallest clearance of any trial [mm] | final tip error p95 [mm], highest |")
-    print("|---|---|---|---|---|---|")
+          "smallest clearance of any trial [mm] | final tip error p95 [mm], highest | "
+          "steps that ran the escape search [%], highest |")
+    print("|---|---|---|---|---|---|---|")
     for label, runs in runs_by_scenario:
         done = [r for r in runs if r is not None]
         if not done:
             continue
-        print("| %s | %s | %d / %d | %.1f | %.1f | %.2f |" % (
+        searched = [r.get("escape_search_step_fraction") for r in done]
+        print("| %s | %s | %d / %d | %.1f | %.1f | %.2f | %s |" % (
             label, joined(runs, "collisions", lambda v: "%d" % v),
             sum(r["collisions"] for r in done), 1000 * len(done),
             1e3 * min(r["min_clearance_p5"] for r in done),
             1e3 * min(r["min_clearance_min"] for r in done),
-            1e3 * max(r["final_tip_error_p95"] for r in done)))
+            1e3 * max(r["final_tip_error_p95"] for r in done),
+            "-" if None in searched else "%.2f" % (100 * max(searched))))
 
 if __name__ == "__main__":
     main()
