@@ -2,7 +2,7 @@
 # .catkin_ws/ under the repository root. Source it; it defines REPO, WS and the functions below.
 set -euo pipefail
 
-REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+REPO="$(cd -P "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${REPO}/.catkin_ws"
 # Debian's ROS Python modules live in /usr/bin/python3's path only (see docs/NOTES in README).
 export PATH="/usr/bin:${PATH}"
@@ -65,11 +65,25 @@ install_dependencies() {
   return "${status}"
 }
 
+# The workspace's copy of the package: one link per top-level entry of the repository. A link to
+# the repository itself would put the workspace inside the package, and rosrun (`find -L` over
+# the package) would report a file system loop and walk the build tree on every call.
+link_package() {
+  local package="${WS}/src/continuum_navigation" entry name
+  if [ -L "${package}" ]; then rm "${package}"; fi  # the whole-repository link of older versions
+  mkdir -p "${package}"
+  for entry in "${REPO}"/* "${REPO}"/.clang-format; do
+    name="$(basename "${entry}")"
+    if [ "${name}" = output ]; then continue; fi
+    ln -sfn "../../../${name}" "${package}/${name}"
+  done
+  # Entries removed from the repository.
+  find "${package}" -maxdepth 1 -xtype l -delete
+}
+
 build_package() {
   mkdir -p "${WS}/src"
-  if [ ! -e "${WS}/src/continuum_navigation" ]; then
-    ln -s ../.. "${WS}/src/continuum_navigation"
-  fi
+  link_package
   log "building in ${WS}"
   (cd "${WS}" && catkin_make -j"$(nproc)" -DCMAKE_BUILD_TYPE=Release \
     -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON "$@" >"${WS}/build.log" 2>&1) || {
