@@ -105,6 +105,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   if (n < big_n) {
     // Only part of the body is estimated: neither its tip nor its distances are known (Eq. 15).
     diag.gate = 0.0;
+    escaping_ = false;
     chain_.update(estimated_state);
     diag.tip_position = chain_.position(tipOf(n - 1));
     for (const Obstacle& o : obstacles) {
