@@ -88,6 +88,11 @@ class AvoidanceController {
                        const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles,
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
+  /// Forgets what step() carries from one step to the next (the count of steps with the
+  /// attraction blocked, the unwinding, an escape under way), e.g. on a new target: the next step
+  /// is that of a new controller.
+  void resetModes();
+
   const AvoidanceParameters& parameters() const { return parameters_; }
   /// The PSPs lambda_i, tip first within each segment (Kinematics::psps()).
   const std::vector<BackbonePoint>& psps() const { return psps_; }

@@ -458,6 +458,12 @@ namespace {
 constexpr std::size_t kEscapeInstants = 8;  // h/8, 2h/8, ..., h
 }  // namespace
 
+void AvoidanceController::resetModes() {
+  blocked_steps_ = 0;
+  unwinding_ = false;
+  escaping_ = false;
+}
+
 double AvoidanceController::predictedClearance(const Eigen::VectorXd& estimated_state,
                                                const Eigen::VectorXd& u, double give_up) {
   const AvoidanceParameters& p = parameters_;

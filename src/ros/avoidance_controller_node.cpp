@@ -128,6 +128,8 @@ void AvoidanceControllerNode::onTarget(const geometry_msgs::PointStamped::ConstP
 }
 
 void AvoidanceControllerNode::setGoal(const Eigen::Vector3d& goal, bool move_marker) {
+  // A constrained local minimum (or a blocked attraction being counted) was one for the old target.
+  if (goal != goal_) controller_->resetModes();
   goal_ = goal;
   ROS_INFO_THROTTLE(0.5, "avoidance controller: %s set to [%.4f %.4f %.4f] m",
                     scenario_.mode == ControllerMode::kCircle ? "circle centre" : "target",

@@ -570,6 +570,29 @@ struct PinnedCase {
 };
 }  // namespace
 
+TEST(AvoidanceController, ResetModesForgetsTheUnwinding) {
+  // The pose of UnwindsOutOfAConstrainedLocalMinimum: after unwind_delay of a blocked attraction
+  // the controller unwinds; resetModes() (a new target) starts the count again.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  p.combination = AvoidanceParameters::Combination::Priority;
+  Eigen::VectorXd q(9);
+  q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
+  const Eigen::Vector3d target(0.0215, 0.0214, 0.352);
+  const int delay_steps = static_cast<int>(std::lround(p.unwind_delay / p.dt));
+  AvoidanceController controller(kinematics, p);
+  AvoidanceDiagnostics diag;
+  for (int k = 0; k <= delay_steps; ++k) controller.step(q, 0.0, target, {}, &diag);
+  ASSERT_TRUE(diag.unwinding);
+  controller.resetModes();
+  for (int k = 0; k < delay_steps; ++k) {
+    controller.step(q, 0.0, target, {}, &diag);
+    EXPECT_FALSE(diag.unwinding) << "step " << k;
+  }
+  controller.step(q, 0.0, target, {}, &diag);
+  EXPECT_TRUE(diag.unwinding);
+}
+
 TEST(AvoidanceController, EscapesAPinnedPose) {
   // PinnedCase: without the escape the command stays at ~0 and the second sphere hits.
   const Kinematics kinematics{ManipulatorParameters{}};
