@@ -473,17 +473,31 @@ TEST(AvoidanceController, LateralEscapeTurnsThePushOutOfTheObstaclesPath) {
   EXPECT_NEAR(c.variant.obstacles[0].rho, c.plain.obstacles[0].rho, 1e-15);  // same distance
 }
 
+namespace {
+/// A constrained local minimum: every tendon at a limit (a pose a hard dodge left behind in
+/// obstacle_bottom), the target far. Defaults (unwind_delay 1 s, centering_gain 1 1/s) with the
+/// priority combination, whose held tendons stay stuck in this pose; qp moves them off their
+/// limits by itself.
+struct BlockedCase {
+  BlockedCase() : q(9), target(0.0215, 0.0214, 0.352) {
+    p.combination = AvoidanceParameters::Combination::Priority;
+    q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
+    delay_steps = static_cast<int>(std::lround(p.unwind_delay / p.dt));
+  }
+  AvoidanceParameters p;
+  Eigen::VectorXd q;  // estimated state [m]
+  Eigen::Vector3d target;
+  int delay_steps = 0;  // unwind_delay in control steps
+};
+}  // namespace
+
 TEST(AvoidanceController, UnwindsOutOfAConstrainedLocalMinimum) {
   const Kinematics kinematics{ManipulatorParameters{}};
-  // Defaults (unwind_delay 1 s, centering_gain 1 1/s) with the priority combination, whose held
-  // tendons stay stuck in this pose; qp moves them off their limits by itself (checked below).
-  AvoidanceParameters p;
-  p.combination = AvoidanceParameters::Combination::Priority;
-  // Every tendon at a limit (a pose a hard dodge left behind in obstacle_bottom), target far.
-  Eigen::VectorXd q(9);
-  q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
-  const Eigen::Vector3d target(0.0215, 0.0214, 0.352);
-  const int delay_steps = static_cast<int>(std::lround(p.unwind_delay / p.dt));
+  const BlockedCase blocked_case;
+  const AvoidanceParameters& p = blocked_case.p;
+  const Eigen::VectorXd& q = blocked_case.q;
+  const Eigen::Vector3d& target = blocked_case.target;
+  const int delay_steps = blocked_case.delay_steps;
   for (const bool obstacle_near : {false, true}) {
     AvoidanceController controller(kinematics, p);
     std::vector<Obstacle> obstacles;
@@ -571,16 +585,14 @@ struct PinnedCase {
 }  // namespace
 
 TEST(AvoidanceController, ResetModesForgetsTheUnwinding) {
-  // The pose of UnwindsOutOfAConstrainedLocalMinimum: after unwind_delay of a blocked attraction
-  // the controller unwinds; resetModes() (a new target) starts the count again.
+  // BlockedCase: after unwind_delay of a blocked attraction the controller unwinds;
+  // resetModes() (a new target) starts the count again.
   const Kinematics kinematics{ManipulatorParameters{}};
-  AvoidanceParameters p;
-  p.combination = AvoidanceParameters::Combination::Priority;
-  Eigen::VectorXd q(9);
-  q << -0.03, 0.03, -0.03, -0.03, -0.03, 0.03, 0.03, 0.03, 0.03;
-  const Eigen::Vector3d target(0.0215, 0.0214, 0.352);
-  const int delay_steps = static_cast<int>(std::lround(p.unwind_delay / p.dt));
-  AvoidanceController controller(kinematics, p);
+  const BlockedCase c;
+  const Eigen::VectorXd& q = c.q;
+  const Eigen::Vector3d& target = c.target;
+  const int delay_steps = c.delay_steps;
+  AvoidanceController controller(kinematics, c.p);
   AvoidanceDiagnostics diag;
   for (int k = 0; k <= delay_steps; ++k) controller.step(q, 0.0, target, {}, &diag);
   ASSERT_TRUE(diag.unwinding);
