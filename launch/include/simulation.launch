@@ -56,6 +56,7 @@
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" value="$(arg speed)"/>
+    <param name="recording" value="$(eval record != '')"/>
     <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
     <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
          true_state, give it a moment for the rest. -->

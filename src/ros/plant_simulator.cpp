@@ -25,6 +25,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   reader.get("frame_prefix", &frame_prefix);
   reader.get("publish_clock", &publish_clock_);
   reader.get("speed", &speed_);
+  reader.get("recording", &recording_);
   reader.get("start_time", &start_time_);
   reader.get("command_timeout", &command_timeout_);
   reader.get("lockstep_timeout", &lockstep_timeout_);
@@ -41,6 +42,14 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
     requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
   });
+  if (publish_clock_ && recording_ && speed_ == 0.0) {
+    // Lock step waits for the controller, not for rosbag record: at full pace the recorder's
+    // clock falls behind and it drops messages (measured in docs/ros.md).
+    throw ParameterError("parameter " + reader.resolve("speed") +
+                         " = 0 (as fast as possible) with " + reader.resolve("recording") +
+                         " = true: rosbag record cannot follow that pace and loses messages; "
+                         "record at speed:=4 or slower");
+  }
   if (publish_clock_ && !ros::Time::isSimTime()) {
     throw ParameterError("parameter " + reader.resolve("publish_clock") +
                          " = true needs /use_sim_time = true (start with sim_time:=true)");

@@ -22,6 +22,9 @@ CASES = {
         ["scenario/initial_state", "2 entries", "expected 9"]),
     "plant_clock_without_sim_time": (
         "plant_simulator", {"publish_clock": True}, ["publish_clock", "use_sim_time"]),
+    "plant_recording_as_fast_as_possible": (
+        "plant_simulator", {"publish_clock": True, "recording": True, "speed": 0.0},
+        ["speed", "= 0", "recording", "speed:=4"]),
     "estimator_negative_measurement_noise": (
         "pose_estimator", {"estimator/measurement_noise": -1.0},
         ["estimator/measurement_noise", "-1"]),
@@ -45,8 +48,7 @@ def start_node(executable, name, parameters):
     """Starts `executable` as /<name> with the given private parameters."""
     for key, value in parameters.items():
         rospy.set_param("/%s/%s" % (name, key), value)
-    # Not rosrun: it also runs `find` over the package's source tree, which holds the catkin
-    # workspace (and a symlink loop back to the package) and takes seconds per call.
+    # Not rosrun: it also runs `find` over the package's whole source tree on every call.
     path = find_in_workspaces(["libexec"], project=PKG, path=executable, first_match_only=True)
     if not path:
         raise RuntimeError("executable %s of %s not found" % (executable, PKG))
@@ -87,6 +89,9 @@ class BadParameterTest(unittest.TestCase):
 
     def test_plant_clock_without_sim_time(self):
         self.check("plant_clock_without_sim_time")
+
+    def test_plant_recording_as_fast_as_possible(self):
+        self.check("plant_recording_as_fast_as_possible")
 
     def test_estimator_negative_measurement_noise(self):
         self.check("estimator_negative_measurement_noise")

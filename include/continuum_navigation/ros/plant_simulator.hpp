@@ -68,6 +68,7 @@ class PlantSimulator {
   std::string world_frame_ = "world";
   bool publish_clock_ = false;
   double speed_ = 1.0;
+  bool recording_ = false;  // a recorder listens (launch: record:=); refuses speed 0 in lock step
   double command_timeout_ = 0.1;   // [s] ROS time
   double lockstep_timeout_ = 1.0;  // [s] wall
   double startup_timeout_ = 20.0;  // [s] wall
