@@ -7,7 +7,8 @@ estimated body; optionally a run without avoidance for comparison).
 
   scripts/plot_avoidance.py --input bottom.csv [--compare bottom_eta0.csv] \
       --title "obstacle_bottom" --output docs/avoidance_bottom
-writes docs/avoidance_bottom_snapshots.png and docs/avoidance_bottom_clearance.png.
+writes docs/avoidance_bottom_snapshots.png and docs/avoidance_bottom_clearance.png. Steps in
+which the controller ran its escape search (timeseries column escape_searched) are shaded.
 """
 import argparse
 import csv
@@ -104,7 +105,20 @@ def snapshots(ts, title, path, radius, body_radius):
     plt.close(fig)
 
 
-def clearance_plot(ts, compare, title, path):
+def shade_steps(ax, t, flags, color, label):
+    """Shades the time spans in which flags (one per sample, 0/1) is set."""
+    on = np.asarray(flags) > 0.5
+    if not on.any():
+        return
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    starts = np.where(on & ~np.r_[False, on[:-1]])[0]
+    ends = np.where(on & ~np.r_[on[1:], False])[0]
+    for k, (a, b) in enumerate(zip(starts, ends)):
+        ax.axvspan(t[a] - dt, t[b], color=color, alpha=0.25, linewidth=0,
+                   label=label if k == 0 else None)
+
+
+def clearance_plot(ts, compare, title, path, compare_label):
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True,
                            gridspec_kw={"height_ratios": [3, 1]})
     t = ts["t"]
@@ -116,7 +130,9 @@ def clearance_plot(ts, compare, title, path):
     if compare is not None:
         for i in range(count(compare, "obstacle_", "_clearance")):
             ax[0].plot(compare["t"], 1000 * compare[f"obstacle_{i}_clearance"], color="grey",
-                       linestyle=":", label=f"obstacle {i}: true body, avoidance off (eta = 0)")
+                       linestyle=":", label=f"obstacle {i}: true body, {compare_label}")
+    if "escape_searched" in ts:
+        shade_steps(ax[0], t, ts["escape_searched"], "tab:olive", "escape search ran")
     ax[0].axhline(0.0, color="black", linewidth=0.8)
     ax[0].axhline(1000 * RHO0, color="tab:green", linewidth=0.8, linestyle="-.",
                   label="rho0 (range of influence)")
@@ -141,6 +157,8 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--input", required=True, help="evaluate --timeseries CSV")
     parser.add_argument("--compare", help="same trial with avoidance off (eta = 0)")
+    parser.add_argument("--compare-label", default="avoidance off (eta = 0)",
+                        help="legend text of the --compare run")
     parser.add_argument("--title", default="")
     parser.add_argument("--output", required=True, help="prefix of the PNG files")
     parser.add_argument("--obstacle-radius", type=float, default=0.01)
@@ -150,7 +168,7 @@ def main():
     compare = load(args.compare) if args.compare else None
     snapshots(ts, args.title, args.output + "_snapshots.png", args.obstacle_radius,
               args.body_radius)
-    clearance_plot(ts, compare, args.title, args.output + "_clearance.png")
+    clearance_plot(ts, compare, args.title, args.output + "_clearance.png", args.compare_label)
     print(f"wrote {args.output}_snapshots.png and {args.output}_clearance.png")
 
 
