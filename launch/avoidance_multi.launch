@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<!-- Several obstacles: a sphere, a box and a capsule pass the bottom, middle and top segments in turn (beyond the paper). Scenario: config/scenarios/obstacles_multi.yaml.
+     roslaunch continuum_navigation avoidance_multi.launch [rviz:=true] [record:=path.bag] [sim_time:=true] [speed:=1.0] -->
+<launch>
+  <arg name="rviz" default="true"/>
+  <arg name="record" default=""/>
+  <arg name="sim_time" default="true"/>
+  <arg name="speed" default="1.0"/>
+  <arg name="duration" default=""/>
+  <arg name="seed" default=""/>
+  <arg name="eta" default=""/>
+  <arg name="output" default="screen"/>
+  <arg name="monitor" default="false"/>
+  <arg name="summary_file" default=""/>
+  <arg name="avoidance_config" default="$(find continuum_navigation)/config/avoidance.yaml"/>
+  <arg name="machines" default=""/>
+  <arg name="plant_machine" default=""/>
+  <arg name="estimator_machine" default=""/>
+  <arg name="controller_machine" default=""/>
+  <arg name="rviz_machine" default=""/>
+  <arg name="plant" default="true"/>
+  <arg name="estimator" default="true"/>
+  <arg name="controller" default="true"/>
+  <arg name="node_prefix" default=""/>
+  <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
+    <arg name="scenario" value="obstacles_multi"/>
+  </include>
+</launch>
