@@ -21,7 +21,6 @@
 
 namespace continuum_navigation {
 
-/// Result of one body-obstacle distance query.
 /// Closest points of the segments [a0, a1] and [b0, b1] (either may be a point; Ericson,
 /// Real-Time Collision Detection, 5.1.9) [m].
 void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const Eigen::Vector3d& b0,
@@ -31,6 +30,7 @@ void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const E
 double segmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                        const Eigen::Vector3d& q0, const Eigen::Vector3d& q1);
 
+/// Result of one body-obstacle distance query.
 struct BodyDistance {
   /**
    * @brief Body surface to obstacle surface [m]. > 0: separated (exact, from FCL).

@@ -225,13 +225,14 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   u = potential_field::limitCommand(estimated_state, u, p, &diag.limits);
   diag.limits.saturated = saturated;
   if (p.escape_horizon > 0.0 && any_active) {
-    // An escape under way is searched again every step while its obstacle is near, so that the
-    // ordinary command (no longer pinned once a tendon left its limit) does not undo it.
+    // An escape under way is searched again every step while an active obstacle is within
+    // rho0 / 2, so that the ordinary command (no longer pinned once a tendon left its limit) does
+    // not undo it.
     bool pinned = false, near = false;
     for (std::size_t i = 0; i < diag.obstacles.size(); ++i) {
       const ObstacleInfluence& inf = diag.obstacles[i];
-      if (!inf.active) continue;
-      near = near || inf.rho < 0.5 * p.rho0;
+      if (!inf.active || !(inf.rho < 0.5 * p.rho0)) continue;  // only obstacles within rho0 / 2
+      near = true;
       // Only a pin by the length limits counts: the velocity limit lowers the push without
       // blocking it, so the reference is the smaller of Eq. 13's push after the uniform scaling
       // and the largest push any command within the velocity limit gives, v_max |n^T J_a|_1.
@@ -240,9 +241,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
           std::min(diag.limits.velocity_scale * inf.gradient.dot(inf.repulsive_velocity),
                    p.tendon_velocity_max * push_row.lpNorm<1>());
       const double realised_push = push_row.dot(u);
-      if (wanted_push > 0.0 && realised_push < 0.25 * wanted_push && inf.rho < 0.5 * p.rho0) {
-        pinned = true;
-      }
+      if (wanted_push > 0.0 && realised_push < 0.25 * wanted_push) pinned = true;
     }
     if (pinned || (escaping_ && near)) {
       diag.escape_searched = true;
@@ -455,7 +454,12 @@ Eigen::VectorXd AvoidanceController::priorityCommand(const Eigen::VectorXd& held
 }
 
 namespace {
-constexpr std::size_t kEscapeInstants = 8;  // h/8, 2h/8, ..., h
+constexpr std::size_t kEscapeInstants = 8;
+
+/// Instant k of the escape's look-ahead, (k + 1) h / 8 [s].
+double escapeInstant(std::size_t k, double horizon) {
+  return double(k + 1) / kEscapeInstants * horizon;
+}
 }  // namespace
 
 void AvoidanceController::resetModes() {
@@ -469,7 +473,7 @@ double AvoidanceController::predictedClearance(const Eigen::VectorXd& estimated_
   const AvoidanceParameters& p = parameters_;
   double worst = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < kEscapeInstants; ++k) {
-    const double tau = double(k + 1) / kEscapeInstants * p.escape_horizon;
+    const double tau = escapeInstant(k, p.escape_horizon);
     const Eigen::VectorXd q =
         (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
     try {
@@ -497,7 +501,7 @@ Eigen::VectorXd AvoidanceController::escapeCommand(const Eigen::VectorXd& estima
   const double v_max = p.tendon_velocity_max;
   ahead_.resize(kEscapeInstants);
   for (std::size_t k = 0; k < kEscapeInstants; ++k) {
-    const double tau = double(k + 1) / kEscapeInstants * p.escape_horizon;
+    const double tau = escapeInstant(k, p.escape_horizon);
     ahead_[k].clear();
     for (const Obstacle& o : obstacles) ahead_[k].push_back(o.at(o.reference_time + tau));
   }

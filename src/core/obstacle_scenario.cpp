@@ -407,11 +407,12 @@ void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
   m.set("escape_steps", r.escape_steps);
   m.set("control_steps", r.control_steps);
   m.set("duration", r.duration);
-  int moved = 0;
-  for (const ObstacleAim& aim : r.aims) moved += aim.extension > 0.0 ? 1 : 0;
+  int moved = 0, turned = 0;
+  for (const ObstacleAim& aim : r.aims) {
+    moved += aim.extension > 0.0 ? 1 : 0;
+    turned += aim.turns > 0 ? 1 : 0;
+  }
   m.set("starts_moved_back", moved);
-  int turned = 0;
-  for (const ObstacleAim& aim : r.aims) turned += aim.turns > 0 ? 1 : 0;
   m.set("paths_turned", turned);
   for (std::size_t a = 0; a < r.aims.size(); ++a) {
     m.set("min_clearance_" + std::to_string(a), r.obstacle_min_clearance[a]);

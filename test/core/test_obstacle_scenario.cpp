@@ -58,7 +58,7 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   const EvaluationResult r = run("obstacles_multi", 24);
   EXPECT_EQ(r.summary.get("collisions"), 0.0);
   EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
-  // The escape search (~0.9 ms) runs only in the few steps with a pinned push, counted per trial.
+  // The escape search (~0.6 ms) runs only in the few steps with a pinned push, counted per trial.
   double searched = 0.0, steps = 0.0;
   for (const TrialResult& t : r.trials) {
     EXPECT_LE(t.metrics.get("escape_steps"), t.metrics.get("escape_search_steps"));
