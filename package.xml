@@ -36,7 +36,23 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+
+  <!-- Tests: rostest and gtest for the suites; xvfb, imagemagick and xdotool for the rviz tests
+       (which also use xwd and xwininfo of Debian's x11-apps and x11-utils, no rosdep keys: the
+       rviz tests fail naming the missing tool); iproute2, openssh-server/-client and
+       python3-paramiko for the two-machine test (which also needs root or sudo). -->
   <test_depend>rostest</test_depend>
+  <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
-  <test_depend>benchmark</test_depend>
+  <test_depend>xvfb</test_depend>
+  <test_depend>imagemagick</test_depend>
+  <test_depend>xdotool</test_depend>
+  <test_depend>python3-pil</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>iproute2</test_depend>
+  <test_depend>openssh-server</test_depend>
+  <test_depend>openssh-client</test_depend>
+  <test_depend>python3-paramiko</test_depend>
+  <!-- Benchmarks (bench/, optional: built when found). -->
+  <build_depend>benchmark</build_depend>
 </package>

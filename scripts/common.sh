@@ -33,7 +33,15 @@ install_dependencies() {
   fi
   log "installing ${#missing[@]} Debian packages: ${missing[*]}"
   local sudo=()
-  if [ "$(id -u)" -ne 0 ]; then sudo=(sudo); fi
+  if [ "$(id -u)" -ne 0 ]; then
+    if ! command -v sudo >/dev/null 2>&1; then
+      log "installing Debian packages needs root, and there is no sudo: as root run"
+      log "  apt-get update && apt-get install -y --no-install-recommends ${missing[*]}"
+      log "then run this command again (it installs nothing when every package is present)"
+      return 1
+    fi
+    sudo=(sudo)
+  fi
   # A newly installed openssh-server would start and enable the host's ssh service (port 22 on
   # every interface). invoke-rc.d and deb-systemd-invoke ask /usr/sbin/policy-rc.d first: if
   # there is none, a temporary one denies every start during the install; afterwards the service

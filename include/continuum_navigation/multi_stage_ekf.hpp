@@ -15,9 +15,9 @@
 #pragma once
 
 #include "continuum_navigation/ekf.hpp"
-#include "continuum_navigation/em_tracker.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
 #include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/tracker_frame.hpp"
 
 #include <Eigen/Core>
 

@@ -6,110 +6,13 @@
  */
 #pragma once
 
-#include "continuum_navigation/parameter_fields.hpp"
+#include "continuum_navigation/avoidance_parameters.hpp"
 
 #include <Eigen/Core>
 
-#include <string>
 #include <vector>
 
 namespace continuum_navigation {
-
-/**
- * @brief Parameters of the avoidance controller (group `avoidance`). Defaults: Table I for c,
- *        eta, rho0, Omega; the others are this package's choices (see docs/avoidance.md).
- *        PSPs per segment come from ManipulatorParameters::psps_per_segment.
- */
-struct AvoidanceParameters {
-  /// How the attraction and the repulsion tasks are combined into one tendon command.
-  enum class Combination {
-    /// Eq. 14 of the paper: one damped pseudo-inverse per task, summed (the tasks can cancel).
-    PaperSum,
-    /// Task priority: the repulsions of all active obstacles stacked as the primary task (one
-    /// damped least-squares solve), the attraction and the centering in its null space.
-    Priority,
-    /// Two bounded quadratic programs per step (box_qp.hpp): the repulsions alone (damped least
-    /// squares along each gradient), then the attraction and the centering with every active
-    /// repulsion as the inequality n_a^T J_a u >= (what the first realised), the length and
-    /// velocity limits of every tendon as bounds of both, so that the limits never cascade into
-    /// held tendons.
-    Qp,
-  };
-  /// `avoidance.combination`: `paper_sum`, `priority` or `qp`.
-  Combination combination = Combination::Qp;
-  double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
-  double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
-                        ///< 0 disables avoidance, for comparisons)
-  double rho0 = 0.07;   ///< range of influence rho_0 of Eq. 13 [m], > 0 (Table I: 0.07)
-  double omega = 0.06;  ///< gate threshold Omega of Eq. 15 on epsilon [m], > 0 (Table I: 0.06)
-  double body_radius = 0.015;  ///< radius of the body capsules [m], > 0 (rho is measured from
-                               ///< the body surface)
-  double min_distance = 1e-3;  ///< floor of rho in Eq. 13 [m], in (0, rho0): used on overlap,
-                               ///< where it gives the strongest push out
-  double damping = 0.02;       ///< lambda of J^T (J J^T + lambda^2 I)^-1 [-], > 0
-  double tendon_min = -0.03;   ///< lower limit of every l_ij [m] (as PlantParameters)
-  double tendon_max = 0.03;    ///< upper limit of every l_ij [m], > tendon_min
-  double tendon_velocity_max = 0.05;  ///< limit of every |dl_ij/dt| [m/s], > 0
-  double dt = 0.025;  ///< control period Delta t [s] (Table I), used by the length limit
-  /// Gain of a secondary task, not in the paper, that pulls the tendons toward the middle of
-  /// their range in the null space of the tip Jacobian [1/s], >= 0 (0: Eq. 14 exactly). It keeps
-  /// the redundant arm away from its tendon limits, so that it can still dodge and, once an
-  /// obstacle has passed, return to the target instead of stalling at the limits.
-  double centering_gain = 1.0;
-  /// Gain of a velocity feed-forward, not in the paper [-], >= 0 (0: Eq. 13 only): the
-  /// repulsive velocity of Eq. 13 gets k max(0, v_O . n) n, n = d rho / d p, v_O the velocity of
-  /// the obstacle's nearest point, so that an approaching obstacle is outrun, not only repelled.
-  double approach_gain = 0.0;
-  /// Look-ahead, not in the paper [s], >= 0 (0: Eq. 13 on the obstacle as it is now): rho and
-  /// d rho / d p are measured to the volume each obstacle sweeps over the next horizon seconds at
-  /// its current velocity (Obstacle::sweptVolume), so that the arm starts to give way earlier and
-  /// more to the side of the obstacle's path. A static obstacle is unaffected.
-  double prediction_horizon = 0.5;
-  /// Escape from constrained local minima, not in the paper [s], >= 0 (0: never): once tendons
-  /// held at their limits have kept the tip from moving toward the target (less than half of the
-  /// attraction realised) for this long with no obstacle within rho0, the arm unwinds, u =
-  /// centering_gain (l_mid - l), until every tendon is within a quarter of its range of the
-  /// middle or an obstacle comes within rho0; then Eq. 14 resumes. Needs centering_gain > 0.
-  double unwind_delay = 1.0;
-  /// Weight of a repulsion inequality relative to the tip task in the `qp` combination [-], in
-  /// [1e-6, 1e9] (both are squared velocities): large enough that a repulsion the limits allow
-  /// is met almost exactly, and one they do not allow is realised as far as they do.
-  double repulsion_weight = 1e6;
-  /// Sideways escape, not in the paper [-], in [0, 1] (0: d rho / d p as it is): when an obstacle
-  /// moves toward the body point, this fraction of the gradient's component along the obstacle's
-  /// velocity is removed, so that the body gives way sideways, out of the obstacle's path, instead
-  /// of fleeing ahead of it along the path (which a body fixed at its base cannot do for long).
-  double lateral_escape = 0.5;
-  /// Escape from a pinned pose, not in the paper [s], >= 0 (0: off). When an active repulsion
-  /// within rho0 / 2 is realised by less than a quarter of the push the velocity limit alone
-  /// would leave (the smaller of Eq. 13's push after uniform scaling and v_max |n^T J_a|_1, the
-  /// most any command within the limit gives), i.e. the tendon length limits block the directions
-  /// that would increase rho, each tendon in turn is set to full
-  /// speed in either direction on top of the command; the candidate whose pose, held for up to
-  /// escape_horizon, keeps the largest clearance to the obstacles moved ahead as far (8 instants)
-  /// replaces the command if it beats the command's own prediction by 1 mm.
-  double escape_horizon = 2.0;
-
-  /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
-  void validate() const;
-
-  /// Calls the visitor with every field by name (`avoidance.<field>` in YAML and `--set`,
-  /// `~avoidance/<field>` on the ROS parameter server); `combination` is a choice.
-  void visitFields(FieldVisitor& visitor);
-  static constexpr const char* kGroup = "avoidance";
-
-  /// Name of a combination as written in YAML / `--set avoidance.combination=...`.
-  static std::string combinationName(Combination combination);
-  /// @throws std::invalid_argument naming `avoidance.combination` on an unknown name.
-  static Combination parseCombination(const std::string& name);
-
-  /**
-   * @brief Reads the `avoidance:` group of a YAML file (e.g. config/avoidance.yaml); missing
-   *        fields keep their defaults, unknown fields are rejected. The result is validated.
-   * @throws std::invalid_argument on a bad file, an unknown field or a bad value.
-   */
-  static AvoidanceParameters fromYamlFile(const std::string& path);
-};
 
 namespace potential_field {
 

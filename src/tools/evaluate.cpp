@@ -1,5 +1,5 @@
 // Batch evaluator of the pose estimator (issue 3). Run `evaluate --help`.
-#include "continuum_navigation/evaluator.hpp"
+#include "continuum_navigation/simulation/evaluator.hpp"
 
 #include <cstdio>
 #include <cstdlib>

@@ -1,6 +1,6 @@
 // EKF of Eqs. 8-11: convergence, closed-form update, covariance health, sensor masks.
 #include "continuum_navigation/ekf.hpp"
-#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
 
 #include <gtest/gtest.h>
 

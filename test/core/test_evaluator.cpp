@@ -1,6 +1,6 @@
 // Batch evaluator: registry, parameters, determinism across thread counts, outputs, and the
 // issue-3 goals on a small trial count (the full 1000-trial figures are in docs/estimation.md).
-#include "continuum_navigation/evaluator.hpp"
+#include "continuum_navigation/simulation/evaluator.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Multi-stage EKF (Algorithm 1): staging order, criteria, rejected and missing measurements.
-#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // Obstacle-avoidance scenarios of the evaluator on a small trial count: the issue-4 goals
 // (collisions = 0, final tip error p95 <= 5 mm), the comparison without avoidance, the time
 // series, and parameter checks. The 1000-trial figures are in docs/avoidance.md.
-#include "continuum_navigation/obstacle_scenario.hpp"
+#include "continuum_navigation/simulation/obstacle_scenario.hpp"
 
 #include <gtest/gtest.h>
 

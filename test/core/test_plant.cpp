@@ -1,6 +1,6 @@
 // Plant (Eq. 6 with limits) and simulated EM tracker.
-#include "continuum_navigation/em_tracker.hpp"
-#include "continuum_navigation/plant.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
+#include "continuum_navigation/simulation/plant.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Potential field (Eq. 12, 13, 15), damped pseudo-inverse, command limits and parameters.
 #include "continuum_navigation/kinematics.hpp"
-#include "continuum_navigation/parameter_table.hpp"
+#include "continuum_navigation/simulation/parameter_table.hpp"
 #include "continuum_navigation/potential_field.hpp"
 #include "continuum_navigation/validation.hpp"
 
@@ -191,7 +191,7 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
 }
 
 TEST(AvoidanceParameters, ReadsTheConfigFile) {
-  AvoidanceParameters p = AvoidanceParameters::fromYamlFile("config/avoidance.yaml");
+  AvoidanceParameters p = readParameterFile<AvoidanceParameters>("config/avoidance.yaml");
   AvoidanceParameters defaults;
   ParameterTable read, built_in;
   read.bindFields(&p);
@@ -199,12 +199,12 @@ TEST(AvoidanceParameters, ReadsTheConfigFile) {
   for (const std::string& key : built_in.keys()) EXPECT_EQ(read.get(key), built_in.get(key)) << key;
   const std::string bad = testing::TempDir() + "avoidance_bad.yaml";
   std::ofstream(bad) << "avoidance:\n  rho_zero: 0.1\n";
-  EXPECT_THROW(AvoidanceParameters::fromYamlFile(bad), std::invalid_argument);
+  EXPECT_THROW(readParameterFile<AvoidanceParameters>(bad), std::invalid_argument);
   std::ofstream(bad) << "avoidance:\n  rho0: abc\n";
-  EXPECT_THROW(AvoidanceParameters::fromYamlFile(bad), std::invalid_argument);
+  EXPECT_THROW(readParameterFile<AvoidanceParameters>(bad), std::invalid_argument);
   std::ofstream(bad) << "avoidance:\n  rho0: -1\n";
-  EXPECT_THROW(AvoidanceParameters::fromYamlFile(bad), std::invalid_argument);
-  EXPECT_THROW(AvoidanceParameters::fromYamlFile("/nonexistent.yaml"), std::invalid_argument);
+  EXPECT_THROW(readParameterFile<AvoidanceParameters>(bad), std::invalid_argument);
+  EXPECT_THROW(readParameterFile<AvoidanceParameters>("/nonexistent.yaml"), std::invalid_argument);
   EXPECT_EQ(p.combination, defaults.combination);
 }
 
@@ -231,7 +231,7 @@ TEST(AvoidanceParameters, CombinationIsANamedOption) {
   EXPECT_THROW(p.validate(), std::invalid_argument);
   const std::string file = testing::TempDir() + "avoidance_combination.yaml";
   std::ofstream(file) << "avoidance:\n  combination: paper_sum\n";
-  EXPECT_EQ(AvoidanceParameters::fromYamlFile(file).combination, C::PaperSum);
+  EXPECT_EQ(readParameterFile<AvoidanceParameters>(file).combination, C::PaperSum);
   std::ofstream(file) << "avoidance:\n  combination: priorty\n";
-  EXPECT_THROW(AvoidanceParameters::fromYamlFile(file), std::invalid_argument);
+  EXPECT_THROW(readParameterFile<AvoidanceParameters>(file), std::invalid_argument);
 }

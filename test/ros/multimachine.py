@@ -22,8 +22,10 @@ desk) checks estimation, clearance, target and tf; this file checks the separati
 machines, the addresses the nodes advertise, that each node's process runs in its machine's
 namespace and that the topics really cross the link.
 
-Needs root (network namespaces), iproute2 and, for Ssh, openssh-server (sshd), openssh-client
-(ssh-keygen) and python3-paramiko; without them the cases FAIL naming what is missing. Names
+Needs root (network namespaces): run by a user with password-less sudo it runs itself again
+through `sudo -n`; run by a user without it, every case is reported as skipped, with the reason.
+It also needs iproute2 and, for Ssh, openssh-server (sshd), openssh-client (ssh-keygen) and
+python3-paramiko; without them the cases FAIL naming what is missing. Names
 carry this process's id, so parallel runs do not collide; the namespaces, the veth pair and every
 process in them (sshd too) are removed at the end, also on failure or SIGTERM/SIGINT.
 
@@ -634,6 +636,32 @@ def result_path(argv):
 # <name>_ssh_scenario.xml): run_tests counts their cases too.
 SCENARIO_XML_BASE = re.sub(r"\.xml$", "", result_path(sys.argv))
 
+def run_as_root_or_skip():
+    """Network namespaces need root: another user runs this file again through password-less
+    sudo (in the devel space's environment, which sudo would otherwise reset), or, without it,
+    reports every case as skipped, saying why."""
+    if os.geteuid() == 0:
+        return
+    if shutil.which("sudo") and subprocess.run(["sudo", "-n", "true"], stdout=subprocess.DEVNULL,
+                                               stderr=subprocess.DEVNULL).returncode == 0:
+        env_sh = os.path.join(Ssh.devel_space(), "env.sh")
+        print("multimachine: not root, running again through sudo -n", flush=True)
+        os.execvp("sudo", ["sudo", "-n", env_sh, "/usr/bin/python3", os.path.abspath(__file__)]
+                  + sys.argv[1:])
+    reason = ("needs root for network namespaces: run as root or as a user with password-less "
+              "sudo (sudo -n true failed)")
+    print("multimachine: SKIPPED, " + reason, flush=True)
+    suite = ET.Element("testsuite", name="multimachine", tests="0", errors="0", failures="0")
+    for case in (ByHand, Ssh):
+        for name in sorted(n for n in dir(case) if n.startswith("test_")):
+            element = ET.SubElement(suite, "testcase", classname=case.__name__, name=name)
+            ET.SubElement(element, "skipped", message=reason)
+    suite.set("tests", str(len(suite)))
+    suite.set("skipped", str(len(suite)))
+    ET.ElementTree(suite).write(result_path(sys.argv), encoding="utf-8", xml_declaration=True)
+    sys.exit(0)
+
+
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "probe-graph":
         probe_graph()
@@ -645,6 +673,7 @@ if __name__ == "__main__":
         # SIGTERM (a killed run) ends through the finally blocks, which remove the namespaces.
         os.environ["PATH"] = "/usr/sbin:/sbin:/usr/bin:" + os.environ.get("PATH", "")  # ip
         signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+        run_as_root_or_skip()
         import rosunit
         # Both cases (ByHand, then Ssh), or one: --only Ssh
         only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None

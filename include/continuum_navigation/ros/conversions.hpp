@@ -7,7 +7,7 @@
  */
 #pragma once
 
-#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/obstacle.hpp"
 
 #include <continuum_navigation/ObstacleArray.h>

@@ -11,10 +11,10 @@
  */
 #pragma once
 
-#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
 #include "continuum_navigation/manipulator_parameters.hpp"
-#include "continuum_navigation/plant.hpp"
+#include "continuum_navigation/simulation/plant.hpp"
 #include "continuum_navigation/potential_field.hpp"
 
 #include <ros/node_handle.h>

@@ -16,9 +16,9 @@
 #pragma once
 
 #include "continuum_navigation/collision_world.hpp"
-#include "continuum_navigation/em_tracker.hpp"
+#include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/kinematics.hpp"
-#include "continuum_navigation/plant.hpp"
+#include "continuum_navigation/simulation/plant.hpp"
 #include "continuum_navigation/ros/backbone_tf.hpp"
 #include "continuum_navigation/ros/scenario.hpp"
 

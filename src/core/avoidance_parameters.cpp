@@ -1,0 +1,89 @@
+#include "continuum_navigation/avoidance_parameters.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+namespace continuum_navigation {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] = {
+    {AvoidanceParameters::Combination::PaperSum, "paper_sum"},
+    {AvoidanceParameters::Combination::Priority, "priority"},
+    {AvoidanceParameters::Combination::Qp, "qp"},
+};
+
+}  // namespace
+
+void AvoidanceParameters::validate() const {
+  using namespace validation;
+  requireInRange("avoidance.c", c, 0.0, 1e3);
+  requireInRange("avoidance.eta", eta, 0.0, 1.0);
+  requireInRange("avoidance.rho0", rho0, 1e-6, 10.0);
+  requireInRange("avoidance.omega", omega, 1e-9, kInf);
+  requireInRange("avoidance.body_radius", body_radius, 1e-6, 1.0);
+  requireInRange("avoidance.min_distance", min_distance, 1e-9, rho0 * (1.0 - 1e-9));
+  requireInRange("avoidance.damping", damping, 1e-9, 10.0);
+  requireInRange("avoidance.tendon_min", tendon_min, -10.0, 0.0);
+  requireInRange("avoidance.tendon_max", tendon_max, std::nextafter(tendon_min, kInf), 10.0);
+  requireInRange("avoidance.tendon_velocity_max", tendon_velocity_max, 1e-9, 10.0);
+  requireInRange("avoidance.dt", dt, 1e-6, 1.0);
+  requireInRange("avoidance.centering_gain", centering_gain, 0.0, 1e3);
+  requireInRange("avoidance.approach_gain", approach_gain, 0.0, 1e3);
+  requireInRange("avoidance.prediction_horizon", prediction_horizon, 0.0, 60.0);
+  requireInRange("avoidance.unwind_delay", unwind_delay, 0.0, 3600.0);
+  requireInRange("avoidance.repulsion_weight", repulsion_weight, 1e-6, 1e9);
+  requireInRange("avoidance.lateral_escape", lateral_escape, 0.0, 1.0);
+  requireInRange("avoidance.escape_horizon", escape_horizon, 0.0, 60.0);
+  combinationName(combination);  // throws on a value outside the enum
+}
+
+std::string AvoidanceParameters::combinationName(Combination combination) {
+  for (const auto& c : kCombinations) {
+    if (c.first == combination) return c.second;
+  }
+  throw std::invalid_argument(
+      "parameter 'avoidance.combination' = " + std::to_string(static_cast<int>(combination)) +
+      " is not a known combination");
+}
+
+AvoidanceParameters::Combination AvoidanceParameters::parseCombination(const std::string& name) {
+  std::string known;
+  for (const auto& c : kCombinations) {
+    if (name == c.second) return c.first;
+    known += std::string(known.empty() ? "" : ", ") + c.second;
+  }
+  throw std::invalid_argument("parameter 'avoidance.combination' = '" + name +
+                              "' is not valid: expected one of " + known);
+}
+
+void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("c", &c);
+  visitor.field("eta", &eta);
+  visitor.field("rho0", &rho0);
+  visitor.field("omega", &omega);
+  visitor.field("body_radius", &body_radius);
+  visitor.field("min_distance", &min_distance);
+  visitor.field("damping", &damping);
+  visitor.field("tendon_min", &tendon_min);
+  visitor.field("tendon_max", &tendon_max);
+  visitor.field("tendon_velocity_max", &tendon_velocity_max);
+  visitor.field("dt", &dt);
+  visitor.field("centering_gain", &centering_gain);
+  visitor.field("approach_gain", &approach_gain);
+  visitor.field("prediction_horizon", &prediction_horizon);
+  visitor.field("unwind_delay", &unwind_delay);
+  visitor.field("repulsion_weight", &repulsion_weight);
+  visitor.field("lateral_escape", &lateral_escape);
+  visitor.field("escape_horizon", &escape_horizon);
+  visitor.choice(
+      "combination", [this] { return combinationName(combination); },
+      [this](const std::string& name) { combination = parseCombination(name); });
+}
+
+}  // namespace continuum_navigation
