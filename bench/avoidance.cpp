@@ -1,4 +1,4 @@
-// Google Benchmark for the avoidance controller (issue 4: one control step -- FK of the PSPs, FCL
+// Google Benchmark for the avoidance controller (goal: one control step -- FK of the PSPs, FCL
 // distance to one sphere, Eq. 14 -- for N = 3 in <= 20 us).
 // Run: .catkin_ws/devel/lib/continuum_navigation/bench_avoidance
 #include "continuum_navigation/avoidance_controller.hpp"
@@ -31,7 +31,7 @@ AvoidanceParameters parametersFor(const benchmark::State& state) {
     p.lateral_escape = 0.0;
     p.escape_horizon = 0.0;
   } else if (state.range(0) == 3) {
-    p.escape_horizon = 0.0;  // the default without the escape search (the previous default)
+    p.escape_horizon = 0.0;  // the default without the escape search
   }
   return p;
 }

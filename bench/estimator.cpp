@@ -1,4 +1,4 @@
-// Google Benchmark for the estimator (issue 3: one staged EKF step with n = 3 in <= 5 us).
+// Google Benchmark for the estimator (goal: one staged EKF step with n = 3 in <= 5 us).
 // Run: .catkin_ws/devel/lib/continuum_navigation/bench_estimator
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"

@@ -1,4 +1,4 @@
-# Batch evaluation of the estimator (issue 3, Sec. IV-A): Table I parameters, N = 3, true state
+# Batch evaluation of the estimator (Sec. IV-A): Table I parameters, N = 3, true state
 # and initial estimate uniform in +-20 mm per tendon, 10 s at 40 Hz.
 #   rosrun continuum_navigation evaluate --config config/evaluation.yaml --scenario zero_input
 # The estimator group is config/estimator.yaml (pass both files, or rely on the same defaults).

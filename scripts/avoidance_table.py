@@ -12,10 +12,10 @@ SCENARIOS = [("obstacle_bottom", "obstacle_bottom (Fig. 6a)"),
              ("obstacle_middle", "obstacle_middle (Fig. 6b)"),
              ("obstacles_multi", "obstacles_multi (3 spheres)")]
 CONFIGS = [("paper", "paper: Eq. 14 sum, no centering, no look-ahead"),
-           ("priority", "priority, centering, unwinding, 1 s look-ahead (the default before qp)"),
+           ("priority", "priority, centering, unwinding, 1 s look-ahead"),
            ("no_lookahead", "default without the look-ahead"),
            ("no_lateral", "default without the sideways escape"),
-           ("no_escape", "default without the escape from pinned poses (the default before it)"),
+           ("no_escape", "default without the escape from pinned poses"),
            ("default", "**default**: qp, centering, unwinding, 0.5 s look-ahead, sideways escape 0.5, "
             "escape from pinned poses 2 s")]
 

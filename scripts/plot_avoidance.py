@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Figures of the obstacle-avoidance scenarios from `evaluate --timeseries` output (issue 4).
+"""Figures of the obstacle-avoidance scenarios from `evaluate --timeseries` output.
 
 Fig. 6-like 3D snapshots (true body, estimated body, obstacles, target) at several instants, and
 the clearance over time (true body surface to obstacle surface; the controller's rho on the

@@ -1,4 +1,4 @@
-// Batch evaluator of the pose estimator (issue 3). Run `evaluate --help`.
+// Batch evaluator of the pose estimator and the avoidance controller. Run `evaluate --help`.
 #include "continuum_navigation/simulation/evaluator.hpp"
 
 #include <cstdio>

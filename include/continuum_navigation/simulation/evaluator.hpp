@@ -67,7 +67,7 @@ struct EvaluationConfig {
   EstimatorParameters estimator;
   double duration = 10.0;  ///< scenario.duration: simulated time per trial [s], (0, 1e5]
   /// scenario.convergence_tolerance: a trial converged if max |x_hat - x| over all tendons is
-  /// below this at the end [m] (issue 3: 2 mm), > 0.
+  /// below this at the end [m] (2 mm), > 0.
   double convergence_tolerance = 2e-3;
 
   /// Binds manipulator.*, plant.*, tracker.* (not seed), estimator.*, scenario.duration and
@@ -202,7 +202,7 @@ void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialRe
  *        (scenario.initial_state_range, scenario.initial_estimate_range).
  */
 struct UniformStart {
-  double initial_state_range = 0.02;     ///< true l_ij uniform in +-range [m] (issue 3: 20 mm)
+  double initial_state_range = 0.02;     ///< true l_ij uniform in +-range [m] (20 mm)
   double initial_estimate_range = 0.02;  ///< InitState l_ij uniform in +-range [m]
 
   void bind(ParameterTable* table);
