@@ -8,11 +8,24 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <random>
+#include <string>
+
+#include <unistd.h>
 
 using namespace continuum_navigation;
 using namespace continuum_navigation::potential_field;
+
+
+namespace {
+/// A file name in the temporary directory of this process alone: another user's run leaves
+/// files of the same name there that this one could not overwrite.
+std::string scratchFile(const std::string& name) {
+  return testing::TempDir() + "continuum_navigation_" + std::to_string(::getpid()) + "_" + name;
+}
+}  // namespace
 
 TEST(PotentialField, AttractionIsEquationTwelve) {
   const Eigen::Vector3d p(0.1, 0.0, 0.3), pd(0.05, 0.02, 0.28);
@@ -197,7 +210,7 @@ TEST(AvoidanceParameters, ReadsTheConfigFile) {
   read.bindFields(&p);
   built_in.bindFields(&defaults);
   for (const std::string& key : built_in.keys()) EXPECT_EQ(read.get(key), built_in.get(key)) << key;
-  const std::string bad = testing::TempDir() + "avoidance_bad.yaml";
+  const std::string bad = scratchFile("avoidance_bad.yaml");
   std::ofstream(bad) << "avoidance:\n  rho_zero: 0.1\n";
   EXPECT_THROW(readParameterFile<AvoidanceParameters>(bad), std::invalid_argument);
   std::ofstream(bad) << "avoidance:\n  rho0: abc\n";
@@ -206,6 +219,7 @@ TEST(AvoidanceParameters, ReadsTheConfigFile) {
   EXPECT_THROW(readParameterFile<AvoidanceParameters>(bad), std::invalid_argument);
   EXPECT_THROW(readParameterFile<AvoidanceParameters>("/nonexistent.yaml"), std::invalid_argument);
   EXPECT_EQ(p.combination, defaults.combination);
+  std::remove(bad.c_str());
 }
 
 TEST(AvoidanceParameters, CombinationIsANamedOption) {
@@ -229,9 +243,10 @@ TEST(AvoidanceParameters, CombinationIsANamedOption) {
   AvoidanceParameters p;
   p.combination = static_cast<C>(7);
   EXPECT_THROW(p.validate(), std::invalid_argument);
-  const std::string file = testing::TempDir() + "avoidance_combination.yaml";
+  const std::string file = scratchFile("avoidance_combination.yaml");
   std::ofstream(file) << "avoidance:\n  combination: paper_sum\n";
   EXPECT_EQ(readParameterFile<AvoidanceParameters>(file).combination, C::PaperSum);
   std::ofstream(file) << "avoidance:\n  combination: priorty\n";
   EXPECT_THROW(readParameterFile<AvoidanceParameters>(file), std::invalid_argument);
+  std::remove(file.c_str());
 }
