@@ -1,16 +1,12 @@
 # Whole-body obstacle avoidance (Sec. III-B of Ataka et al., IROS 2016). Table I: c, eta, rho0, omega.
+# The body radius, tendon limits and control period are in manipulator.yaml.
 avoidance:
   c: 2.0                      # attractor stiffness of Eq. 12 [1/s]
   eta: 2.0e-7                 # repulsion constant of Eq. 13 [m^4/s] (0 disables avoidance)
   rho0: 0.07                  # range of influence of Eq. 13 [m]
   omega: 0.06                 # gate threshold Omega of Eq. 15 on epsilon [m]
-  body_radius: 0.015          # radius of the body capsules; rho is measured from their surface [m]
   min_distance: 0.001         # floor of rho in Eq. 13, used on overlap (strongest push out) [m]
   damping: 0.02               # lambda of the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1 [-]
-  tendon_min: -0.03           # lower limit of every tendon deviation l_ij [m]
-  tendon_max: 0.03            # upper limit of every tendon deviation l_ij [m]
-  tendon_velocity_max: 0.05   # limit of every |dl_ij/dt| [m/s]
-  dt: 0.025                   # control period [s]
   centering_gain: 1.0         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
   combination: qp             # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space; qp = bounded QPs per step, repulsions as inequalities, tendon limits as bounds
   approach_gain: 0.0          # velocity feed-forward k max(0, v_O . n) n added to Eq. 13 [-] (not in the paper; 0 = off)

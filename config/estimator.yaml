@@ -1,4 +1,5 @@
-# Multi-stage EKF pose estimator (Sec. III-A, Algorithm 1). Table I: Q, R, delta, dt.
+# Multi-stage EKF pose estimator (Sec. III-A, Algorithm 1). Table I: Q, R, delta.
+# Delta t is manipulator/dt (manipulator.yaml).
 # Read by the estimator node (ROS parameters ~estimator/...) and by `evaluate --config`.
 estimator:
   process_noise: 1.0e-10         # Q = process_noise I [m^2] (Table I)
@@ -12,4 +13,3 @@ estimator:
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
   state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L
-  dt: 0.025                      # Delta t of Eq. 6 [s] (Table I); the evaluator uses plant.dt

@@ -1,14 +1,9 @@
 # Batch evaluation of the estimator (Sec. IV-A): Table I parameters, N = 3, true state
 # and initial estimate uniform in +-20 mm per tendon, 10 s at 40 Hz.
 #   rosrun continuum_navigation evaluate --config config/evaluation.yaml --scenario zero_input
-# The estimator group is config/estimator.yaml (pass both files, or rely on the same defaults).
-plant:
-  dt: 0.025                 # Delta t [s] (Table I, 40 Hz)
-  tendon_min: -0.03         # physical tendon limits of every l_ij [m]; an estimate outside
-  tendon_max: 0.03          #   them counts as a physically impossible state
-tracker:
-  noise_stddev: 5.0e-3      # sigma per axis [m] (Sec. IV)
-  dropout_probability: 0.0  # chance that a sensor gives no reading in a frame [-]
+# The other groups are in config/estimator.yaml, config/tracker.yaml and config/manipulator.yaml
+# (control period and tendon limits; an estimate outside them counts as a physically impossible
+# state): pass those files too, or rely on the same defaults.
 scenario:
   duration: 10.0                # simulated time per trial [s]
   convergence_tolerance: 2.0e-3 # converged: max |x_hat - x| below this at the end [m]

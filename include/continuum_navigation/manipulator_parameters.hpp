@@ -23,6 +23,14 @@ struct ManipulatorParameters {
   int samples_per_segment = 10;   ///< backbone samples per segment for tf/markers/collision [-]
   int psps_per_segment = 5;       ///< points subjected to potential per segment [-] (Sec. IV: 5)
 
+  // The arm's physical limits and its control period: one home for every part (plant,
+  // estimator, controller), whose own copies follow these (shared_quantities.hpp).
+  double dt = 0.025;                  ///< control period Delta t [s] (Table I: 40 Hz), in [1e-6, 1]
+  double tendon_min = -0.03;          ///< lower limit of every l_ij [m], in (-L, 0]
+  double tendon_max = 0.03;           ///< upper limit of every l_ij [m], in (tendon_min, L]
+  double tendon_velocity_max = 0.05;  ///< limit of every |dl_ij/dt| [m/s], in [1e-9, 10]
+  double body_radius = 0.015;         ///< radius of the body capsules [m], in [1e-6, 1]
+
   /// Throws std::invalid_argument naming the first field out of range, its value and the range.
   void validate() const;
   /// Calls the visitor with every field by name (`manipulator.<field>` in YAML and `--set`,

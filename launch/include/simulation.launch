@@ -23,9 +23,11 @@
   <arg name="summary_file" default="" doc="with monitor: write the summary as JSON here"/>
   <arg name="wait_for_subscribers" default="$(eval (1 if monitor else 0) + (1 if record else 0))"
        doc="sim_time: start only when this many nodes listen to true_state (monitor, recorder, tests)"/>
+  <arg name="queue_size" default="$(eval 10000 if sim_time else 1)"
+       doc="queue depth of every data stream: 1 = the newest message wins; lock step keeps 250 s of 40 Hz so that a slower observer (rosbag, monitor) loses nothing"/>
   <arg name="config_dir" default="$(find continuum_navigation)/config"/>
   <arg name="avoidance_config" default="$(arg config_dir)/avoidance.yaml"
-       doc="avoidance parameters (plant: body radius; controller: all)"/>
+       doc="avoidance parameters of the controller (the body radius and limits every node reads are in manipulator.yaml)"/>
   <!-- Spreading the nodes over machines: machines:= a launch file with <machine> tags,
        *_machine:= the machine name of each node (empty = this machine). -->
   <arg name="machines" default="" doc="launch file with machine definitions"/>
@@ -48,12 +50,11 @@
         required="true" output="$(arg output)" machine="$(arg plant_machine)"
         launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
-    <!-- plant and tracker groups (and the evaluator's scenario defaults, overridden below) -->
-    <rosparam command="load" file="$(arg config_dir)/evaluation.yaml"/>
-    <rosparam command="load" file="$(arg avoidance_config)"/>
+    <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
     <param if="$(eval duration != '')" name="scenario/duration" value="$(arg duration)"/>
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
+    <param name="queue_size" value="$(arg queue_size)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>
@@ -69,6 +70,7 @@
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
+    <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 
   <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
@@ -78,6 +80,7 @@
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
     <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
+    <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"

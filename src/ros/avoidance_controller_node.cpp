@@ -3,7 +3,6 @@
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
-#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonVelocity.h>
@@ -29,22 +28,25 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   reader.get("interactive_target", &interactive_target_);
   validateParameters(
       reader, [&] { validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_); });
+  const std::uint32_t queue_size = loadQueueSize(reader);
+  reader.declare("diagnostic_period");  // read by diagnostic_updater
+  reader.refuseUnknown();
 
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
   chain_ = std::make_unique<ChainState>(*kinematics_);
   goal_ = scenario_.mode == ControllerMode::kCircle ? scenario_.circle.centre : scenario_.target;
 
-  command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", kStreamQueueSize);
+  command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", queue_size);
   marker_publisher_ =
-      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", kStreamQueueSize);
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", queue_size);
   target_publisher_ = private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target",
-                                                                                  kStreamQueueSize);
-  estimate_subscriber_ = node_handle_.subscribe("estimated_state", kStreamQueueSize,
+                                                                                  queue_size);
+  estimate_subscriber_ = node_handle_.subscribe("estimated_state", queue_size,
                                                 &AvoidanceControllerNode::onEstimate, this,
                                                 ros::TransportHints().tcpNoDelay());
   obstacle_subscriber_ =
-      node_handle_.subscribe("obstacles", kStreamQueueSize, &AvoidanceControllerNode::onObstacles,
+      node_handle_.subscribe("obstacles", queue_size, &AvoidanceControllerNode::onObstacles,
                              this, ros::TransportHints().tcpNoDelay());
   target_subscriber_ =
       node_handle_.subscribe("target", 10, &AvoidanceControllerNode::onTarget, this);
@@ -243,7 +245,7 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
   // by the plant simulator at the full radius) instead of hiding it where the two overlap.
   for (const auto& m :
        bodyMarkers(*kinematics_, *chain_, header, "estimated_body",
-                   0.5 * avoidance_parameters_.body_radius, colors::estimatedBody())) {
+                   0.5 * manipulator_parameters_.body_radius, colors::estimatedBody())) {
     markers.markers.push_back(m);
   }
   std::vector<Eigen::Vector3d> psps;

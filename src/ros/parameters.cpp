@@ -1,11 +1,15 @@
 #include "continuum_navigation/ros/parameters.hpp"
 
+#include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <ros/console.h>
+#include <ros/param.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include <algorithm>
 #include <limits>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <utility>
@@ -113,8 +117,63 @@ std::string ParameterReader::resolve(const std::string& name) const {
   return node_handle_.resolveName(name);
 }
 
+void ParameterReader::declare(const std::string& name) const { asked_.insert(resolve(name)); }
+
+namespace {
+/// Levenshtein distance, for the closest known name of a misspelt parameter.
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+/// A parameter asked for, or inside one read as a whole (a dictionary read raw).
+bool isKnown(const std::set<std::string>& asked, const std::string& name) {
+  for (const std::string& known : asked) {
+    if (name == known || name.rfind(known + "/", 0) == 0) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void ParameterReader::refuseUnknown() const {
+  std::vector<std::string> names;
+  if (!ros::param::getParamNames(names)) return;  // no master: nothing was read either
+  const std::string prefix = node_handle_.getNamespace() + "/";
+  std::string unknown;
+  for (const std::string& name : names) {
+    if (name.rfind(prefix, 0) != 0 || isKnown(asked_, name)) continue;
+    std::string closest;
+    std::size_t best = std::numeric_limits<std::size_t>::max();
+    for (const std::string& known : asked_) {
+      const std::size_t d = editDistance(name, known);
+      if (d < best) {
+        best = d;
+        closest = known;
+      }
+    }
+    unknown += (unknown.empty() ? "" : ", ") + name;
+    // Only a near miss is worth suggesting.
+    if (best <= 3) unknown += " (did you mean " + closest + "?)";
+  }
+  if (!unknown.empty()) {
+    throw ParameterError("unknown parameter(s) " + unknown +
+                         ": this node does not read them (docs/ros.md lists its parameters)");
+  }
+}
+
 void ParameterReader::get(const std::string& name, double* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (!isNumber(v)) wrongType(resolve(name), v, "a number");
@@ -126,6 +185,7 @@ void ParameterReader::get(const std::string& name, double* value) const {
 
 void ParameterReader::get(const std::string& name, int* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (v.getType() != XmlRpc::XmlRpcValue::TypeInt) wrongType(resolve(name), v, "an integer");
@@ -136,6 +196,7 @@ void ParameterReader::get(const std::string& name, int* value) const {
 
 void ParameterReader::get(const std::string& name, bool* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (v.getType() != XmlRpc::XmlRpcValue::TypeBoolean) {
@@ -148,6 +209,7 @@ void ParameterReader::get(const std::string& name, bool* value) const {
 
 void ParameterReader::get(const std::string& name, std::string* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (v.getType() != XmlRpc::XmlRpcValue::TypeString) wrongType(resolve(name), v, "a string");
@@ -158,6 +220,7 @@ void ParameterReader::get(const std::string& name, std::string* value) const {
 
 void ParameterReader::get(const std::string& name, std::uint64_t* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (v.getType() != XmlRpc::XmlRpcValue::TypeInt) {
@@ -176,6 +239,7 @@ void ParameterReader::get(const std::string& name, std::uint64_t* value) const {
 
 void ParameterReader::get(const std::string& name, std::vector<double>* value) const {
   XmlRpc::XmlRpcValue v;
+  asked_.insert(resolve(name));
   const bool present = node_handle_.getParam(name, v);
   if (present) {
     if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) wrongType(resolve(name), v, "a list");
@@ -201,6 +265,7 @@ void ParameterReader::get(const std::string& name, Eigen::Vector3d* value) const
 }
 
 bool ParameterReader::getRaw(const std::string& name, XmlRpc::XmlRpcValue* value) const {
+  asked_.insert(resolve(name));
   return node_handle_.getParam(name, *value);
 }
 
@@ -259,17 +324,56 @@ class RosFieldReader : public FieldVisitor {
   std::string group_;
 };
 
-/// Every field of a parameter struct from the parameter server, then validate (with its
-/// arguments). @throws ParameterError.
+/// `group.field` as the ROS parameter `group/field`.
+std::string rosKey(const std::string& key) {
+  std::string name = key;
+  std::replace(name.begin(), name.end(), '.', '/');
+  return name;
+}
+
+/// The shared quantities (shared_quantities.hpp) from their home `~manipulator/<field>`, for
+/// every key that carries one. A copy such as `~plant/dt` on the parameter server is refused:
+/// each node reads only its own groups, so a copy would reach one node and not the others.
+/// @throws ParameterError on a copy, or a home of the wrong type.
+std::map<std::string, double> sharedQuantitiesFromServer(const ParameterReader& reader) {
+  std::map<std::string, double> set_values;
+  for (const SharedQuantity& quantity : sharedQuantities()) {
+    for (const std::string& copy : quantity.copies) {
+      XmlRpc::XmlRpcValue v;
+      if (!reader.getRaw(rosKey(copy), &v)) continue;
+      throw ParameterError("parameter " + reader.resolve(rosKey(copy)) + " = " + valueText(v) +
+                           " is " + quantity.description + ", which every node reads from " +
+                           reader.resolve(rosKey(quantity.home)) + ": set that instead");
+    }
+    XmlRpc::XmlRpcValue v;
+    if (!reader.getRaw(rosKey(quantity.home), &v)) continue;
+    if (!isNumber(v)) wrongType(reader.resolve(rosKey(quantity.home)), v, "a number");
+    set_values[quantity.home] = toDouble(v);
+  }
+  return resolveSharedQuantities(set_values);
+}
+
+/// Every field of a parameter struct from the parameter server, the shared quantities from
+/// wherever they are set, then validate (with its arguments). @throws ParameterError.
 template <typename S, typename... Args>
 S loadFields(const ParameterReader& reader, Args... validate_args) {
   S p;
   RosFieldReader fields(reader, S::kGroup);
   p.visitFields(fields);
+  applySharedQuantities(sharedQuantitiesFromServer(reader), &p);
   validateParameters(reader, [&p, validate_args...] { p.validate(validate_args...); });
   return p;
 }
 }  // namespace
+
+std::uint32_t loadQueueSize(const ParameterReader& reader) {
+  int queue_size = 1;
+  reader.get("queue_size", &queue_size);
+  validateParameters(reader, [&] {
+    validation::requireIntInRange(reader.resolve("queue_size"), queue_size, 1, 100000);
+  });
+  return static_cast<std::uint32_t>(queue_size);
+}
 
 ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader) {
   return loadFields<ManipulatorParameters>(reader);

@@ -2,7 +2,6 @@
 
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
-#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <rosgraph_msgs/Clock.h>
@@ -17,8 +16,6 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   manipulator_parameters_ = loadManipulatorParameters(reader);
   plant_parameters_ = loadPlantParameters(reader, manipulator_parameters_.segment_length);
   const TrackerParameters tracker_parameters = loadTrackerParameters(reader);
-  // The physical body is the one the controller models: same capsule radius.
-  const AvoidanceParameters avoidance_parameters = loadAvoidanceParameters(reader);
   scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
   std::string frame_prefix = "true";
   reader.get("world_frame", &world_frame_);
@@ -42,6 +39,9 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
     requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
   });
+  const std::uint32_t queue_size = loadQueueSize(reader);
+  reader.declare("scenario_start");  // written by this node at the start of the scenario
+  reader.refuseUnknown();
   if (publish_clock_ && recording_ && speed_ == 0.0) {
     // Lock step waits for the controller, not for rosbag record: at full pace the recorder's
     // clock falls behind and it drops messages (measured in docs/ros.md).
@@ -70,24 +70,24 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   }
   tracker_ = std::make_unique<EmTracker>(*kinematics_, tracker_parameters);
   collision_world_ =
-      std::make_unique<CollisionWorld>(*kinematics_, avoidance_parameters.body_radius);
+      std::make_unique<CollisionWorld>(*kinematics_, manipulator_parameters_.body_radius);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
   chain_ = std::make_unique<ChainState>(*kinematics_);
   command_ = Eigen::VectorXd::Zero(n);
 
   if (publish_clock_)
-    clock_publisher_ = node_handle_.advertise<rosgraph_msgs::Clock>("/clock", kStreamQueueSize);
+    clock_publisher_ = node_handle_.advertise<rosgraph_msgs::Clock>("/clock", queue_size);
   // Queues hold a few seconds of 40 Hz traffic: nothing is dropped when running fast.
   tracker_publisher_ =
-      node_handle_.advertise<TipPositions>("tracker/tip_positions", kStreamQueueSize);
-  state_publisher_ = node_handle_.advertise<TendonState>("true_state", kStreamQueueSize);
-  obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", kStreamQueueSize);
+      node_handle_.advertise<TipPositions>("tracker/tip_positions", queue_size);
+  state_publisher_ = node_handle_.advertise<TendonState>("true_state", queue_size);
+  obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", queue_size);
   clearance_publisher_ =
-      private_node_handle_.advertise<std_msgs::Float64>("clearance", kStreamQueueSize);
+      private_node_handle_.advertise<std_msgs::Float64>("clearance", queue_size);
   marker_publisher_ =
-      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", kStreamQueueSize);
+      private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", queue_size);
   command_subscriber_ =
-      node_handle_.subscribe("tendon_velocity", kStreamQueueSize, &PlantSimulator::onCommand, this,
+      node_handle_.subscribe("tendon_velocity", queue_size, &PlantSimulator::onCommand, this,
                              ros::TransportHints().tcpNoDelay());
 
   if (publish_clock_) {

@@ -3,7 +3,6 @@
 #include "continuum_navigation/ros/conversions.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
-#include "continuum_navigation/ros/topics.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonState.h>
@@ -65,20 +64,23 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
     requirePositive(reader.resolve("covariance_scale"), covariance_scale_);
     requirePositive(reader.resolve("expected_rate"), expected_rate);
   });
+  const std::uint32_t queue_size = loadQueueSize(reader);
+  reader.declare("diagnostic_period");  // read by diagnostic_updater
+  reader.refuseUnknown();
 
   kinematics_ = std::make_unique<Kinematics>(manipulator);
   estimator_ = std::make_unique<MultiStageEkf>(*kinematics_, parameters);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
   command_ = Eigen::VectorXd::Zero(kinematics_->stateSize());
 
-  state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", kStreamQueueSize);
+  state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", queue_size);
   covariance_publisher_ = private_node_handle_.advertise<visualization_msgs::MarkerArray>(
-      "tip_covariance", kStreamQueueSize);
-  tracker_subscriber_ = node_handle_.subscribe("tracker/tip_positions", kStreamQueueSize,
+      "tip_covariance", queue_size);
+  tracker_subscriber_ = node_handle_.subscribe("tracker/tip_positions", queue_size,
                                                &PoseEstimator::onTipPositions, this,
                                                ros::TransportHints().tcpNoDelay());
   command_subscriber_ =
-      node_handle_.subscribe("tendon_velocity", kStreamQueueSize, &PoseEstimator::onCommand, this,
+      node_handle_.subscribe("tendon_velocity", queue_size, &PoseEstimator::onCommand, this,
                              ros::TransportHints().tcpNoDelay());
 
   // Diagnostics: the estimator's own state, the tracker input rate, the output rate.

@@ -1,5 +1,6 @@
 #include "continuum_navigation/simulation/evaluator.hpp"
 
+#include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <algorithm>
@@ -53,6 +54,8 @@ void EvaluationConfig::validate() const {
   plant.validate(manipulator.segment_length);
   tracker.validate();
   estimator.validate(manipulator.segment_length);
+  requireSharedQuantitiesAgree(
+      {sharedFields(manipulator), sharedFields(plant), sharedFields(estimator)});
   validation::requireInRange("scenario.duration", duration, 1e-6, 1e5);
   validation::requireInRange("scenario.convergence_tolerance", convergence_tolerance, 1e-12, 1.0);
 }

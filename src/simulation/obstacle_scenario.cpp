@@ -3,6 +3,7 @@
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/segment_kinematics.hpp"
+#include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <algorithm>
@@ -307,37 +308,6 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
   return result;
 }
 
-double percentile(std::vector<double> values, double p) {
-  values.erase(
-      std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
-      values.end());
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const double pos = std::clamp(p, 0.0, 100.0) / 100.0 * (values.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (pos - lo) * (values[hi] - values[lo]);
-}
-
-ObstacleBatchSummary summarize(const std::vector<ObstacleTrialResult>& results) {
-  ObstacleBatchSummary summary;
-  summary.trials = static_cast<int>(results.size());
-  std::vector<double> clearance, final_error, time_to_target;
-  for (const ObstacleTrialResult& r : results) {
-    if (r.collision) ++summary.collisions;
-    if (std::isnan(r.time_to_target)) ++summary.target_not_reached;
-    if (!r.gate_open_at_spawn) ++summary.gate_closed_at_spawn;
-    clearance.push_back(r.min_clearance);
-    final_error.push_back(r.final_tip_error);
-    time_to_target.push_back(r.time_to_target);
-  }
-  summary.min_clearance_p5 = percentile(clearance, 5.0);
-  summary.min_clearance_min = percentile(clearance, 0.0);
-  summary.final_tip_error_p95 = percentile(final_error, 95.0);
-  summary.time_to_target_p50 = percentile(time_to_target, 50.0);
-  return summary;
-}
-
 void ObstacleScenario::bindParameters(ParameterTable* table) {
   ObstacleScenarioParameters& s = scenario_;
   table->bind("scenario.initial_state_range", &s.initial_state_range);
@@ -379,6 +349,7 @@ ObstacleTrialConfig ObstacleScenario::trialConfig(const EvaluationConfig& config
 void ObstacleScenario::validate(const EvaluationConfig& config) const {
   scenario_.validate();
   avoidance_.validate();
+  requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});
   validation::requireInRange("scenario.miss_max", scenario_.miss_max, 0.0,
                              scenario_.obstacle_radius + avoidance_.body_radius);
   if (kind_ == ObstacleScenarioKind::kMulti && config.manipulator.num_segments < 3) {

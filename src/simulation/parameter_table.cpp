@@ -1,5 +1,6 @@
 #include "continuum_navigation/simulation/parameter_table.hpp"
 
+#include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -45,7 +46,7 @@ void ParameterTable::add(const std::string& key, Entry entry) {
 
 void ParameterTable::bind(const std::string& key, double* value) {
   add(key, {[key, value](const std::string& t) { *value = parseDouble(key, t); },
-            [value] { return validation::formatValue(*value); }});
+            [value] { return validation::formatValue(*value); }, value});
 }
 
 void ParameterTable::bind(const std::string& key, int* value) {
@@ -178,6 +179,21 @@ void ParameterTable::loadGroups(const std::string& path, const std::set<std::str
         throw std::invalid_argument("config '" + path + "': unknown parameter '" + key + "'");
       }
       set(key, field.second.as<std::string>());
+    }
+  }
+}
+
+void ParameterTable::resolveSharedQuantities() {
+  std::map<std::string, double> set_values;
+  for (const auto& entry : entries_) {
+    if (entry.second.number != nullptr && isSet(entry.first)) {
+      set_values[entry.first] = *entry.second.number;
+    }
+  }
+  for (const auto& resolved : continuum_navigation::resolveSharedQuantities(set_values)) {
+    const auto entry = entries_.find(resolved.first);
+    if (entry != entries_.end() && entry->second.number != nullptr) {
+      *entry->second.number = resolved.second;
     }
   }
 }

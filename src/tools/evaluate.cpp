@@ -31,7 +31,9 @@ const char* kUsage =
     "  --quiet              no progress bar\n"
     "  --list               list scenarios and exit\n"
     "  --list-parameters    list every parameter of the scenario with its value and exit\n"
-    "Flags are applied after --config and --set. estimator.dt follows plant.dt unless set.\n";
+    "Flags are applied after --config and --set. The control period, tendon\n"
+    "and velocity limits and body radius have one home, manipulator.<field>; a copy such as\n"
+    "plant.dt or avoidance.body_radius may be set instead, and sets them all.\n";
 
 [[noreturn]] void usageError(const std::string& message) {
   std::fprintf(stderr, "evaluate: %s\n%s", message.c_str(), kUsage);
@@ -161,7 +163,7 @@ int main(int argc, char** argv) {
     }
     if (!estimator.empty()) config.estimator.activation = estimatorFromLabel(estimator);
     if (have_duration) config.duration = duration;
-    if (!table.isSet("estimator.dt")) config.estimator.dt = config.plant.dt;
+    table.resolveSharedQuantities();
     if (list_parameters) {
       for (const std::string& key : table.keys()) {
         std::printf("%-40s %s\n", key.c_str(), table.get(key).c_str());

@@ -1,5 +1,5 @@
 // Batch evaluator: registry, parameters, determinism across thread counts, outputs, and the
-// issue-3 goals on a small trial count (the full 1000-trial figures are in docs/estimation.md).
+// estimation goals on a small trial count (the full 1000-trial figures are in docs/estimation.md).
 #include "continuum_navigation/simulation/evaluator.hpp"
 
 #include <gtest/gtest.h>
@@ -158,7 +158,9 @@ TEST(ParameterTable, LoadsTheShippedConfigFiles) {
   table.loadYaml("config/estimator.yaml");
   table.loadYaml("config/evaluation.yaml");
   table.loadYaml("config/manipulator.yaml");
+  table.loadYaml("config/tracker.yaml");
   EXPECT_EQ(config.estimator.process_noise, 1e-10);
+  EXPECT_EQ(config.tracker.noise_stddev, 5e-3);
   EXPECT_EQ(config.estimator.activation, ActivationCriterion::kFilteredResidual);
   EXPECT_EQ(table.get("scenario.circle_radius"), "0.015");
   EXPECT_NO_THROW(config.validate());

@@ -41,6 +41,27 @@ CASES = {
     "controller_unknown_mode": (
         "avoidance_controller", {"scenario/mode": "dance"},
         ["scenario/mode", "dance", "zero, circle, avoidance"]),
+    # A shared quantity has one home, ~manipulator/<field>, that every node reads.
+    "controller_control_period_copy": (
+        "avoidance_controller", {"avoidance/dt": 0.01},
+        ["avoidance/dt", "= 0.01", "control period", "manipulator/dt"]),
+    "plant_tendon_limit_copy": (
+        "plant_simulator", {"plant/tendon_max": 0.02},
+        ["plant/tendon_max", "upper tendon limit", "manipulator/tendon_max"]),
+    "estimator_control_period_out_of_range": (
+        "pose_estimator", {"manipulator/dt": 0.0}, ["manipulator/dt", "= 0 ", "[1e-06, 1]"]),
+    # Unknown private parameters are refused, with the closest known name.
+    "controller_unknown_parameter": (
+        "avoidance_controller", {"avoidance/etaa": 1e-7},
+        ["unknown parameter", "avoidance/etaa", "did you mean", "avoidance/eta?"]),
+    "plant_unknown_parameter": (
+        "plant_simulator", {"tracker/noise_stdev": 0.005},
+        ["unknown parameter", "tracker/noise_stdev", "tracker/noise_stddev?"]),
+    "estimator_unknown_parameter": (
+        "pose_estimator", {"frame_prefx": "estimated"},
+        ["unknown parameter", "frame_prefx", "frame_prefix?"]),
+    "controller_queue_size_out_of_range": (
+        "avoidance_controller", {"queue_size": 0}, ["queue_size", "= 0 ", "[1, 100000]"]),
 }
 
 
@@ -81,35 +102,13 @@ class BadParameterTest(unittest.TestCase):
         for text in ["/bad_%s/" % case] + expected:
             self.assertIn(text, fatal[0])
 
-    def test_plant_segment_length_out_of_range(self):
-        self.check("plant_segment_length_out_of_range")
 
-    def test_plant_initial_state_wrong_size(self):
-        self.check("plant_initial_state_wrong_size")
+def add_case(case):
+    setattr(BadParameterTest, "test_" + case, lambda self: self.check(case))
 
-    def test_plant_clock_without_sim_time(self):
-        self.check("plant_clock_without_sim_time")
 
-    def test_plant_recording_as_fast_as_possible(self):
-        self.check("plant_recording_as_fast_as_possible")
-
-    def test_estimator_negative_measurement_noise(self):
-        self.check("estimator_negative_measurement_noise")
-
-    def test_estimator_unknown_activation(self):
-        self.check("estimator_unknown_activation")
-
-    def test_controller_wrong_type(self):
-        self.check("controller_wrong_type")
-
-    def test_controller_rho0_out_of_range(self):
-        self.check("controller_rho0_out_of_range")
-
-    def test_controller_unknown_combination(self):
-        self.check("controller_unknown_combination")
-
-    def test_controller_unknown_mode(self):
-        self.check("controller_unknown_mode")
+for _case in CASES:
+    add_case(_case)
 
 
 if __name__ == "__main__":

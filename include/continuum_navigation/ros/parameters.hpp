@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -62,8 +63,21 @@ class ParameterReader {
   /// Resolved name for messages, e.g. "/plant_simulator/manipulator/segment_length".
   std::string resolve(const std::string& name) const;
 
+  /// Marks a private parameter as known that another part of the node reads itself (e.g.
+  /// `diagnostic_period`, read by diagnostic_updater).
+  void declare(const std::string& name) const;
+
+  /**
+   * @brief Refuses the private parameters that no get()/getRaw()/declare() asked for, as the
+   *        YAML loader refuses unknown keys: a misspelt `~avoidance/etaa` would otherwise be
+   *        ignored silently. Call once every parameter has been read.
+   * @throws ParameterError naming every unknown parameter (with the closest known name).
+   */
+  void refuseUnknown() const;
+
  private:
   ros::NodeHandle node_handle_;
+  mutable std::set<std::string> asked_;  // resolved names of every parameter asked for
 };
 
 /**
@@ -78,6 +92,15 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
 
 /// A parameter value as a user would write it in YAML (strings quoted), for messages.
 std::string valueText(const XmlRpc::XmlRpcValue& value);
+
+/**
+ * @brief Queue depth of the node's data streams, `~queue_size` [messages], in [1, 100000].
+ *        Default 1: the newest message wins, so a late node works on current data instead of a
+ *        backlog. The launch files set a deep queue in lock step, where every message counts
+ *        and a slower observer (rosbag, a monitor) may fall far behind.
+ * @throws ParameterError out of range.
+ */
+std::uint32_t loadQueueSize(const ParameterReader& reader);
 
 /// Loaders: read every field, then validate. @throws ParameterError.
 ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader);

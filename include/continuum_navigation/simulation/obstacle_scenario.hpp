@@ -173,27 +173,9 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
                                      const ObstacleTrialConfig& config, std::uint64_t seed,
                                      std::vector<ObstacleTrialSample>* timeseries = nullptr);
 
-/// Aggregates of a batch, the JSON keys of the evaluator.
-struct ObstacleBatchSummary {
-  int trials = 0;
-  int collisions = 0;                ///< trials with a collision
-  double min_clearance_p5 = 0.0;     ///< 5th percentile of min_clearance [m]
-  double min_clearance_min = 0.0;    ///< smallest min_clearance [m]
-  double final_tip_error_p95 = 0.0;  ///< 95th percentile of final_tip_error [m]
-  double time_to_target_p50 = 0.0;   ///< median time_to_target over trials that reached it [s]
-  int target_not_reached = 0;        ///< trials whose tip never came within target_tolerance
-  int gate_closed_at_spawn = 0;      ///< trials whose estimator had not converged at spawn
-};
-
-/// Percentile (linear interpolation, p in [0, 100]) of finite values; NaN if none.
-double percentile(std::vector<double> values, double p);
-
-/// Summary over trial results.
-ObstacleBatchSummary summarize(const std::vector<ObstacleTrialResult>& results);
-
 /**
  * @brief The evaluator scenarios obstacle_bottom, obstacle_middle, obstacles_multi (registered in
- *        src/core/scenario_<name>.cpp). Parameters: scenario.* of ObstacleScenarioParameters
+ *        src/simulation/scenario_<name>.cpp). Parameters: scenario.* of ObstacleScenarioParameters
  *        (target as scenario.target_x/_y/_z) and avoidance.* of AvoidanceParameters (defaults from
  *        config/avoidance.yaml's values), e.g. --set avoidance.eta=0 disables avoidance.
  *

@@ -65,10 +65,20 @@ class ParameterTable {
   /// other groups are not looked at.
   void loadYamlGroup(const std::string& path, const std::string& group);
 
+  /**
+   * @brief Gives every bound key of a shared quantity (control period, tendon and velocity
+   *        limits, body radius; shared_quantities.hpp) the value of its set keys, so that a
+   *        change of `manipulator.dt` or of `plant.dt` reaches the plant, estimator and
+   *        controller alike. Call after loading and before using the values.
+   * @throws std::invalid_argument if two set keys of one quantity differ, naming both.
+   */
+  void resolveSharedQuantities();
+
  private:
   struct Entry {
     std::function<void(const std::string&)> set;
     std::function<std::string()> get;
+    double* number = nullptr;  // the bound field, for a double
   };
   void add(const std::string& key, Entry entry);
   void loadGroups(const std::string& path, const std::set<std::string>& ignored,
