@@ -11,7 +11,6 @@ writes docs/avoidance_bottom_snapshots.png and docs/avoidance_bottom_clearance.p
 which the controller ran its escape search (timeseries column escape_searched) are shaded.
 """
 import argparse
-import csv
 import math
 
 import matplotlib
@@ -19,24 +18,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from timeseries import config_value, count, load, tip  # noqa: E402
 
-RHO0 = 0.07  # Table I [m], drawn as the range of influence
-
-
-def load(path):
-    with open(path) as f:
-        reader = csv.reader(f)
-        header = next(reader)
-        rows = [[float(v) for v in row] for row in reader]
-    data = np.array(rows)
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def count(ts, prefix, suffix):
-    n = 0
-    while f"{prefix}{n}{suffix}" in ts:
-        n += 1
-    return n
+RHO0 = config_value("avoidance.yaml", "avoidance", "rho0")  # drawn as the range of influence [m]
 
 
 def body(ts, k, hat):
@@ -140,8 +124,9 @@ def clearance_plot(ts, compare, title, path, compare_label):
     ax[0].set_ylim(-30, 100)
     ax[0].legend(fontsize=7, loc="upper right")
     ax[0].set_title(f"{title}: body surface to obstacle surface")
-    tip = np.sqrt(sum((ts[f"tip_{a}"] - ts[f"target_{a}"]) ** 2 for a in "xyz"))
-    ax[1].plot(t, 1000 * tip, color="tab:purple", label="true tip error")
+    target = np.stack([ts[f"target_{a}"] for a in "xyz"], axis=1)
+    tip_error = np.linalg.norm(tip(ts, "true") - target, axis=1)
+    ax[1].plot(t, 1000 * tip_error, color="tab:purple", label="true tip error")
     ax[1].plot(t, 5 * ts["gate"], color="tab:orange", label="gate w x 5")
     ax[1].set_ylim(0, 20)
     ax[1].set_ylabel("[mm]")
@@ -162,7 +147,8 @@ def main():
     parser.add_argument("--title", default="")
     parser.add_argument("--output", required=True, help="prefix of the PNG files")
     parser.add_argument("--obstacle-radius", type=float, default=0.01)
-    parser.add_argument("--body-radius", type=float, default=0.015)
+    parser.add_argument("--body-radius", type=float,
+                        default=config_value("manipulator.yaml", "manipulator", "body_radius"))
     args = parser.parse_args()
     ts = load(args.input)
     compare = load(args.compare) if args.compare else None

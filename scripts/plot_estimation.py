@@ -9,28 +9,13 @@ For the circle scenario a third panel shows the tip path seen from above.
 usage: plot_estimation.py TIMESERIES.csv OUTPUT.png [--title TEXT]
 """
 import argparse
-import csv
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
-
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    header = rows[0]
-    data = np.array([[float(v) for v in r] for r in rows[1:]])
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def segments(ts):
-    n = 0
-    while "x_true_%d_1" % (n + 1) in ts:
-        n += 1
-    return n
+from timeseries import load, segments  # noqa: E402
 
 
 def shade_inactive(ax, t, active, segment):

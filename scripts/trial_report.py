@@ -6,13 +6,13 @@ pushed then, how close the obstacle's centre came to the base axis (the first --
 the straight arm, which a body fixed at its base can hardly move), the tendons at their length
 limits at the contact, and the largest tendon speed commanded in the --window seconds before it.
 
-  evaluate --scenario obstacles_multi --trials 846 --seed 18 \
-      --timeseries /tmp/t.csv --timeseries-trial 845
+  evaluate --scenario obstacles_multi --trials 1 --timeseries /tmp/t.csv
   scripts/trial_report.py /tmp/t.csv
 """
 import argparse
-import csv
 import math
+
+from timeseries import config_value, load
 
 
 def main():
@@ -22,16 +22,18 @@ def main():
                         help="length of the base axis considered [m] (default 0.05)")
     parser.add_argument("--window", type=float, default=2.0,
                         help="seconds before the closest approach for the speed [s] (default 2)")
-    parser.add_argument("--tendon-limit", type=float, default=0.03,
-                        help="tendon length limit |l_ij| [m] (default 0.03, Table I)")
+    parser.add_argument("--tendon-limit", type=float,
+                        default=config_value("manipulator.yaml", "manipulator", "tendon_max"),
+                        help="tendon length limit |l_ij| [m] (default: config/manipulator.yaml)")
     parser.add_argument("--margin", type=float, default=5e-4,
                         help="within this of the limit counts as at it [m] (default 5e-4)")
     args = parser.parse_args()
-    with open(args.timeseries) as f:
-        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    ts = load(args.timeseries)
+    rows = [{k: float(v[i]) for k, v in ts.items()} for i in range(len(ts["t"]))]
     if not rows:
         raise SystemExit("%s: no samples" % args.timeseries)
-    tendons = sum(1 for k in rows[0] if k.startswith("q_") and k[2:].isdigit())
+    tendon_names = [k[len("x_true_"):] for k in ts if k.startswith("x_true_")]
+    tendons = len(tendon_names)
     obstacles = sum(1 for k in rows[0] if k.startswith("obstacle_") and k.endswith("_clearance"))
     print("%d samples, %d tendons, %d obstacles" % (len(rows), tendons, obstacles))
     for o in range(obstacles):
@@ -49,10 +51,10 @@ def main():
 
         near = min(placed, key=lambda r: base_distance(r)[0])
         d, h = base_distance(near)
-        pinned = [j for j in range(tendons)
-                  if abs(worst["q_%d" % j]) >= args.tendon_limit - args.margin]
+        pinned = [j for j in tendon_names
+                  if abs(worst["x_true_" + j]) >= args.tendon_limit - args.margin]
         before = [r for r in rows if t - args.window <= r["t"] <= t]
-        speed = max(max(abs(r["u_%d" % j]) for j in range(tendons)) for r in before)
+        speed = max(max(abs(r["u_" + j]) for j in tendon_names) for r in before)
         print("obstacle %d: min clearance %.1f mm at t = %.2f s (PSP %d); centre %.1f mm from "
               "the base axis at height %.1f mm (t = %.2f s); tendons within %.1f mm of their "
               "limits at the minimum: %s; max |u| over the %.1f s before: %.1f mm/s" % (

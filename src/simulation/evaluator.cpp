@@ -1,5 +1,7 @@
 #include "continuum_navigation/simulation/evaluator.hpp"
 
+#include "continuum_navigation/simulation/trial_loop.hpp"
+
 #include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
@@ -22,18 +24,7 @@
 namespace continuum_navigation {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string tendonName(const char* prefix, int index) {
-  return std::string(prefix) + "_" + std::to_string(index / 3 + 1) + "_" +
-         std::to_string(index % 3 + 1);
-}
-
-std::string tipName(const char* prefix, int index) {
-  static const char* axes[] = {"x", "y", "z"};
-  return std::string(prefix) + "_" + std::to_string(index / 3 + 1) + "_" + axes[index % 3];
-}
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -85,7 +76,7 @@ double Metrics::get(const std::string& key) const {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Scenario defaults and the standard trial loop
+// Scenario defaults
 
 TrialSetup Scenario::setup(const EvaluationConfig& config, std::mt19937_64* rng) const {
   (void)rng;
@@ -101,148 +92,11 @@ std::unique_ptr<ScenarioTrial> Scenario::startTrial(const EvaluationConfig& conf
   (void)kinematics;
   (void)setup;
   (void)rng;
-  throw std::logic_error("scenario implements neither startTrial() nor runTrial()");
+  throw std::logic_error("scenario does not implement startTrial()");
 }
 
-void Scenario::runTrial(const TrialInput& input, TrialResult* result,
-                        Timeseries* timeseries) const {
-  runStandardTrial(*this, input, result, timeseries);
-}
-
-void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialResult* result,
-                      Timeseries* timeseries) {
-  const EvaluationConfig& config = *input.config;
-  const Kinematics& kinematics = *input.kinematics;
-  const int big_n = kinematics.numSegments();
-  const int size = 3 * big_n;
-  std::mt19937_64 rng(input.seed);
-  const TrialSetup setup = scenario.setup(config, &rng);
-  TrackerParameters tracker_parameters = config.tracker;
-  tracker_parameters.seed = rng();
-  std::unique_ptr<ScenarioTrial> trial = scenario.startTrial(config, kinematics, setup, &rng);
-
-  Plant plant(config.plant, config.manipulator.segment_length, setup.true_state);
-  EmTracker tracker(kinematics, tracker_parameters);
-  MultiStageEkf estimator(kinematics, config.estimator);
-  estimator.reset(setup.initial_estimate);
-  ChainState truth(kinematics);
-  TrackerFrame frame;
-
-  StepContext ctx;
-  ctx.kinematics = &kinematics;
-  ctx.config = &config;
-  ctx.estimator = &estimator;
-  ctx.true_state = &plant.state();
-
-  std::vector<std::string> extra_columns = trial->timeseriesColumns();
-  std::vector<double> extra_values;
-  if (timeseries != nullptr) {
-    std::vector<std::string>& c = timeseries->columns;
-    c = {"t", "active_segments", "estimation_error"};
-    for (int i = 0; i < size; ++i) c.push_back(tendonName("x_true", i));
-    for (int i = 0; i < size; ++i) c.push_back(tendonName("x_hat", i));
-    for (int i = 0; i < size; ++i) c.push_back(tendonName("u", i));
-    for (int i = 0; i < size; ++i) c.push_back(tipName("y_meas", i));
-    for (int i = 0; i < size; ++i) c.push_back(tipName("y_hat", i));
-    for (int i = 0; i < size; ++i) c.push_back(tipName("y_true", i));
-    for (int i = 0; i < big_n; ++i) c.push_back("tip_std_" + std::to_string(i + 1));
-    c.insert(c.end(), extra_columns.begin(), extra_columns.end());
-    timeseries->rows.clear();
-  }
-
-  const double dt = config.plant.dt;
-  const long steps = std::max(1L, std::lround(config.duration / dt));
-  const double tol = config.convergence_tolerance;
-  bool impossible = false;
-  int premature = 0;
-  int limit_steps = 0;
-  double sq_sum = 0.0;
-  long sq_samples = 0;
-  for (long k = 1; k <= steps; ++k) {
-    const Eigen::VectorXd u = trial->command(ctx);
-    validation::requireSize("scenario command", u.size(), size);
-    if (plant.step(u)) ++limit_steps;
-    frame = tracker.measure(plant.state());
-    const int n_before = estimator.activeSegments();
-    estimator.step(u, frame);
-    ctx.step = static_cast<int>(k);
-    ctx.time = k * dt;
-    ctx.frame = &frame;
-
-    const Eigen::VectorXd& x = plant.state();
-    if (estimator.activeSegments() > n_before) {
-      const Eigen::Index m = 3 * n_before;
-      if ((estimator.state().head(m) - x.head(m)).cwiseAbs().maxCoeff() > tol) ++premature;
-    }
-    const Eigen::VectorXd& x_hat = estimator.state();
-    if (x_hat.maxCoeff() > config.plant.tendon_max || x_hat.minCoeff() < config.plant.tendon_min) {
-      impossible = true;
-    }
-    truth.update(x);
-    // After full activation: from the first update that used all N segments (the step that
-    // activates the last segment still outputs its InitState()).
-    if (n_before == big_n) {
-      sq_sum += (estimator.tipPositions() - truth.tipPositions()).squaredNorm();
-      sq_samples += big_n;
-    }
-    trial->observe(ctx);
-    if (timeseries != nullptr) {
-      std::vector<double> row = {ctx.time, static_cast<double>(estimator.activeSegments()),
-                                 estimator.estimationError()};
-      const Eigen::VectorXd x_full = estimator.fullState();
-      const Eigen::VectorXd y_true = truth.tipPositions();
-      row.insert(row.end(), x.data(), x.data() + size);
-      row.insert(row.end(), x_full.data(), x_full.data() + size);
-      row.insert(row.end(), u.data(), u.data() + size);
-      row.insert(row.end(), frame.positions.data(), frame.positions.data() + size);
-      row.insert(row.end(), estimator.tipPositions().data(),
-                 estimator.tipPositions().data() + size);
-      row.insert(row.end(), y_true.data(), y_true.data() + size);
-      for (int i = 0; i < big_n; ++i) {
-        row.push_back(std::sqrt(estimator.tipCovariance(i).trace() / 3.0));
-      }
-      extra_values.clear();
-      trial->timeseriesValues(ctx, &extra_values);
-      if (extra_values.size() != extra_columns.size()) {
-        throw std::logic_error("scenario gave " + std::to_string(extra_values.size()) +
-                               " time-series values for " + std::to_string(extra_columns.size()) +
-                               " columns");
-      }
-      row.insert(row.end(), extra_values.begin(), extra_values.end());
-      timeseries->rows.push_back(std::move(row));
-    }
-  }
-
-  const Eigen::VectorXd& x = plant.state();
-  const double state_error_max = (estimator.fullState() - x).cwiseAbs().maxCoeff();
-  Metrics& m = result->metrics;
-  m.set("state_error_max", state_error_max);
-  m.set("converged", state_error_max < tol ? 1.0 : 0.0);
-  m.set("tip_rmse", sq_samples > 0 ? std::sqrt(sq_sum / sq_samples) : kNaN);
-  const long full_step = estimator.activationStep(big_n - 1);
-  m.set("time_to_full_activation", full_step >= 0 ? full_step * dt : kInf);
-  m.set("impossible_state", impossible ? 1.0 : 0.0);
-  m.set("premature_activations", premature);
-  for (int i = 1; i < big_n; ++i) {
-    const long s = estimator.activationStep(i);
-    m.set("activation_time_" + std::to_string(i + 1), s >= 0 ? s * dt : kInf);
-  }
-  m.set("final_estimation_error", estimator.estimationError());
-  truth.update(x);
-  double tip_max = 0.0;
-  for (int i = 0; i < big_n; ++i) {
-    tip_max = std::max(tip_max, (estimator.tipPositions().segment<3>(3 * i) -
-                                 truth.tipPositions().segment<3>(3 * i))
-                                    .norm());
-  }
-  m.set("final_tip_error_max", tip_max);
-  // Sec. IV-A's failure mode: every tip estimate within tolerance, the state not.
-  m.set("tip_converged", tip_max < tol ? 1.0 : 0.0);
-  m.set("rejected_measurements", static_cast<double>(estimator.rejectedMeasurements()));
-  m.set("limit_steps", limit_steps);
-  result->tip_squared_error_sum = sq_sum;
-  result->tip_error_samples = sq_samples;
-  trial->finish(ctx, &m);
+long ScenarioTrial::steps(const StepContext& ctx) const {
+  return std::max(1L, std::lround(ctx.config->duration / ctx.config->plant.dt));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -479,7 +333,7 @@ EvaluationResult runEvaluation(const Scenario& scenario, const EvaluationConfig&
         TrialResult& r = result.trials[i];
         r.index = i;
         r.seed = input.seed;
-        scenario.runTrial(input, &r, i == options.timeseries_trial ? &result.timeseries : nullptr);
+        runTrial(scenario, input, &r, i == options.timeseries_trial ? &result.timeseries : nullptr);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();

@@ -9,8 +9,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <stdexcept>
+#include <utility>
 
 namespace continuum_navigation {
 
@@ -148,164 +150,246 @@ Eigen::Vector3d defaultTarget(const Kinematics& kinematics) {
       .position(tipOf(kinematics.numSegments() - 1));
 }
 
-ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
-                                     const ObstacleTrialConfig& config, std::uint64_t seed,
-                                     std::vector<ObstacleTrialSample>* timeseries) {
-  const ObstacleScenarioParameters& s = config.scenario;
-  s.validate();
-  config.avoidance.validate();
-  validation::requireInRange("scenario.miss_max", s.miss_max, 0.0,
-                             s.obstacle_radius + config.avoidance.body_radius);
-  const int big_n = kinematics.numSegments();
-  if (config.kind == ObstacleScenarioKind::kMulti && big_n < 3) {
-    throw std::invalid_argument("obstacles_multi needs 3 segments, manipulator.num_segments = " +
-                                std::to_string(big_n));
-  }
-  const double dt = config.plant.dt;
-  const double L = kinematics.parameters().segment_length;
-
-  std::mt19937_64 rng(seed);
+namespace {
+/// A draw uniform in [lo, hi) from the trial's generator.
+double uniform(std::mt19937_64* rng, double lo, double hi) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * unit(rng); };
+  return lo + (hi - lo) * unit(*rng);
+}
 
-  // Random draws, all at the start so that a trial depends on its seed only.
-  Eigen::VectorXd q0(kinematics.stateSize());
-  for (Eigen::Index i = 0; i < q0.size(); ++i) {
-    q0[i] = uniform(-s.initial_state_range, s.initial_state_range);
-  }
-  q0 = q0.cwiseMax(config.plant.tendon_min).cwiseMin(config.plant.tendon_max);
-  Eigen::VectorXd init(kinematics.stateSize());
-  for (Eigen::Index i = 0; i < init.size(); ++i) {
-    init[i] = uniform(-s.initial_estimate_range, s.initial_estimate_range);
-  }
-  ObstacleTrialResult result;
-  double end_time = 0.0;
-  for (const AimRange& range : aimRanges(config.kind, s)) {
-    ObstacleAim aim;
-    aim.segment = range.segment;
-    aim.fraction = uniform(range.fraction_min, range.fraction_max);
-    aim.spawn_time = uniform(s.spawn_time_min, s.spawn_time_max);
-    aim.speed = uniform(s.speed_min, s.speed_max);
-    aim.azimuth = uniform(0.0, 2.0 * M_PI);
-    aim.elevation = uniform(-s.elevation_max, s.elevation_max);
-    aim.miss = uniform(-s.miss_max, s.miss_max);
-    end_time = std::max(end_time, aim.spawn_time + 2.0 * s.approach_distance / aim.speed);
-    result.aims.push_back(aim);
-  }
-  end_time += s.settle_time;
-  const Eigen::Vector3d target = s.target.isZero() ? defaultTarget(kinematics) : s.target;
-
-  Plant plant(config.plant, L, q0);
-  TrackerParameters tracker_parameters = config.tracker;
-  tracker_parameters.seed = seed * 2654435761ULL + 1;
-  EmTracker tracker(kinematics, tracker_parameters);
-  MultiStageEkf estimator(kinematics, config.estimator);
-  estimator.reset(init);
-  AvoidanceController controller(kinematics, config.avoidance);
-  CollisionWorld true_world(kinematics, config.avoidance.body_radius);
-  ChainState true_chain(kinematics, q0);
-
-  std::vector<Obstacle> placed;
-  result.obstacle_min_clearance.assign(result.aims.size(), kInf);
-  std::vector<bool> spawned(result.aims.size(), false);
-  std::vector<std::size_t> placed_aim;  // aim index of each placed obstacle
-  long steps = static_cast<long>(std::ceil(end_time / dt));
-  result.min_clearance = kInf;
-  result.time_to_target = kNaN;
-  result.gate_open_time = kNaN;
-  AvoidanceDiagnostics diag;
-  bool first_spawn = true;
-  for (long k = 0; k < steps; ++k) {
-    const double t = k * dt;
-    for (std::size_t a = 0; a < result.aims.size(); ++a) {
-      if (!spawned[a] && t >= result.aims[a].spawn_time) {
-        spawned[a] = true;
-        placed.push_back(placeObstacle(&result.aims[a], true_chain, s, config.avoidance.rho0,
-                                       config.avoidance.body_radius, static_cast<int>(a)));
-        // A start moved back delays the pass: the trial still ends settle_time after it.
-        const ObstacleAim& aim = result.aims[a];
-        steps = std::max(
-            steps, static_cast<long>(std::ceil(
-                       (aim.spawn_time + (2.0 * s.approach_distance + aim.extension) / aim.speed +
-                        s.settle_time) /
-                       dt)));
-        placed_aim.push_back(a);
-        if (first_spawn) result.gate_open_at_spawn = std::isfinite(result.gate_open_time);
-        first_spawn = false;
-      }
+/// One closed-loop trial (Fig. 2): the controller on the estimate, obstacles placed relative to
+/// the TRUE body at their spawn times, metrics on the TRUE body.
+class ObstacleTrial : public ScenarioTrial {
+ public:
+  ObstacleTrial(const Kinematics& kinematics, const ObstacleScenarioParameters& s,
+                const AvoidanceParameters& avoidance, const TrialSetup& setup,
+                std::vector<ObstacleAim> aims, double dt)
+      : kinematics_(&kinematics),
+        s_(s),
+        avoidance_(avoidance),
+        aims_(std::move(aims)),
+        target_(s.target.isZero() ? defaultTarget(kinematics) : s.target),
+        controller_(kinematics, avoidance),
+        true_world_(kinematics, avoidance.body_radius),
+        true_chain_(kinematics, setup.true_state),
+        spawned_(aims_.size(), false),
+        obstacle_min_clearance_(aims_.size(), kInf),
+        centres_(aims_.size(), Eigen::Vector3d::Constant(kNaN)),
+        clearances_(aims_.size(), kNaN) {
+    double end_time = 0.0;
+    for (const ObstacleAim& aim : aims_) {
+      end_time = std::max(end_time, aim.spawn_time + 2.0 * s.approach_distance / aim.speed);
     }
+    end_time += s.settle_time;
+    dt_ = dt;
+    steps_ = static_cast<long>(std::ceil(end_time / dt));
+  }
+
+  long steps(const StepContext&) const override { return steps_; }
+
+  Eigen::VectorXd command(const StepContext& ctx) override {
+    spawnDue(ctx.time);
     // Fig. 2: the controller sees the estimate and the obstacles, never the true state.
-    const std::vector<Obstacle> now = obstaclesAt(placed, t);
+    const MultiStageEkf& estimator = *ctx.estimator;
+    const std::vector<Obstacle> now = obstaclesAt(placed_, ctx.time);
     const Eigen::VectorXd u =
-        controller.step(estimator.state(), estimator.estimationError(), target, now, &diag);
-    if (diag.gate > 0.0 && std::isnan(result.gate_open_time)) result.gate_open_time = t;
-    if (diag.limits.length_limited > 0 || diag.limits.velocity_scale < 1.0 ||
-        diag.limits.velocity_limited > 0 || diag.limits.saturated > 0) {
-      ++result.limit_steps;
+        controller_.step(estimator.state(), estimator.estimationError(), target_, now, &diag_);
+    if (diag_.gate > 0.0 && std::isnan(gate_open_time_)) gate_open_time_ = ctx.time;
+    if (diag_.limits.length_limited > 0 || diag_.limits.velocity_scale < 1.0 ||
+        diag_.limits.velocity_limited > 0 || diag_.limits.saturated > 0) {
+      ++limit_steps_;
     }
-    if (diag.escape_searched) ++result.escape_search_steps;
-    if (diag.escaping) ++result.escape_steps;
-    plant.step(u);
-    const TrackerFrame frame = tracker.measure(plant.state());
-    estimator.step(u, frame);
+    if (diag_.escape_searched) ++escape_search_steps_;
+    if (diag_.escaping) ++escape_steps_;
+    return u;
+  }
 
-    // Metrics on the TRUE body at t + dt.
-    const double t1 = (k + 1) * dt;
-    true_chain.update(plant.state());
-    true_world.updateBody(true_chain);
-    const std::vector<Obstacle> next = obstaclesAt(placed, t1);
-    true_world.setObstacles(next);
-    const Eigen::Vector3d tip = true_chain.position(tipOf(big_n - 1));
-    const double tip_error = (tip - target).norm();
-    if (std::isnan(result.time_to_target) && tip_error < s.target_tolerance) {
-      result.time_to_target = t1;
-    }
-    ObstacleTrialSample sample;
-    if (timeseries) {
-      sample.t = t1;
-      sample.true_state = plant.state();
-      sample.estimated_state = estimator.fullState();
-      sample.active_segments = estimator.activeSegments();
-      sample.epsilon = estimator.estimationError();
-      sample.gate = diag.gate;
-      sample.command = u;
-      sample.escape_searched = diag.escape_searched;
-      sample.escaping = diag.escaping;
-      sample.true_tip = tip;
-      sample.estimated_tip = estimator.tipPositions().tail<3>();
-      const std::size_t na = result.aims.size();
-      sample.obstacle_centres.assign(na, Eigen::Vector3d::Constant(kNaN));
-      sample.true_clearance.assign(na, kNaN);
-      sample.estimated_rho.assign(na, kNaN);
-      sample.psp_index.assign(na, -1);
-      sample.true_body = true_world.samplePositions();
-      const ChainState estimated_chain(kinematics, sample.estimated_state);
-      for (const BackbonePoint& point : kinematics.backboneSamples()) {
-        sample.estimated_body.push_back(estimated_chain.position(point));
-      }
+  void observe(const StepContext& ctx) override {
+    true_chain_.update(*ctx.true_state);
+    true_world_.updateBody(true_chain_);
+    const std::vector<Obstacle> next = obstaclesAt(placed_, ctx.time);
+    true_world_.setObstacles(next);
+    const Eigen::Vector3d tip = true_chain_.position(tipOf(kinematics_->numSegments() - 1));
+    tip_error_ = (tip - target_).norm();
+    if (std::isnan(time_to_target_) && tip_error_ < s_.target_tolerance) {
+      time_to_target_ = ctx.time;
     }
     for (std::size_t i = 0; i < next.size(); ++i) {
-      const double clearance = true_world.clearance(i);
-      result.min_clearance = std::min(result.min_clearance, clearance);
-      if (clearance <= 0.0) result.collision = true;
+      const double clearance = true_world_.clearance(i);
+      min_clearance_ = std::min(min_clearance_, clearance);
+      if (clearance <= 0.0) collision_ = true;
       // Obstacles are placed in spawn order, which need not be the order of the aims.
-      const std::size_t a = placed_aim[i];
-      result.obstacle_min_clearance[a] = std::min(result.obstacle_min_clearance[a], clearance);
-      if (timeseries) {
-        sample.obstacle_centres[a] = next[i].pose.translation();
-        sample.true_clearance[a] = clearance;
-        if (i < diag.obstacles.size()) {
-          sample.estimated_rho[a] = diag.obstacles[i].rho;
-          sample.psp_index[a] = diag.obstacles[i].psp_index;
-        }
+      const std::size_t a = placed_aim_[i];
+      obstacle_min_clearance_[a] = std::min(obstacle_min_clearance_[a], clearance);
+      centres_[a] = next[i].pose.translation();
+      clearances_[a] = clearance;
+    }
+  }
+
+  void finish(const StepContext& ctx, Metrics* m) override {
+    m->set("collision", collision_ ? 1.0 : 0.0);
+    m->set("min_clearance", min_clearance_);
+    m->set("final_tip_error", tip_error_);
+    m->set("time_to_target", time_to_target_);
+    m->set("gate_open_time", gate_open_time_);
+    m->set("gate_open_at_spawn", gate_open_at_spawn_ ? 1.0 : 0.0);
+    m->set("limit_steps", limit_steps_);
+    m->set("escape_search_steps", escape_search_steps_);
+    m->set("escape_steps", escape_steps_);
+    m->set("control_steps", ctx.step);
+    m->set("duration", ctx.step * dt_);
+    int moved = 0, turned = 0;
+    for (const ObstacleAim& aim : aims_) {
+      moved += aim.extension > 0.0 ? 1 : 0;
+      turned += aim.turns > 0 ? 1 : 0;
+    }
+    m->set("starts_moved_back", moved);
+    m->set("paths_turned", turned);
+    for (std::size_t a = 0; a < aims_.size(); ++a) {
+      m->set("min_clearance_" + std::to_string(a), obstacle_min_clearance_[a]);
+    }
+  }
+
+  std::vector<std::string> timeseriesColumns() const override {
+    const char* xyz[] = {"x", "y", "z"};
+    std::vector<std::string> c = {"gate", "escape_searched", "escaping"};
+    for (const char* a : xyz) c.push_back(std::string("target_") + a);
+    for (std::size_t k = 0; k < aims_.size(); ++k) {
+      const std::string o = "obstacle_" + std::to_string(k) + "_";
+      for (const char* a : xyz) c.push_back(o + a);
+      c.push_back(o + "clearance");
+      c.push_back(o + "rho_hat");
+      c.push_back(o + "psp");
+    }
+    const std::size_t body = kinematics_->backboneSamples().size();
+    for (const char* prefix : {"body_", "body_hat_"}) {
+      for (std::size_t k = 0; k < body; ++k) {
+        for (const char* a : xyz) c.push_back(prefix + std::to_string(k) + "_" + a);
       }
     }
-    if (timeseries) timeseries->push_back(std::move(sample));
-    if (k + 1 == steps) result.final_tip_error = tip_error;
+    return c;
   }
-  result.duration = steps * dt;
-  result.control_steps = static_cast<int>(steps);
-  return result;
+
+  void timeseriesValues(const StepContext& ctx, std::vector<double>* row) const override {
+    *row = {diag_.gate, diag_.escape_searched ? 1.0 : 0.0, diag_.escaping ? 1.0 : 0.0};
+    for (int a = 0; a < 3; ++a) row->push_back(target_[a]);
+    for (std::size_t k = 0; k < aims_.size(); ++k) {
+      for (int a = 0; a < 3; ++a) row->push_back(centres_[k][a]);
+      row->push_back(clearances_[k]);
+      // The controller's view, of the obstacles placed when it ran (NaN / -1 before).
+      const int i = placedIndex(k);
+      const bool seen = i >= 0 && static_cast<std::size_t>(i) < diag_.obstacles.size();
+      row->push_back(seen ? diag_.obstacles[i].rho : kNaN);
+      row->push_back(seen ? double(diag_.obstacles[i].psp_index) : kNaN);
+    }
+    for (const Eigen::Vector3d& p : true_world_.samplePositions()) {
+      row->insert(row->end(), p.data(), p.data() + 3);
+    }
+    const ChainState estimated_chain(*kinematics_, ctx.estimator->fullState());
+    for (const BackbonePoint& point : kinematics_->backboneSamples()) {
+      const Eigen::Vector3d p = estimated_chain.position(point);
+      row->insert(row->end(), p.data(), p.data() + 3);
+    }
+  }
+
+ private:
+  /// Places every obstacle whose spawn time has come, relative to the TRUE body at time t.
+  void spawnDue(double t) {
+    for (std::size_t a = 0; a < aims_.size(); ++a) {
+      if (spawned_[a] || t < aims_[a].spawn_time) continue;
+      spawned_[a] = true;
+      placed_.push_back(placeObstacle(&aims_[a], true_chain_, s_, avoidance_.rho0,
+                                      avoidance_.body_radius, static_cast<int>(a)));
+      // A start moved back delays the pass: the trial still ends settle_time after it.
+      const ObstacleAim& aim = aims_[a];
+      steps_ = std::max(
+          steps_,
+          static_cast<long>(std::ceil(
+              (aim.spawn_time + (2.0 * s_.approach_distance + aim.extension) / aim.speed +
+               s_.settle_time) /
+              dt_)));
+      placed_aim_.push_back(a);
+      if (first_spawn_) gate_open_at_spawn_ = std::isfinite(gate_open_time_);
+      first_spawn_ = false;
+    }
+  }
+
+  /// Index in placed_ of the obstacle of aim k, -1 if not placed.
+  int placedIndex(std::size_t k) const {
+    for (std::size_t i = 0; i < placed_aim_.size(); ++i) {
+      if (placed_aim_[i] == k) return static_cast<int>(i);
+    }
+    return -1;
+  }
+
+  const Kinematics* kinematics_;
+  ObstacleScenarioParameters s_;
+  AvoidanceParameters avoidance_;
+  std::vector<ObstacleAim> aims_;
+  Eigen::Vector3d target_;
+  AvoidanceController controller_;
+  CollisionWorld true_world_;
+  ChainState true_chain_;
+  AvoidanceDiagnostics diag_;
+  double dt_ = 0.0;
+  long steps_ = 1;
+  std::vector<Obstacle> placed_;
+  std::vector<std::size_t> placed_aim_;  // aim index of each placed obstacle
+  std::vector<bool> spawned_;
+  bool first_spawn_ = true;
+  // Metrics, on the TRUE body.
+  bool collision_ = false;
+  double min_clearance_ = kInf;
+  double tip_error_ = kNaN;
+  double time_to_target_ = kNaN;
+  double gate_open_time_ = kNaN;
+  bool gate_open_at_spawn_ = false;
+  int limit_steps_ = 0;
+  int escape_search_steps_ = 0;
+  int escape_steps_ = 0;
+  std::vector<double> obstacle_min_clearance_;
+  // This step's per-obstacle values (aim order), for the time series.
+  std::vector<Eigen::Vector3d> centres_;
+  std::vector<double> clearances_;
+};
+}  // namespace
+
+TrialSetup ObstacleScenario::setup(const EvaluationConfig& config, std::mt19937_64* rng) const {
+  const int size = 3 * config.manipulator.num_segments;
+  const ObstacleScenarioParameters& s = scenario_;
+  TrialSetup setup;
+  setup.true_state.resize(size);
+  for (int i = 0; i < size; ++i) {
+    setup.true_state[i] = uniform(rng, -s.initial_state_range, s.initial_state_range);
+  }
+  setup.true_state =
+      setup.true_state.cwiseMax(config.plant.tendon_min).cwiseMin(config.plant.tendon_max);
+  setup.initial_estimate.resize(size);
+  for (int i = 0; i < size; ++i) {
+    setup.initial_estimate[i] = uniform(rng, -s.initial_estimate_range, s.initial_estimate_range);
+  }
+  return setup;
+}
+
+std::unique_ptr<ScenarioTrial> ObstacleScenario::startTrial(const EvaluationConfig& config,
+                                                            const Kinematics& kinematics,
+                                                            const TrialSetup& setup,
+                                                            std::mt19937_64* rng) const {
+  const ObstacleScenarioParameters& s = scenario_;
+  std::vector<ObstacleAim> aims;
+  for (const AimRange& range : aimRanges(kind_, s)) {
+    ObstacleAim aim;
+    aim.segment = range.segment;
+    aim.fraction = uniform(rng, range.fraction_min, range.fraction_max);
+    aim.spawn_time = uniform(rng, s.spawn_time_min, s.spawn_time_max);
+    aim.speed = uniform(rng, s.speed_min, s.speed_max);
+    aim.azimuth = uniform(rng, 0.0, 2.0 * M_PI);
+    aim.elevation = uniform(rng, -s.elevation_max, s.elevation_max);
+    aim.miss = uniform(rng, -s.miss_max, s.miss_max);
+    aims.push_back(aim);
+  }
+  return std::make_unique<ObstacleTrial>(kinematics, s, avoidance_, setup, std::move(aims),
+                                         config.plant.dt);
 }
 
 void ObstacleScenario::bindParameters(ParameterTable* table) {
@@ -335,17 +419,6 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
   table->bindFields(&avoidance_);
 }
 
-ObstacleTrialConfig ObstacleScenario::trialConfig(const EvaluationConfig& config) const {
-  ObstacleTrialConfig c;
-  c.kind = kind_;
-  c.scenario = scenario_;
-  c.plant = config.plant;
-  c.tracker = config.tracker;
-  c.estimator = config.estimator;
-  c.avoidance = avoidance_;
-  return c;
-}
-
 void ObstacleScenario::validate(const EvaluationConfig& config) const {
   scenario_.validate();
   avoidance_.validate();
@@ -355,43 +428,6 @@ void ObstacleScenario::validate(const EvaluationConfig& config) const {
   if (kind_ == ObstacleScenarioKind::kMulti && config.manipulator.num_segments < 3) {
     throw std::invalid_argument("obstacles_multi needs manipulator.num_segments >= 3, got " +
                                 std::to_string(config.manipulator.num_segments));
-  }
-}
-
-void ObstacleScenario::runTrial(const TrialInput& input, TrialResult* result,
-                                Timeseries* timeseries) const {
-  const ObstacleTrialConfig c = trialConfig(*input.config);
-  std::vector<ObstacleTrialSample> samples;
-  const ObstacleTrialResult r =
-      runObstacleTrial(*input.kinematics, c, input.seed, timeseries ? &samples : nullptr);
-  result->index = input.index;
-  result->seed = input.seed;
-  Metrics& m = result->metrics;
-  m.set("collision", r.collision ? 1.0 : 0.0);
-  m.set("min_clearance", r.min_clearance);
-  m.set("final_tip_error", r.final_tip_error);
-  m.set("time_to_target", r.time_to_target);
-  m.set("gate_open_time", r.gate_open_time);
-  m.set("gate_open_at_spawn", r.gate_open_at_spawn ? 1.0 : 0.0);
-  m.set("limit_steps", r.limit_steps);
-  m.set("escape_search_steps", r.escape_search_steps);
-  m.set("escape_steps", r.escape_steps);
-  m.set("control_steps", r.control_steps);
-  m.set("duration", r.duration);
-  int moved = 0, turned = 0;
-  for (const ObstacleAim& aim : r.aims) {
-    moved += aim.extension > 0.0 ? 1 : 0;
-    turned += aim.turns > 0 ? 1 : 0;
-  }
-  m.set("starts_moved_back", moved);
-  m.set("paths_turned", turned);
-  for (std::size_t a = 0; a < r.aims.size(); ++a) {
-    m.set("min_clearance_" + std::to_string(a), r.obstacle_min_clearance[a]);
-  }
-  if (timeseries) {
-    const Eigen::Vector3d target =
-        c.scenario.target.isZero() ? defaultTarget(*input.kinematics) : c.scenario.target;
-    *timeseries = toTimeseries(samples, target);
   }
 }
 
@@ -412,63 +448,6 @@ void ObstacleScenario::summarize(const std::vector<TrialResult>& trials, Metrics
   summary->set("min_clearance_min", sampleQuantile(clearance, 0.0));
   summary->set("target_not_reached", not_reached);
   summary->set("escape_search_step_fraction", steps > 0.0 ? search_steps / steps : kNaN);
-}
-
-Timeseries toTimeseries(const std::vector<ObstacleTrialSample>& samples,
-                        const Eigen::Vector3d& target) {
-  Timeseries ts;
-  if (samples.empty()) return ts;
-  const ObstacleTrialSample& first = samples.front();
-  const Eigen::Index m = first.true_state.size();
-  const std::size_t obstacles = first.true_clearance.size();
-  const std::size_t body = first.true_body.size();
-  const char* xyz[] = {"x", "y", "z"};
-  std::vector<std::string>& c = ts.columns;
-  c = {"t", "active_segments", "epsilon", "gate"};
-  for (Eigen::Index j = 0; j < m; ++j) c.push_back("q_" + std::to_string(j));
-  for (Eigen::Index j = 0; j < m; ++j) c.push_back("q_hat_" + std::to_string(j));
-  for (Eigen::Index j = 0; j < m; ++j) c.push_back("u_" + std::to_string(j));
-  c.push_back("escape_searched");
-  c.push_back("escaping");
-  for (const char* a : xyz) c.push_back(std::string("tip_") + a);
-  for (const char* a : xyz) c.push_back(std::string("tip_hat_") + a);
-  for (const char* a : xyz) c.push_back(std::string("target_") + a);
-  for (std::size_t k = 0; k < obstacles; ++k) {
-    const std::string o = "obstacle_" + std::to_string(k) + "_";
-    for (const char* a : xyz) c.push_back(o + a);
-    c.push_back(o + "clearance");
-    c.push_back(o + "rho_hat");
-    c.push_back(o + "psp");
-  }
-  for (std::size_t k = 0; k < body; ++k) {
-    for (const char* a : xyz) c.push_back("body_" + std::to_string(k) + "_" + a);
-  }
-  for (std::size_t k = 0; k < body; ++k) {
-    for (const char* a : xyz) c.push_back("body_hat_" + std::to_string(k) + "_" + a);
-  }
-  for (const ObstacleTrialSample& s : samples) {
-    std::vector<double> row = {s.t, double(s.active_segments), s.epsilon, s.gate};
-    for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.true_state[j]);
-    for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.estimated_state[j]);
-    for (Eigen::Index j = 0; j < m; ++j) row.push_back(s.command[j]);
-    row.push_back(s.escape_searched ? 1.0 : 0.0);
-    row.push_back(s.escaping ? 1.0 : 0.0);
-    for (int a = 0; a < 3; ++a) row.push_back(s.true_tip[a]);
-    for (int a = 0; a < 3; ++a) row.push_back(s.estimated_tip[a]);
-    for (int a = 0; a < 3; ++a) row.push_back(target[a]);
-    for (std::size_t k = 0; k < obstacles; ++k) {
-      for (int a = 0; a < 3; ++a) row.push_back(s.obstacle_centres[k][a]);
-      row.push_back(s.true_clearance[k]);
-      row.push_back(s.estimated_rho[k]);
-      row.push_back(s.psp_index[k] < 0 ? kNaN : double(s.psp_index[k]));
-    }
-    for (const Eigen::Vector3d& p : s.true_body) row.insert(row.end(), p.data(), p.data() + 3);
-    for (const Eigen::Vector3d& p : s.estimated_body) {
-      row.insert(row.end(), p.data(), p.data() + 3);
-    }
-    ts.rows.push_back(std::move(row));
-  }
-  return ts;
 }
 
 }  // namespace continuum_navigation

@@ -99,7 +99,7 @@ TEST(Evaluator, CircleMeetsTheTrackingGoal) {
   for (const auto& row : ts.rows) ASSERT_EQ(row.size(), ts.columns.size());
 }
 
-TEST(Evaluator, JsonHasTheIssueKeys) {
+TEST(Evaluator, JsonHasTheDocumentedKeys) {
   const EvaluationResult r = run("zero_input", ActivationCriterion::kFilteredResidual, 3);
   std::ostringstream os;
   writeJson(r, os);
@@ -112,6 +112,25 @@ TEST(Evaluator, JsonHasTheIssueKeys) {
   }
   EXPECT_EQ(os.str().find("nan"), std::string::npos);
   EXPECT_EQ(csv(r).substr(0, 26), "trial,seed,state_error_max");
+}
+
+TEST(TrialLoop, EveryScenarioWritesTheSharedColumnsFirst) {
+  std::vector<std::string> shared;
+  for (const std::string& name : registeredScenarios()) {
+    const EvaluationResult r =
+        run(name, ActivationCriterion::kFilteredResidual, 1, 1, /*timeseries_trial=*/0);
+    const std::vector<std::string>& c = r.timeseries.columns;
+    ASSERT_FALSE(r.timeseries.rows.empty()) << name;
+    // t, active_segments, estimation_error, 9 x 3 state/command columns, 9 x 3 tip columns, 3 tip
+    // standard deviations for N = 3.
+    ASSERT_GE(c.size(), 3u + 27u + 27u + 3u) << name;
+    const std::vector<std::string> head(c.begin(), c.begin() + 60);
+    if (shared.empty()) shared = head;
+    EXPECT_EQ(head, shared) << name;
+    EXPECT_EQ(head.front(), "t") << name;
+    EXPECT_EQ(head.back(), "tip_std_3") << name;
+    EXPECT_TRUE(r.trials[0].metrics.has("state_error_max")) << name;
+  }
 }
 
 TEST(Evaluator, RejectsBadOptionsBeforeRunning) {

@@ -1,4 +1,4 @@
-// Obstacle-avoidance scenarios of the evaluator on a small trial count: the issue-4 goals
+// Obstacle-avoidance scenarios of the evaluator on a small trial count: the avoidance goals
 // (collisions = 0, final tip error p95 <= 5 mm), the comparison without avoidance, the time
 // series, and parameter checks. The 1000-trial figures are in docs/avoidance.md.
 #include "continuum_navigation/simulation/obstacle_scenario.hpp"
@@ -53,8 +53,8 @@ TEST(ObstacleScenario, BottomAndMiddleMeetTheGoals) {
 
 TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   // The default (qp) meets the goals on 24 trials; at 1000 trials per seed it does not always
-  // (docs/avoidance.md reports the measured rates). The other combinations keep the documented
-  // level.
+  // (docs/avoidance/results.md reports the measured rates). The other combinations keep the
+  // documented level.
   const EvaluationResult r = run("obstacles_multi", 24);
   EXPECT_EQ(r.summary.get("collisions"), 0.0);
   EXPECT_LE(r.summary.get("final_tip_error_p95"), 5e-3);
@@ -68,8 +68,10 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   EXPECT_NEAR(steps, 24 * r.summary.get("duration_mean") / 0.025, 24.0);
   EXPECT_DOUBLE_EQ(r.summary.get("escape_search_step_fraction"), searched / steps);
   EXPECT_LT(r.summary.get("escape_search_step_fraction"), 0.05);
+  // Their rates (about 1 % collisions for paper_sum) need a larger batch to be told from 5 %.
   for (const char* combination : {"priority", "paper_sum"}) {
-    const EvaluationResult other = run("obstacles_multi", 24, "avoidance.combination", combination);
+    const EvaluationResult other =
+        run("obstacles_multi", 100, "avoidance.combination", combination);
     EXPECT_LE(other.summary.get("collision_fraction"), 0.05) << combination;
     EXPECT_LE(other.summary.get("final_tip_error_p95"), 5e-3) << combination;
   }
@@ -201,12 +203,20 @@ TEST(ObstacleScenario, TimeseriesHoldsBodiesObstaclesAndClearance) {
   column("body_hat_30_z");
   column("target_x");
   column("gate");
+  // The trial loop's columns come first, as in every scenario; its true tip is the last
+  // backbone sample of the true body.
+  EXPECT_EQ(ts.columns[2], "estimation_error");
+  const std::size_t tip = column("y_true_3_z"), body_tip = column("body_30_z");
   double min_clearance = INFINITY;
   for (const std::vector<double>& row : ts.rows) {
     ASSERT_EQ(row.size(), ts.columns.size());
     if (std::isfinite(row[clearance])) min_clearance = std::min(min_clearance, row[clearance]);
+    EXPECT_NEAR(row[tip], row[body_tip], 1e-12);
   }
   EXPECT_NEAR(min_clearance, r.trials[1].metrics.get("min_clearance"), 1e-12);
+  // The loop's estimation metrics too.
+  EXPECT_TRUE(r.trials[1].metrics.has("state_error_max"));
+  EXPECT_TRUE(r.trials[1].metrics.has("tip_rmse"));
 }
 
 TEST(ObstacleScenario, RejectsBadParameters) {

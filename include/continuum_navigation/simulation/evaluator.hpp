@@ -11,29 +11,30 @@
  *
  * ## How to add a scenario
  *
- * 1. Create src/core/scenario_<name>.cpp (the core library globs every source in src/core).
- * 2. Derive from Scenario. Either
- *    a) implement startTrial() returning a ScenarioTrial whose command() is the per-step
- *       controller hook (u, 3N [m/s], from ctx.estimator -- the ESTIMATED state; ctx.true_state is
- *       there for metrics only). The default runTrial() then runs the standard loop
- *         u = command(ctx); plant.step(u); frame = tracker.measure(x); estimator.step(u, frame);
- *         observe(ctx)
- *       for config.duration seconds and fills the standard estimation metrics (see
- *       runStandardTrial()); or
- *    b) override runTrial() to run a whole trial yourself (e.g. a closed-loop runner that has its
- *       own termination rule), using input.seed for every random draw.
+ * 1. Create src/simulation/scenario_<name>.cpp (the simulation library globs every source in
+ *    src/simulation).
+ * 2. Derive from Scenario: setup() draws the initial true state and InitState, startTrial()
+ *    returns a ScenarioTrial whose command() is the per-step controller hook (u, 3N [m/s], from
+ *    ctx.estimator -- the ESTIMATED state; ctx.true_state is there for metrics only). Every
+ *    scenario runs in the one trial loop of trial_loop.hpp,
+ *      u = command(ctx); plant.step(u); frame = tracker.measure(x); estimator.step(u, frame);
+ *      observe(ctx)
+ *    for ScenarioTrial::steps() samples (default config.duration / dt), which fills the
+ *    estimation metrics and time-series columns every scenario shares. Use the generator given
+ *    to setup() and startTrial() for every random draw.
  * 3. Scenario-specific parameters: bind them in bindParameters() as "scenario.<field>" (or any
  *    other group, e.g. "avoidance.<field>"); they become settable from --config YAML and
  *    --set key=value. Check them in validate(). A YAML key that belongs to another registered
  *    scenario is ignored; an unknown key is an error.
- * 4. Extra per-trial metrics: ScenarioTrial::finish() (or runTrial()) adds them to
+ * 4. Extra per-trial metrics: ScenarioTrial::finish() adds them to
  *    TrialResult::metrics; each becomes a CSV column, and the JSON summary gets
  *    <key>_mean, <key>_p50 and <key>_p95 automatically. Extra summary keys (fractions, pooled
  *    values): override summarize(). Extra time-series columns: timeseriesColumns() and
- *    timeseriesValues() (or fill Timeseries yourself in runTrial()).
+ *    timeseriesValues().
  * 5. Register it with one line at the end of the file:
  *      CONTINUUM_NAVIGATION_REGISTER_SCENARIO(MyScenario, "my_name", "one-line description");
- *    (the core is a shared library, so every registration runs when it is loaded; the test
+ *    (the simulation library is a shared library, so every registration runs when it is
+ *    loaded; the test
  *    test_evaluator checks that the built-in ones are present).
  */
 #pragma once
@@ -120,6 +121,9 @@ class ScenarioTrial {
     (void)ctx;
     (void)metrics;
   }
+  /// Number of samples of the trial, asked before every step (so that a trial can lengthen
+  /// itself, e.g. until its obstacles have passed); default config.duration / plant.dt, >= 1.
+  virtual long steps(const StepContext& ctx) const;
   /// Names of extra time-series columns (asked once) and their values at every step.
   virtual std::vector<std::string> timeseriesColumns() const { return {}; }
   virtual void timeseriesValues(const StepContext& ctx, std::vector<double>* values) const {
@@ -146,7 +150,7 @@ struct TrialInput {
 struct TrialResult {
   int index = 0;
   std::uint64_t seed = 0;
-  Metrics metrics;  ///< standard estimation metrics (runStandardTrial) and the scenario's
+  Metrics metrics;  ///< estimation metrics of the trial loop (runTrial()) and the scenario's
   /// Pooled tip-error accumulators for the summary's tip_rmse (after full activation).
   double tip_squared_error_sum = 0.0;  ///< sum over samples and tips of |y_hat_i - p_i(x)|^2 [m^2]
   long tip_error_samples = 0;          ///< number of (sample, tip) pairs in the sum
@@ -161,14 +165,12 @@ class Scenario {
   virtual void validate(const EvaluationConfig& config) const { (void)config; }
   /// Initial true state and InitState of a trial (default: both 0).
   virtual TrialSetup setup(const EvaluationConfig& config, std::mt19937_64* rng) const;
-  /// Per-trial state for the standard loop (not needed if runTrial() is overridden).
+  /// Per-trial state for the trial loop (trial_loop.hpp); rng: the trial's generator, after
+  /// setup() drew from it.
   virtual std::unique_ptr<ScenarioTrial> startTrial(const EvaluationConfig& config,
                                                     const Kinematics& kinematics,
                                                     const TrialSetup& setup,
                                                     std::mt19937_64* rng) const;
-  /// One trial; default: runStandardTrial(*this, input, result, timeseries).
-  /// @param timeseries nullptr unless this trial's time series is wanted.
-  virtual void runTrial(const TrialInput& input, TrialResult* result, Timeseries* timeseries) const;
   /// Extra summary keys over all trials (after the standard ones and the automatic
   /// <key>_mean/_p50/_p95 of extra per-trial metrics).
   virtual void summarize(const std::vector<TrialResult>& trials, Metrics* summary) const {
@@ -176,26 +178,6 @@ class Scenario {
     (void)summary;
   }
 };
-
-/**
- * @brief The standard trial loop (zero_input, circle): plant at setup.true_state, estimator
- *        reset to setup.initial_estimate, config.duration / plant.dt samples of
- *        u = command(); plant.step(u); estimator.step(u, tracker.measure(x)); observe().
- *
- * Per-trial metrics (SI units): state_error_max (final max |x_hat - x| over all 3N tendons, with
- * inactive segments at their placeholder), converged (0/1), tip_rmse (RMS over all tips and
- * samples of the Euclidean error |y_hat_i - p_i(x)|, from the first update with all N segments
- * active; NaN if never fully active), time_to_full_activation [s] (+inf if
- * never), impossible_state (0/1: the active estimate ever left [plant.tendon_min,
- * plant.tendon_max]), premature_activations (activations at which an already active segment's
- * max tendon error exceeded convergence_tolerance), activation_time_<i> [s] for segments
- * i = 2..N, final_estimation_error (epsilon of Eq. 15 at the end, measured tips) [m],
- * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m], tip_converged
- * (0/1: final_tip_error_max below convergence_tolerance),
- * rejected_measurements, limit_steps (steps at which a tendon limit cut the command).
- */
-void runStandardTrial(const Scenario& scenario, const TrialInput& input, TrialResult* result,
-                      Timeseries* timeseries);
 
 /**
  * @brief Uniform random initial conditions, shared by scenarios that want them

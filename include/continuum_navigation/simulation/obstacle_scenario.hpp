@@ -15,8 +15,8 @@
  * (random horizontal direction, random speed). The trial ends settle_time after every obstacle
  * has left again. Metrics are measured on the TRUE body.
  *
- * The evaluator's scenarios obstacle_bottom, obstacle_middle and obstacles_multi are thin
- * wrappers over runObstacleTrial().
+ * The evaluator's scenarios obstacle_bottom, obstacle_middle and obstacles_multi are
+ * ObstacleScenario; their trials run in the evaluator's one trial loop (trial_loop.hpp).
  */
 #pragma once
 
@@ -84,16 +84,6 @@ Eigen::Vector3d defaultTarget(const Kinematics& kinematics);
 /// A moderately bent reachable configuration, 3 N deviations [m].
 Eigen::VectorXd defaultTargetState(const Kinematics& kinematics);
 
-/// Everything a trial needs, besides its random draws.
-struct ObstacleTrialConfig {
-  ObstacleScenarioKind kind = ObstacleScenarioKind::kBottom;
-  ObstacleScenarioParameters scenario;
-  PlantParameters plant;
-  TrackerParameters tracker;  ///< its seed is replaced per trial
-  EstimatorParameters estimator;
-  AvoidanceParameters avoidance;
-};
-
 /// How one obstacle of a trial is aimed (drawn at the start, placed at spawn_time).
 struct ObstacleAim {
   int segment = 0;          ///< segment index it is aimed at
@@ -124,55 +114,6 @@ Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
                        const ObstacleScenarioParameters& s, double rho0, double body_radius,
                        int index);
 
-/// One time step of a trial (for --timeseries and the figures).
-struct ObstacleTrialSample {
-  double t = 0.0;                   ///< [s]
-  Eigen::VectorXd true_state;       ///< 3 N [m]
-  Eigen::VectorXd estimated_state;  ///< 3 N, MultiStageEkf::fullState() [m]
-  int active_segments = 0;          ///< n
-  double epsilon = 0.0;             ///< Eq. 15 [m]
-  double gate = 0.0;                ///< w
-  Eigen::VectorXd command;          ///< u, 3 N [m/s]
-  bool escape_searched = false;     ///< AvoidanceDiagnostics::escape_searched of this step
-  bool escaping = false;            ///< AvoidanceDiagnostics::escaping of this step
-  Eigen::Vector3d true_tip = Eigen::Vector3d::Zero();       ///< [m]
-  Eigen::Vector3d estimated_tip = Eigen::Vector3d::Zero();  ///< [m]
-  // Per obstacle in aim order; NaN (psp -1) before it is placed.
-  std::vector<Eigen::Vector3d> obstacle_centres;  ///< world [m]
-  std::vector<double> true_clearance;             ///< TRUE body surface to obstacle [m]
-  std::vector<double> estimated_rho;              ///< controller's rho on the estimate [m]
-  std::vector<int> psp_index;                     ///< controller's closest PSP per obstacle
-  std::vector<Eigen::Vector3d> true_body;         ///< backbone samples of the true state [m]
-  std::vector<Eigen::Vector3d> estimated_body;    ///< backbone samples of fullState() [m]
-};
-
-/// Outcome of one trial, measured on the TRUE body.
-struct ObstacleTrialResult {
-  bool collision = false;           ///< true body touched an obstacle (clearance <= 0) at a step
-  double min_clearance = 0.0;       ///< min over steps and obstacles of the true clearance [m]
-  double final_tip_error = 0.0;     ///< |p_tip - p_d| at the end, after the obstacles passed [m]
-  double time_to_target = 0.0;      ///< first t with |p_tip - p_d| < target_tolerance; NaN if never
-  double duration = 0.0;            ///< simulated time [s]
-  double gate_open_time = 0.0;      ///< first t with w = 1 [s]; NaN if never
-  bool gate_open_at_spawn = false;  ///< w = 1 when the first obstacle was placed
-  std::vector<ObstacleAim> aims;    ///< how its obstacles were aimed
-  std::vector<double> obstacle_min_clearance;  ///< per obstacle (aim order), min true clearance [m]
-  int limit_steps = 0;                         ///< steps in which a tendon limit cut the command
-  int escape_search_steps = 0;                 ///< steps that ran the escape search (a pinned push)
-  int escape_steps = 0;                        ///< steps whose command the escape replaced
-  int control_steps = 0;                       ///< control steps of the trial
-};
-
-/**
- * @brief Runs one closed-loop trial. Random draws (initial state, aims, tracker noise) come from
- *        seed only, so a trial is reproducible.
- * @param timeseries optional; one sample per step is appended.
- * @throws std::invalid_argument on invalid parameters.
- */
-ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
-                                     const ObstacleTrialConfig& config, std::uint64_t seed,
-                                     std::vector<ObstacleTrialSample>* timeseries = nullptr);
-
 /**
  * @brief The evaluator scenarios obstacle_bottom, obstacle_middle, obstacles_multi (registered in
  *        src/simulation/scenario_<name>.cpp). Parameters: scenario.* of ObstacleScenarioParameters
@@ -186,28 +127,31 @@ ObstacleTrialResult runObstacleTrial(const Kinematics& kinematics,
  * min_clearance_<k> per obstacle. Summary keys added: collisions (count), collision_fraction,
  * min_clearance_p5, min_clearance_min [m], target_not_reached (count),
  * escape_search_step_fraction (escape-search steps over all control steps); final_tip_error_p95 and
- * time_to_target_p50 come from the evaluator's automatic percentiles.
+ * time_to_target_p50 come from the evaluator's automatic percentiles. Besides the trial loop's
+ * time-series columns: gate, escape_searched, escaping (0/1), target_<x|y|z> [m], per obstacle k
+ * (aim order; NaN before it is placed) obstacle_<k>_<x|y|z> (centre) [m], obstacle_<k>_clearance
+ * (to the TRUE body) [m], obstacle_<k>_rho_hat (the controller's rho on the estimate) [m],
+ * obstacle_<k>_psp (the controller's closest PSP), then the backbone samples of the true body,
+ * body_<s>_<axis>, and of the estimate, body_hat_<s>_<axis> [m].
  */
 class ObstacleScenario : public Scenario {
  public:
   explicit ObstacleScenario(ObstacleScenarioKind kind) : kind_(kind) {}
   void bindParameters(ParameterTable* table) override;
   void validate(const EvaluationConfig& config) const override;
-  void runTrial(const TrialInput& input, TrialResult* result,
-                Timeseries* timeseries) const override;
+  /// The true state uniform in +-initial_state_range (inside the plant limits), InitState
+  /// uniform in +-initial_estimate_range.
+  TrialSetup setup(const EvaluationConfig& config, std::mt19937_64* rng) const override;
+  /// Draws the aims of the trial's obstacles; the trial places them at their spawn times.
+  std::unique_ptr<ScenarioTrial> startTrial(const EvaluationConfig& config,
+                                            const Kinematics& kinematics, const TrialSetup& setup,
+                                            std::mt19937_64* rng) const override;
   void summarize(const std::vector<TrialResult>& trials, Metrics* summary) const override;
-
-  /// Trial configuration from the evaluation's plant, tracker and estimator and own parameters.
-  ObstacleTrialConfig trialConfig(const EvaluationConfig& config) const;
 
  private:
   ObstacleScenarioKind kind_;
   ObstacleScenarioParameters scenario_;
   AvoidanceParameters avoidance_;
 };
-
-/// Converts trial samples into evaluator time-series columns (see docs/avoidance.md).
-Timeseries toTimeseries(const std::vector<ObstacleTrialSample>& samples,
-                        const Eigen::Vector3d& target);
 
 }  // namespace continuum_navigation
