@@ -3,66 +3,39 @@
  * @brief Whole-body obstacle avoidance on the estimated pose (Sec. III-B, Fig. 2, Eq. 12-15).
  *
  * One step: forward kinematics of the ESTIMATED state, FCL distance from the estimated body to
- * every obstacle, the PSP closest to each obstacle, then
- *   u = J_e^+ w p_dot_pd + sum_obstacles J_a^+ w p_dot_O                   (Eq. 14)
- * with damped pseudo-inverses (`avoidance.combination: paper_sum`), or by task priority
- * (`priority`, the default): the repulsions of all active obstacles stacked as the primary task,
- *   u_R = J_R^+ v_R,  u = u_R + (J_e N_R)^+ (w p_dot_pd - J_e u_R) + centering,
- * N_R = I - J_R^+ J_R, so that the attraction cannot cancel a repulsion. Either way the command is
- * limited so that no tendon is driven beyond its length limit nor faster than its velocity limit: a
- * tendon that would cross its length limit is held at the limit and its column removed from every
- * Jacobian, and Eq. 14 is solved again with the remaining tendons (so that they
- * still realise the task velocities); then the whole command is scaled to the velocity limit. The
- * controller never sees the true state.
+ * every obstacle (look_ahead.hpp: or to the volume it sweeps), the PSP closest to each obstacle,
+ * the attraction of the tip (Eq. 12) and the repulsion of each PSP (Eq. 13, lateral_escape.hpp),
+ * combined into one tendon command (task_combination.hpp, `avoidance.combination`):
+ *   - `paper_sum`: u = J_e^+ w p_dot_pd + sum_obstacles J_a^+ w p_dot_O (Eq. 14) with damped
+ *     pseudo-inverses;
+ *   - `priority`: the repulsions of all active obstacles stacked as the primary task,
+ *     u_R = J_R^+ v_R,  u = u_R + (J_e N_R)^+ (w p_dot_pd - J_e u_R) + centering,
+ *     N_R = I - J_R^+ J_R, so that the attraction cannot cancel a repulsion;
+ *   - `qp` (the default): two bounded QPs with the limits as bounds.
+ * With paper_sum and priority a tendon that would cross its length limit is held at the limit and
+ * its column removed from every Jacobian, and the tasks are solved again with the remaining
+ * tendons; then the whole command is scaled to the velocity limit. Around this, the unwinding out
+ * of a constrained local minimum (unwinding.hpp) and the escape from a pinned pose
+ * (escape_search.hpp). The controller never sees the true state.
  */
 #pragma once
 
-#include "continuum_navigation/box_qp.hpp"
+#include "continuum_navigation/avoidance_diagnostics.hpp"
 #include "continuum_navigation/collision_world.hpp"
+#include "continuum_navigation/escape_search.hpp"
 #include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/look_ahead.hpp"
 #include "continuum_navigation/obstacle.hpp"
 #include "continuum_navigation/potential_field.hpp"
+#include "continuum_navigation/task_combination.hpp"
+#include "continuum_navigation/unwinding.hpp"
 
 #include <Eigen/Core>
 
-#include <string>
+#include <memory>
 #include <vector>
 
 namespace continuum_navigation {
-
-/// How one obstacle acts on the manipulator in one step (for markers and logs).
-struct ObstacleInfluence {
-  std::string id;            ///< obstacle id
-  double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
-  bool overlapping = false;  ///< estimated body intersects the obstacle
-  bool active = false;       ///< rho < rho0 and gate open: repulsion applied
-  Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]
-  Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();  ///< nearest obstacle point [m]
-  Eigen::Vector3d gradient = Eigen::Vector3d::UnitX();       ///< d rho / d p, unit
-  BackbonePoint backbone_point;  ///< backbone point closest to the obstacle
-  int psp_index = 0;             ///< index into Kinematics::psps() of the PSP a
-  Eigen::Vector3d psp_position = Eigen::Vector3d::Zero();        ///< p(q_hat, lambda_a) [m]
-  Eigen::Vector3d repulsive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_O of Eq. 13 [m/s]
-  Eigen::VectorXd tendon_velocity;  ///< J_a^+ w p_dot_O, 3 N [m/s] (saturated columns removed,
-                                    ///< before the velocity limit)
-};
-
-/// Everything computed in one step besides u.
-struct AvoidanceDiagnostics {
-  double epsilon = 0.0;     ///< estimation error epsilon given to the step [m]
-  double gate = 0.0;        ///< w of Eq. 15
-  int active_segments = 0;  ///< segments in the estimated state (gate closed while < N)
-  Eigen::Vector3d tip_position = Eigen::Vector3d::Zero();  ///< estimated tip p(q_hat, chi_N) [m]
-  Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
-  Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_pd of Eq. 12 [m/s]
-  std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
-  Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
-                                        ///< limit, 3 N [m/s]
-  potential_field::LimitReport limits;  ///< what the limits did
-  bool unwinding = false;        ///< this step unwound the tendons toward mid-range (unwind_delay)
-  bool escape_searched = false;  ///< the push was pinned: this step ran the escape search
-  bool escaping = false;         ///< this step's command is an escape move (escape_horizon)
-};
 
 class AvoidanceController {
  public:
@@ -103,55 +76,53 @@ class AvoidanceController {
   /// Index into psps() of the PSP nearest (along the backbone) to a backbone point.
   int closestPsp(const BackbonePoint& point) const;
 
-  /**
-   * @brief The push direction with AvoidanceParameters::lateral_escape: d rho / d p without
-   *        `lateral` times its component along the obstacle's velocity, when the obstacle comes
-   *        toward the body point; unchanged for a static or receding obstacle. Unit.
-   */
+  /// The push direction with AvoidanceParameters::lateral_escape (lateral_escape::lateralNormal).
   static Eigen::Vector3d lateralNormal(const Obstacle& obstacle, const BodyDistance& distance,
                                        double lateral);
 
  private:
+  void validateInputs(const Eigen::VectorXd& estimated_state, double epsilon,
+                      const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;
+  /// While n < N: u = 0, the gate closed, no distances (the body pose is not known yet).
+  Eigen::VectorXd partialStateCommand(const Eigen::VectorXd& estimated_state,
+                                      const std::vector<Obstacle>& obstacles,
+                                      AvoidanceDiagnostics* diag);
+  /// Eq. 12 at the tip: J_e and w p_dot_pd, the first task of terms_.
+  void attraction(const Eigen::Vector3d& target, double w, std::size_t num_obstacles,
+                  AvoidanceDiagnostics* diag);
+  /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_.
+  void repulsions(const std::vector<Obstacle>& obstacles, double w, AvoidanceDiagnostics* diag);
+  /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).
+  ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d, double w,
+                              Eigen::Matrix3Xd* psp_jacobian) const;
+  /// The centering velocity k w (l_mid - l) [m/s], zero with the gate closed or k = 0.
+  Eigen::VectorXd centering(const Eigen::VectorXd& estimated_state, double w) const;
+  /// The unwinding command: the centering alone, within the limits.
+  Eigen::VectorXd unwindCommand(const Eigen::VectorXd& estimated_state,
+                                const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
+  /// Velocity limit (uniform scaling keeps the direction) and the final length guarantee; keeps
+  /// the combination's count of saturated tendons.
+  Eigen::VectorXd limits(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
+                         AvoidanceDiagnostics* diag) const;
+  /// The escape search when a push is pinned, or again while an escape under way is near.
+  Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
+                         const std::vector<Obstacle>& obstacles, bool any_active,
+                         AvoidanceDiagnostics* diag);
+  /// Counts the step toward the unwinding if the length limits blocked its attraction.
+  void countBlocked(const Eigen::VectorXd& u, double w, bool any_active,
+                    const AvoidanceDiagnostics& diag);
+
   const Kinematics* kinematics_;
   AvoidanceParameters parameters_;
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
   CollisionWorld world_;
-  ChainState predicted_chain_;  // escape: the pose a candidate command leads to
-  CollisionWorld predicted_world_;
-  int blocked_steps_ = 0;   // consecutive steps with the attraction blocked by tendon limits
-  bool unwinding_ = false;  // unwinding toward mid-range (see AvoidanceParameters::unwind_delay)
-  bool escaping_ = false;   // the last step's command was an escape move
-  std::vector<std::vector<Obstacle>> ahead_;  // escape: the obstacles at its 8 instants
-  std::vector<Obstacle> swept_;           // pieces of the swept volumes (prediction_horizon > 0)
-  std::vector<std::size_t> swept_owner_;  // obstacle index of each piece
-  // Eq. 14 terms of the current step: J_e and v_e, then J_a and v_a of each obstacle.
-  std::vector<Eigen::Matrix3Xd> term_jacobians_;
-  std::vector<Eigen::Vector3d> term_velocities_;
-  std::vector<Eigen::Matrix3Xd> masked_;  // term_jacobians_ with the held tendons' columns zeroed
-  Eigen::MatrixXd stacked_;               // [J_R; J_e] of the priority combination
-  BoxQpProblem qp_;                       // the qp combination's problem (allocations reused)
-
-  /// Eq. 14 with the length limits of paper_sum and priority: a tendon that would cross one is
-  /// held there and removed from every Jacobian, and the rest is solved again. `centre` is the
-  /// centering velocity, w the gate of Eq. 15.
-  Eigen::VectorXd heldCommand(const Eigen::VectorXd& estimated_state, double w,
-                              const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
-  /// AvoidanceParameters::escape_horizon h: the smallest clearance to the obstacles of the
-  /// poses that u held for h/8, 2h/8, ..., h leads to [m]; ahead_[k] holds the obstacles moved to
-  /// instant k. Stops at the first instant at or below `give_up` (then returns that clearance).
-  double predictedClearance(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
-                            double give_up);
-  /// The escape move, or u if none is better by 1 mm.
-  Eigen::VectorXd escapeCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
-                                const std::vector<Obstacle>& obstacles);
-  /// Combination::Qp: two bounded QPs (box_qp.hpp) with the limits as bounds.
-  Eigen::VectorXd qpCommand(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& centre,
-                            AvoidanceDiagnostics* diag);
-  /// Combination::Priority on masked_ / term_velocities_: u without the held tendons' commands
-  /// `held`; `centre` is the centering velocity (zero for held tendons).
-  Eigen::VectorXd priorityCommand(const Eigen::VectorXd& held, const Eigen::VectorXd& centre,
-                                  AvoidanceDiagnostics* diag);
+  std::unique_ptr<TaskCombination> combination_;  // parameters_.combination
+  LookAhead look_ahead_;
+  Unwinding unwinding_;
+  EscapeSearch escape_search_;
+  bool escaping_ = false;  // the last step's command was an escape move
+  TaskTerms terms_;        // the tasks of Eq. 14 in the current step
 };
 
 }  // namespace continuum_navigation

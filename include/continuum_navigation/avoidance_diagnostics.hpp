@@ -1,0 +1,52 @@
+/**
+ * @file avoidance_diagnostics.hpp
+ * @brief What one step of the avoidance controller computed besides u (for markers and logs),
+ *        filled stage by stage by the controller and its parts.
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/potential_field.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace continuum_navigation {
+
+/// How one obstacle acts on the manipulator in one step (for markers and logs).
+struct ObstacleInfluence {
+  std::string id;            ///< obstacle id
+  double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
+  bool overlapping = false;  ///< estimated body intersects the obstacle
+  bool active = false;       ///< rho < rho0 and gate open: repulsion applied
+  Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]
+  Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();  ///< nearest obstacle point [m]
+  Eigen::Vector3d gradient = Eigen::Vector3d::UnitX();       ///< d rho / d p, unit
+  BackbonePoint backbone_point;  ///< backbone point closest to the obstacle
+  int psp_index = 0;             ///< index into Kinematics::psps() of the PSP a
+  Eigen::Vector3d psp_position = Eigen::Vector3d::Zero();        ///< p(q_hat, lambda_a) [m]
+  Eigen::Vector3d repulsive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_O of Eq. 13 [m/s]
+  Eigen::VectorXd tendon_velocity;  ///< J_a^+ w p_dot_O, 3 N [m/s] (saturated columns removed,
+                                    ///< before the velocity limit)
+};
+
+/// Everything computed in one step besides u.
+struct AvoidanceDiagnostics {
+  double epsilon = 0.0;     ///< estimation error epsilon given to the step [m]
+  double gate = 0.0;        ///< w of Eq. 15
+  int active_segments = 0;  ///< segments in the estimated state (gate closed while < N)
+  Eigen::Vector3d tip_position = Eigen::Vector3d::Zero();  ///< estimated tip p(q_hat, chi_N) [m]
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
+  Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_pd of Eq. 12 [m/s]
+  std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
+  Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
+                                        ///< limit, 3 N [m/s]
+  potential_field::LimitReport limits;  ///< what the limits did
+  bool unwinding = false;        ///< this step unwound the tendons toward mid-range (unwind_delay)
+  bool escape_searched = false;  ///< the push was pinned: this step ran the escape search
+  bool escaping = false;         ///< this step's command is an escape move (escape_horizon)
+};
+
+}  // namespace continuum_navigation

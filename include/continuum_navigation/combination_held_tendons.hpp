@@ -1,0 +1,48 @@
+/**
+ * @file combination_held_tendons.hpp
+ * @brief The length limits of the paper_sum and priority combinations: a tendon that would
+ *        cross its length limit is held there and removed from every Jacobian, and the tasks are
+ *        solved again with the remaining tendons, so that they still realise the task velocities
+ *        instead of being cut afterwards.
+ */
+#pragma once
+
+#include "continuum_navigation/task_combination.hpp"
+
+#include <vector>
+
+namespace continuum_navigation {
+
+class HeldTendonCombination : public TaskCombination {
+ public:
+  /// @param parameters validated.
+  explicit HeldTendonCombination(const AvoidanceParameters& parameters)
+      : parameters_(parameters) {}
+
+  /// Eq. 14 (addFreeCommand) solved again until no free tendon crosses a length limit within
+  /// dt; counts the held tendons in diag->limits.saturated.
+  Eigen::VectorXd command(const Eigen::VectorXd& estimated_state, double w,
+                          const TaskTerms& terms, const Eigen::VectorXd& centre,
+                          AvoidanceDiagnostics* diag) final;
+
+ protected:
+  /**
+   * @brief Adds to *u the command of the free tendons.
+   * @param masked the task Jacobians with the held tendons' columns zeroed.
+   * @param velocities the task velocities [m/s].
+   * @param held commands of the held tendons (0 for the free ones) [m/s].
+   * @param w gate of Eq. 15; @param free_centre centering velocity, 0 for held tendons [m/s].
+   */
+  virtual void addFreeCommand(const std::vector<Eigen::Matrix3Xd>& masked,
+                              const std::vector<Eigen::Vector3d>& velocities,
+                              const Eigen::VectorXd& held, double w,
+                              const Eigen::VectorXd& free_centre, Eigen::VectorXd* u,
+                              AvoidanceDiagnostics* diag) = 0;
+
+  const AvoidanceParameters parameters_;
+
+ private:
+  std::vector<Eigen::Matrix3Xd> masked_;  // task Jacobians with the held tendons' columns zeroed
+};
+
+}  // namespace continuum_navigation

@@ -1,0 +1,108 @@
+#include "continuum_navigation/escape_search.hpp"
+
+#include "continuum_navigation/potential_field.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+namespace continuum_navigation {
+
+bool pushPinned(const Eigen::Vector3d& gradient, const Eigen::Matrix3Xd& psp_jacobian,
+                const Eigen::Vector3d& repulsive_velocity, double velocity_scale,
+                double tendon_velocity_max, const Eigen::VectorXd& u) {
+  // Only a pin by the length limits counts: the velocity limit lowers the push without blocking
+  // it, so the reference is what the velocity limit alone would leave.
+  const Eigen::RowVectorXd push_row = gradient.transpose() * psp_jacobian;
+  const double wanted_push = std::min(velocity_scale * gradient.dot(repulsive_velocity),
+                                      tendon_velocity_max * push_row.lpNorm<1>());
+  const double realised_push = push_row.dot(u);
+  return wanted_push > 0.0 && realised_push < kPinnedPushFraction * wanted_push;
+}
+
+PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
+                const std::vector<Eigen::Matrix3Xd>& psp_jacobians, std::size_t first,
+                double velocity_scale, const AvoidanceParameters& parameters,
+                const Eigen::VectorXd& u) {
+  PinTest test;
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const ObstacleInfluence& inf = obstacles[i];
+    if (!inf.active || !(inf.rho < kPinRangeFraction * parameters.rho0)) continue;
+    test.near = true;
+    if (pushPinned(inf.gradient, psp_jacobians[first + i], inf.repulsive_velocity, velocity_scale,
+                   parameters.tendon_velocity_max, u)) {
+      test.pinned = true;
+    }
+  }
+  return test;
+}
+
+EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParameters& parameters)
+    : parameters_(parameters),
+      predicted_chain_(kinematics),
+      predicted_world_(kinematics, parameters.body_radius) {}
+
+double EscapeSearch::instant(std::size_t k) const {
+  return double(k + 1) / kEscapeInstants * parameters_.escape_horizon;
+}
+
+void EscapeSearch::moveAhead(const std::vector<Obstacle>& obstacles) {
+  ahead_.resize(kEscapeInstants);
+  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+    const double tau = instant(k);
+    ahead_[k].clear();
+    for (const Obstacle& o : obstacles) ahead_[k].push_back(o.at(o.reference_time + tau));
+  }
+}
+
+double EscapeSearch::predictedClearance(const Eigen::VectorXd& estimated_state,
+                                        const Eigen::VectorXd& u, double give_up) {
+  const AvoidanceParameters& p = parameters_;
+  double worst = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+    const double tau = instant(k);
+    const Eigen::VectorXd q =
+        (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
+    try {
+      predicted_chain_.update(q);
+    } catch (const std::domain_error&) {
+      // Limits so wide that a segment would shrink to nothing: not a pose to escape to.
+      return -std::numeric_limits<double>::infinity();
+    }
+    predicted_world_.updateBody(predicted_chain_);
+    predicted_world_.setObstacles(ahead_[k]);
+    worst = std::min(worst, predicted_world_.minClearance());
+    // The candidate can no longer beat the best one.
+    if (worst <= give_up) break;
+  }
+  return worst;
+}
+
+Eigen::VectorXd EscapeSearch::command(const Eigen::VectorXd& estimated_state,
+                                      const Eigen::VectorXd& u,
+                                      const std::vector<Obstacle>& obstacles) {
+  // A pinned pose: every direction that increases rho at the PSP is blocked by the limits. Look
+  // a little further: one tendon moved at full speed may lead, through a closer pass now, to a
+  // pose the obstacle misses (e.g. a segment bent sideways across the obstacle's path).
+  const double v_max = parameters_.tendon_velocity_max;
+  moveAhead(obstacles);
+  Eigen::VectorXd best = u;
+  double best_clearance =
+      predictedClearance(estimated_state, u, -std::numeric_limits<double>::infinity()) +
+      kEscapeMargin;
+  Eigen::VectorXd candidate(u.size());
+  for (Eigen::Index j = 0; j < u.size(); ++j) {
+    for (const double sign : {1.0, -1.0}) {
+      candidate = u;
+      candidate[j] = sign * v_max;
+      const double clearance = predictedClearance(estimated_state, candidate, best_clearance);
+      if (clearance > best_clearance) {
+        best_clearance = clearance;
+        best = candidate;
+      }
+    }
+  }
+  return potential_field::limitCommand(estimated_state, best, parameters_, nullptr);
+}
+
+}  // namespace continuum_navigation
