@@ -13,6 +13,15 @@
 
 namespace continuum_navigation {
 
+/// The tasks as the free tendons see them in one pass of the held-tendon loop.
+struct FreeTendonTasks {
+  const std::vector<Eigen::Matrix3Xd>& masked;    ///< task Jacobians, held tendons' columns zeroed
+  const std::vector<Eigen::Vector3d>& velocities;  ///< task velocities [m/s]
+  const Eigen::VectorXd& held;  ///< commands of the held tendons, 0 for the free ones [m/s]
+  double w;                     ///< gate of Eq. 15
+  const Eigen::VectorXd& centre;  ///< centering velocity, 0 for the held tendons [m/s]
+};
+
 class HeldTendonCombination : public TaskCombination {
  public:
   /// @param parameters validated.
@@ -26,17 +35,8 @@ class HeldTendonCombination : public TaskCombination {
                           AvoidanceDiagnostics* diag) final;
 
  protected:
-  /**
-   * @brief Adds to *u the command of the free tendons.
-   * @param masked the task Jacobians with the held tendons' columns zeroed.
-   * @param velocities the task velocities [m/s].
-   * @param held commands of the held tendons (0 for the free ones) [m/s].
-   * @param w gate of Eq. 15; @param free_centre centering velocity, 0 for held tendons [m/s].
-   */
-  virtual void addFreeCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                              const std::vector<Eigen::Vector3d>& velocities,
-                              const Eigen::VectorXd& held, double w,
-                              const Eigen::VectorXd& free_centre, Eigen::VectorXd* u,
+  /// Adds to *u the command of the free tendons [m/s].
+  virtual void addFreeCommand(const FreeTendonTasks& tasks, Eigen::VectorXd* u,
                               AvoidanceDiagnostics* diag) = 0;
 
   const AvoidanceParameters parameters_;

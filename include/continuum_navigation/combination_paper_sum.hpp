@@ -16,9 +16,7 @@ class PaperSumCombination : public HeldTendonCombination {
 
  protected:
   /// Eq. 14 on the masked Jacobians; obstacle i's term is its tendon_velocity.
-  void addFreeCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                      const std::vector<Eigen::Vector3d>& velocities, const Eigen::VectorXd& held,
-                      double w, const Eigen::VectorXd& free_centre, Eigen::VectorXd* u,
+  void addFreeCommand(const FreeTendonTasks& tasks, Eigen::VectorXd* u,
                       AvoidanceDiagnostics* diag) override;
 };
 

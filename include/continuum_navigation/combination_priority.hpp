@@ -20,17 +20,12 @@ class PriorityCombination : public HeldTendonCombination {
  protected:
   /// The prioritised command of the free tendons; obstacle a's share of u_R is its
   /// tendon_velocity.
-  void addFreeCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                      const std::vector<Eigen::Vector3d>& velocities, const Eigen::VectorXd& held,
-                      double w, const Eigen::VectorXd& free_centre, Eigen::VectorXd* u,
+  void addFreeCommand(const FreeTendonTasks& tasks, Eigen::VectorXd* u,
                       AvoidanceDiagnostics* diag) override;
 
  private:
-  /// u without the held tendons' commands `held` [m/s].
-  Eigen::VectorXd priorityCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                                  const std::vector<Eigen::Vector3d>& velocities,
-                                  const Eigen::VectorXd& held, const Eigen::VectorXd& centre,
-                                  AvoidanceDiagnostics* diag);
+  /// u without the held tendons' commands tasks.held [m/s].
+  Eigen::VectorXd priorityCommand(const FreeTendonTasks& tasks, AvoidanceDiagnostics* diag);
 
   Eigen::MatrixXd stacked_;  // [J_R; J_e]
 };

@@ -25,7 +25,7 @@ Eigen::VectorXd HeldTendonCombination::command(const Eigen::VectorXd& estimated_
     for (Eigen::Index j = 0; j < m; ++j) {
       if (!free[j]) free_centre[j] = 0.0;
     }
-    addFreeCommand(masked_, terms.velocities, held, w, free_centre, &u, diag);
+    addFreeCommand({masked_, terms.velocities, held, w, free_centre}, &u, diag);
     bool changed = false;
     for (Eigen::Index j = 0; j < m; ++j) {
       if (!free[j]) continue;

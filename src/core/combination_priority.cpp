@@ -9,22 +9,20 @@
 
 namespace continuum_navigation {
 
-void PriorityCombination::addFreeCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                                         const std::vector<Eigen::Vector3d>& velocities,
-                                         const Eigen::VectorXd& held, double /*w*/,
-                                         const Eigen::VectorXd& free_centre, Eigen::VectorXd* u,
+void PriorityCombination::addFreeCommand(const FreeTendonTasks& tasks, Eigen::VectorXd* u,
                                          AvoidanceDiagnostics* diag) {
-  *u += priorityCommand(masked, velocities, held, free_centre, diag);
+  *u += priorityCommand(tasks, diag);
 }
 
-Eigen::VectorXd PriorityCombination::priorityCommand(const std::vector<Eigen::Matrix3Xd>& masked,
-                                                     const std::vector<Eigen::Vector3d>& velocities,
-                                                     const Eigen::VectorXd& held,
-                                                     const Eigen::VectorXd& centre,
+Eigen::VectorXd PriorityCombination::priorityCommand(const FreeTendonTasks& tasks,
                                                      AvoidanceDiagnostics* diag) {
   // Primary task: the repulsions of every active obstacle, stacked, J_R u = v_R (damped least
   // squares), so that no repulsion is cancelled by another term. Secondary: the attraction in the
   // null space of J_R, (J_e N_R)^+ (v_e - J_e u_R). Last: the centering in the null space of both.
+  const std::vector<Eigen::Matrix3Xd>& masked = tasks.masked;
+  const std::vector<Eigen::Vector3d>& velocities = tasks.velocities;
+  const Eigen::VectorXd& held = tasks.held;
+  const Eigen::VectorXd& centre = tasks.centre;
   const Eigen::Index m = centre.size();
   const double lambda2 = parameters_.damping * parameters_.damping;
   const std::vector<std::size_t> active = activeObstacles(diag, m);
