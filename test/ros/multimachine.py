@@ -50,6 +50,8 @@ import xml.etree.ElementTree as ET
 from urllib.parse import urlparse
 from xmlrpc.client import ServerProxy
 
+import prerequisites
+
 PKG = "continuum_navigation"
 HERE = os.path.dirname(os.path.abspath(__file__))
 PACKAGE_DIR = os.path.dirname(os.path.dirname(HERE))
@@ -625,16 +627,9 @@ class Ssh(TwoMachineRun, unittest.TestCase):
         self.assertNotIn(self.sshd.pid, self.node_ancestors.get("/plant_simulator", [None]))
 
 
-def result_path(argv):
-    for arg in argv:
-        if arg.startswith("--gtest_output=xml:"):
-            return arg[len("--gtest_output=xml:"):]
-    return os.path.join(tempfile.gettempdir(), "multimachine.xml")
-
-
 # The scenario checkers' own JUnit files, next to this test's (<name>_scenario.xml and
 # <name>_ssh_scenario.xml): run_tests counts their cases too.
-SCENARIO_XML_BASE = re.sub(r"\.xml$", "", result_path(sys.argv))
+SCENARIO_XML_BASE = re.sub(r"\.xml$", "", prerequisites.result_path(sys.argv, "multimachine"))
 
 def run_as_root_or_skip():
     """Network namespaces need root: another user runs this file again through password-less
@@ -650,16 +645,7 @@ def run_as_root_or_skip():
                   + sys.argv[1:])
     reason = ("needs root for network namespaces: run as root or as a user with password-less "
               "sudo (sudo -n true failed)")
-    print("multimachine: SKIPPED, " + reason, flush=True)
-    suite = ET.Element("testsuite", name="multimachine", tests="0", errors="0", failures="0")
-    for case in (ByHand, Ssh):
-        for name in sorted(n for n in dir(case) if n.startswith("test_")):
-            element = ET.SubElement(suite, "testcase", classname=case.__name__, name=name)
-            ET.SubElement(element, "skipped", message=reason)
-    suite.set("tests", str(len(suite)))
-    suite.set("skipped", str(len(suite)))
-    ET.ElementTree(suite).write(result_path(sys.argv), encoding="utf-8", xml_declaration=True)
-    sys.exit(0)
+    prerequisites.skip_all("multimachine", (ByHand, Ssh), reason)
 
 
 if __name__ == "__main__":

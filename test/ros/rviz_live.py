@@ -21,7 +21,9 @@ distance, yaw, pitch, vertical field of view) onto the 3D view, whose place on t
 of Ogre's render window (the one unnamed X window inside rviz, from xwininfo). Before each click
 the test waits until a screenshot shows the expected colour (blue body, green target) at the
 projected pixel, so it never clicks before rviz has drawn, and a wrong projection fails there with
-a clear message. Missing Xvfb, xdotool, xwd, xwininfo, ImageMagick or rviz fails every test case.
+a clear message. Without one of its tools (prerequisites.RVIZ_TESTS: Xvfb, rviz, xdotool, xwd,
+xwininfo, ImageMagick, python3-pil), or when Xvfb cannot start a display server, every case is
+reported as skipped, naming what is missing; a failure after that is a failure.
 """
 import io
 import os
@@ -34,19 +36,18 @@ import time
 import unittest
 
 import numpy
+import prerequisites
 import rospy
 import rostest
 import tf2_ros
 import yaml
 from continuum_navigation.msg import TendonState, TendonVelocity
 from geometry_msgs.msg import PointStamped, TransformStamped
-from PIL import Image
 from visualization_msgs.msg import InteractiveMarkerFeedback, InteractiveMarkerUpdate
 
 PKG = "continuum_navigation"
 HERE = os.path.dirname(os.path.abspath(__file__))
 CONFIG = os.path.join(HERE, "..", "..", "rviz", "continuum_navigation.rviz")
-TOOLS = ["Xvfb", "xdotool", "xwd", "xwininfo", "convert", "rviz"]
 SCREEN = (1280, 800)  # the config's window size
 SEGMENT_LENGTH = 0.12  # config/manipulator.yaml
 START_TARGET = (0.06, 0.03, 0.31)  # config/scenarios/obstacle_middle.yaml, away from the arm [m]
@@ -122,6 +123,7 @@ def render_window():
 
 
 def screenshot():
+    from PIL import Image  # python3-pil: checked by prerequisites before any case runs
     png = subprocess.run("xwd -root -silent | convert xwd:- png:-", shell=True, check=True,
                          capture_output=True).stdout
     return numpy.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
@@ -168,16 +170,11 @@ class RvizLiveTest(unittest.TestCase):
         cls.command = None  # (receive time, velocities)
         try:
             cls.start()
-        except Exception as e:  # reported by every test case: a failure, not a skip
+        except Exception as e:  # reported by every test case: a failure (tools checked before)
             cls.setup_error = "%s: %s" % (type(e).__name__, e)
 
     @classmethod
     def start(cls):
-        missing = [tool for tool in TOOLS if shutil.which(tool) is None]
-        if missing:
-            raise RuntimeError("not found on PATH: %s (Debian packages xvfb, xdotool, x11-apps, "
-                               "x11-utils, imagemagick, rviz: scripts/common.sh installs them)"
-                               % ", ".join(missing))
         rospy.Subscriber("target", PointStamped, cls.on_target, queue_size=10)
         rospy.Subscriber("avoidance_controller/active_target", PointStamped, cls.on_active,
                          queue_size=10)
@@ -444,4 +441,5 @@ class RvizLiveTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
+    prerequisites.skip_unless_rviz_tools("rviz_live", [RvizLiveTest])
     rostest.rosrun(PKG, "rviz_live", RvizLiveTest)

@@ -6,6 +6,10 @@ scripts/screenshots.sh on the bag (own Xvfb, roscore and rviz with rviz/continuu
 for one frame before playback (--before) and one at the end of the bag. The body colours of
 src/ros/markers.cpp (see-through red true body, blue estimated core, as rviz blends them over
 the light background) must cover a body-sized area in the replayed frame and be absent before playback.
+
+Without one of the tools screenshots.sh and this file use (prerequisites.RVIZ_TESTS: Xvfb, rviz,
+xwd, ImageMagick, roscore, rosbag, python3-pil), or when Xvfb cannot start a display server,
+every case is reported as skipped, naming what is missing.
 """
 import os
 import shutil
@@ -14,9 +18,9 @@ import tempfile
 import unittest
 
 import numpy
+import prerequisites
 import rospy
 import rostest
-from PIL import Image
 from scenario_bag import record_scenario
 
 PKG = "continuum_navigation"
@@ -54,6 +58,7 @@ def pixels_near(image, colours):
 class RvizScreenshotTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
+        from PIL import Image  # python3-pil: checked by prerequisites before any case runs
         rospy.init_node("rviz_screenshot_test")
         cls.directory = tempfile.mkdtemp(prefix="rviz_screenshot_")
         bag = os.path.join(cls.directory, "run.bag")
@@ -89,4 +94,5 @@ class RvizScreenshotTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
+    prerequisites.skip_unless_rviz_tools("rviz_screenshot", [RvizScreenshotTest])
     rostest.rosrun(PKG, "rviz_screenshot", RvizScreenshotTest)
