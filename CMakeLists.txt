@@ -30,7 +30,8 @@ add_message_files(FILES
   TendonVelocity.msg
   TipPositions.msg
   MovingObstacle.msg
-  ObstacleArray.msg)
+  ObstacleArray.msg
+  TargetState.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(

@@ -12,5 +12,4 @@ scenario:
   # circle scenario only (ignored by the others):
   circle_radius: 0.015          # [m]
   circle_period: 5.0            # [s]
-  circle_gain: 2.0              # feedback gain c on the estimated tip error [1/s] (Table I c)
   circle_settle_time: 1.0       # wait after full activation before the circle starts [s]

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Markdown results table from the evaluator's JSON summaries (docs/estimation/*.json).
+"""Markdown results table from the evaluator's JSON summaries (output/estimation/*.json).
 
 usage: estimation_table.py DIR   (prints the table; see scripts/make_estimation_figures)
 """

@@ -61,6 +61,18 @@ class AvoidanceController {
                        const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles,
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
+  /**
+   * @brief One control step toward a moving target: the tip task of Eq. 12 becomes
+   *        w (p_dot_d + c (p_d - p)), the attraction plus the target's velocity as a
+   *        feed-forward, so that the tip keeps up with the target instead of trailing it by
+   *        |p_dot_d| / c (the circle of Fig. 5). With p_dot_d = 0 it is step() above.
+   * @param target_velocity p_dot_d, world [m/s], finite.
+   */
+  Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, double epsilon,
+                       const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity,
+                       const std::vector<Obstacle>& obstacles,
+                       AvoidanceDiagnostics* diagnostics = nullptr);
+
   /// Forgets what step() carries from one step to the next (the count of steps with the
   /// attraction blocked, the unwinding, an escape under way), e.g. on a new target: the next step
   /// is that of a new controller.
@@ -88,8 +100,8 @@ class AvoidanceController {
                                       const std::vector<Obstacle>& obstacles,
                                       AvoidanceDiagnostics* diag);
   /// Eq. 12 at the tip: J_e and w p_dot_pd, the first task of terms_.
-  void attraction(const Eigen::Vector3d& target, double w, std::size_t num_obstacles,
-                  AvoidanceDiagnostics* diag);
+  void attraction(const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity, double w,
+                  std::size_t num_obstacles, AvoidanceDiagnostics* diag);
   /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_.
   void repulsions(const std::vector<Obstacle>& obstacles, double w, AvoidanceDiagnostics* diag);
   /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).

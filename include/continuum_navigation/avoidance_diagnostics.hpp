@@ -39,7 +39,8 @@ struct AvoidanceDiagnostics {
   int active_segments = 0;  ///< segments in the estimated state (gate closed while < N)
   Eigen::Vector3d tip_position = Eigen::Vector3d::Zero();  ///< estimated tip p(q_hat, chi_N) [m]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
-  Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();  ///< w p_dot_pd of Eq. 12 [m/s]
+  /// w p_dot_pd of Eq. 12, plus w p_dot_d for a moving target [m/s]
+  Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();
   std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
   Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
                                         ///< limit, 3 N [m/s]

@@ -3,7 +3,8 @@
   The three-node pipeline of one scenario (docs/ros.md), shared by every launch file in launch/:
     plant_simulator -> tracker/tip_positions -> pose_estimator -> estimated_state
       -> avoidance_controller -> tendon_velocity -> plant_simulator (and pose_estimator)
-  Every node loads the same config/*.yaml files as the ROS-free evaluator, plus the scenario's.
+  Every node loads the same config/*.yaml files as the ROS-free evaluator; the scenario file goes
+  to plant_simulator only (the controller follows the target it streams on target_state).
 -->
 <launch>
   <arg name="scenario" doc="scenario file name in config/scenarios/, without .yaml"/>
@@ -17,6 +18,8 @@
   <arg name="speed" default="1.0" doc="sim_time pace in x real time; 0 = as fast as possible"/>
   <arg name="duration" default="" doc="override scenario/duration [s]; 0 = run until stopped"/>
   <arg name="seed" default="" doc="override tracker/seed"/>
+  <arg name="controller_mode" default="avoidance"
+       doc="avoidance_controller ~mode: avoidance (toward the target) | zero (u = 0)"/>
   <arg name="eta" default="" doc="override avoidance/eta of the controller (0 = no avoidance, for comparison)"/>
   <arg name="output" default="screen" doc="node output: screen | log"/>
   <arg name="monitor" default="false" doc="print live progress and a summary (scenario_monitor.py)"/>
@@ -78,7 +81,8 @@
         launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
-    <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
+    <!-- No scenario here: the target streams from plant_simulator on target_state. -->
+    <param name="mode" value="$(arg controller_mode)"/>
     <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>

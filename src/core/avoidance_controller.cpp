@@ -72,7 +72,16 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
                                           const Eigen::Vector3d& target,
                                           const std::vector<Obstacle>& obstacles,
                                           AvoidanceDiagnostics* diagnostics) {
+  return step(estimated_state, epsilon, target, Eigen::Vector3d::Zero(), obstacles, diagnostics);
+}
+
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const Eigen::Vector3d& target_velocity,
+                                          const std::vector<Obstacle>& obstacles,
+                                          AvoidanceDiagnostics* diagnostics) {
   validateInputs(estimated_state, epsilon, target, obstacles);
+  validation::requireFinite("target velocity", target_velocity);
   AvoidanceDiagnostics diag;
   diag.epsilon = epsilon;
   diag.active_segments = static_cast<int>(estimated_state.size() / 3);
@@ -83,7 +92,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   chain_.update(estimated_state);
   const double w = potential_field::gate(epsilon, parameters_.omega);
   diag.gate = w;
-  attraction(target, w, obstacles.size(), &diag);
+  attraction(target, target_velocity, w, obstacles.size(), &diag);
   repulsions(obstacles, w, &diag);
   const Eigen::VectorXd centre = centering(estimated_state, w);
   const bool any_active = anyActive(diag);
@@ -135,7 +144,8 @@ Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& 
   return u;
 }
 
-void AvoidanceController::attraction(const Eigen::Vector3d& target, double w,
+void AvoidanceController::attraction(const Eigen::Vector3d& target,
+                                     const Eigen::Vector3d& target_velocity, double w,
                                      std::size_t num_obstacles, AvoidanceDiagnostics* diag) {
   terms_.jacobians.resize(1 + num_obstacles);
   terms_.velocities.resize(1 + num_obstacles);
@@ -143,6 +153,9 @@ void AvoidanceController::attraction(const Eigen::Vector3d& target, double w,
   chain_.positionAndJacobian(tipOf(kinematics_->numSegments() - 1), &tip, &terms_.jacobians[0]);
   diag->tip_position = tip;
   diag->attractive_velocity = potential_field::attractiveVelocity(tip, target, parameters_.c, w);
+  // A moving target: its velocity as a feed-forward (skipped for a static one, whose task is
+  // Eq. 12 exactly).
+  if (!target_velocity.isZero(0.0)) diag->attractive_velocity += w * target_velocity;
   terms_.velocities[0] = diag->attractive_velocity;
 }
 

@@ -13,6 +13,11 @@
 
 namespace continuum_navigation {
 namespace ros_glue {
+namespace {
+/// A target this far [m] from where its last message's velocity put it is a new task (the
+/// controller's modes restart); a streamed circle deviates by r w^2 dt^2 / 2, micrometres.
+constexpr double kTargetJump = 1e-3;
+}  // namespace
 
 AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
                                                  ros::NodeHandle private_node_handle)
@@ -22,12 +27,29 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   const ParameterReader reader(private_node_handle_);
   manipulator_parameters_ = loadManipulatorParameters(reader);
   avoidance_parameters_ = loadAvoidanceParameters(reader);
-  scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
+  std::string mode = "avoidance";
+  std::vector<double> target;
+  reader.get("mode", &mode);
+  reader.get("target", &target);
   reader.get("world_frame", &world_frame_);
   reader.get("arrow_scale", &arrow_scale_);
   reader.get("interactive_target", &interactive_target_);
-  validateParameters(
-      reader, [&] { validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_); });
+  validateParameters(reader, [&] {
+    validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_);
+    if (mode != "avoidance" && mode != "zero") {
+      throw std::invalid_argument("parameter " + reader.resolve("mode") + " = '" + mode +
+                                  "' is out of range: expected one of avoidance, zero");
+    }
+    if (!target.empty() && target.size() != 3) {
+      throw std::invalid_argument("parameter " + reader.resolve("target") + " has " +
+                                  std::to_string(target.size()) +
+                                  " entries, expected 3 (x, y, z) or none");
+    }
+    validation::requireFinite(
+        reader.resolve("target"),
+        Eigen::Map<const Eigen::VectorXd>(target.data(), static_cast<Eigen::Index>(target.size())));
+  });
+  zero_mode_ = mode == "zero";
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("diagnostic_period");  // read by diagnostic_updater
   reader.refuseUnknown();
@@ -35,38 +57,57 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
   chain_ = std::make_unique<ChainState>(*kinematics_);
-  goal_ = scenario_.mode == ControllerMode::kCircle ? scenario_.circle.centre : scenario_.target;
+  if (target.size() == 3) {
+    setTarget(Eigen::Vector3d(target[0], target[1], target[2]), Eigen::Vector3d::Zero(),
+              ros::Time(), false);
+  }
 
   command_publisher_ = node_handle_.advertise<TendonVelocity>("tendon_velocity", queue_size);
   marker_publisher_ =
       private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", queue_size);
-  target_publisher_ = private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target",
-                                                                                  queue_size);
+  target_publisher_ =
+      private_node_handle_.advertise<geometry_msgs::PointStamped>("active_target", queue_size);
   estimate_subscriber_ = node_handle_.subscribe("estimated_state", queue_size,
                                                 &AvoidanceControllerNode::onEstimate, this,
                                                 ros::TransportHints().tcpNoDelay());
   obstacle_subscriber_ =
-      node_handle_.subscribe("obstacles", queue_size, &AvoidanceControllerNode::onObstacles,
-                             this, ros::TransportHints().tcpNoDelay());
+      node_handle_.subscribe("obstacles", queue_size, &AvoidanceControllerNode::onObstacles, this,
+                             ros::TransportHints().tcpNoDelay());
   target_subscriber_ =
       node_handle_.subscribe("target", 10, &AvoidanceControllerNode::onTarget, this);
-  if (interactive_target_ && scenario_.mode != ControllerMode::kZero) createInteractiveMarker();
+  target_state_subscriber_ =
+      node_handle_.subscribe("target_state", queue_size, &AvoidanceControllerNode::onTargetState,
+                             this, ros::TransportHints().tcpNoDelay());
+  if (interactive_target_ && !zero_mode_) {
+    // Where the marker first appears: the target, or the tip of the straight arm.
+    createInteractiveMarker(have_target_
+                                ? target_position_
+                                : ChainState(*kinematics_,
+                                             Eigen::VectorXd::Zero(kinematics_->stateSize()))
+                                      .position(tipOf(kinematics_->numSegments() - 1)));
+  }
 
   updater_.setHardwareID("none");
   updater_.add("avoidance controller", this, &AvoidanceControllerNode::diagnose);
-  ROS_INFO("avoidance controller: mode %s, goal [%g %g %g] m", toString(scenario_.mode).c_str(),
-           goal_.x(), goal_.y(), goal_.z());
+  if (have_target_) {
+    ROS_INFO("avoidance controller: mode %s, target [%g %g %g] m", mode.c_str(),
+             target_position_.x(), target_position_.y(), target_position_.z());
+  } else {
+    ROS_INFO("avoidance controller: mode %s, no target yet (u = 0 until one arrives on target "
+             "or target_state)",
+             mode.c_str());
+  }
 }
 
-void AvoidanceControllerNode::createInteractiveMarker() {
+void AvoidanceControllerNode::createInteractiveMarker(const Eigen::Vector3d& position) {
   marker_server_ = std::make_unique<interactive_markers::InteractiveMarkerServer>(
       private_node_handle_.resolveName("target_marker"));
   visualization_msgs::InteractiveMarker marker;
   marker.header.frame_id = world_frame_;
   marker.name = "target";
-  marker.description = scenario_.mode == ControllerMode::kCircle ? "circle centre" : "target";
+  marker.description = "target";
   marker.scale = 0.05;
-  marker.pose.position = toPoint(goal_);
+  marker.pose.position = toPoint(position);
   marker.pose.orientation.w = 1.0;
   visualization_msgs::InteractiveMarkerControl sphere;
   sphere.always_visible = true;
@@ -100,45 +141,74 @@ void AvoidanceControllerNode::onMarkerFeedback(
     const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback) {
   if (feedback->event_type != visualization_msgs::InteractiveMarkerFeedback::POSE_UPDATE) return;
   // The marker lives in world_frame_, so its pose is already a world position.
-  setGoal(toEigen(feedback->pose.position), false);
+  setTarget(toEigen(feedback->pose.position), Eigen::Vector3d::Zero(), ros::Time(), false);
+}
+
+bool AvoidanceControllerNode::worldFromFrame(const std::string& frame,
+                                             Eigen::Isometry3d* world_from_frame) {
+  if (frame.empty() || frame == world_frame_) {
+    world_from_frame->setIdentity();
+    return true;
+  }
+  if (!tf_buffer_) {
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+  }
+  try {
+    *world_from_frame = tf2::transformToEigen(
+        tf_buffer_->lookupTransform(world_frame_, frame, ros::Time(0), ros::Duration(0.5)));
+    return true;
+  } catch (const tf2::TransformException& e) {
+    ++rejected_targets_;
+    ROS_WARN("avoidance controller: ignoring target in frame '%s': %s", frame.c_str(), e.what());
+    return false;
+  }
 }
 
 void AvoidanceControllerNode::onTarget(const geometry_msgs::PointStamped::ConstPtr& msg) {
-  Eigen::Vector3d p = toEigen(msg->point);
+  const Eigen::Vector3d p = toEigen(msg->point);
   if (!p.allFinite()) {
     ++rejected_targets_;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target");
     return;
   }
-  const std::string& frame = msg->header.frame_id;
-  if (!frame.empty() && frame != world_frame_) {
-    if (!tf_buffer_) {
-      tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-      tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
-    }
-    try {
-      const Eigen::Isometry3d world_from_frame = tf2::transformToEigen(
-          tf_buffer_->lookupTransform(world_frame_, frame, ros::Time(0), ros::Duration(0.5)));
-      p = world_from_frame * p;
-    } catch (const tf2::TransformException& e) {
-      ++rejected_targets_;
-      ROS_WARN("avoidance controller: ignoring target in frame '%s': %s", frame.c_str(), e.what());
-      return;
-    }
-  }
-  setGoal(p, true);
+  Eigen::Isometry3d world_from_frame;
+  if (!worldFromFrame(msg->header.frame_id, &world_from_frame)) return;
+  setTarget(world_from_frame * p, Eigen::Vector3d::Zero(), msg->header.stamp, true);
 }
 
-void AvoidanceControllerNode::setGoal(const Eigen::Vector3d& goal, bool move_marker) {
-  // A constrained local minimum (or a blocked attraction being counted) was one for the old target.
-  if (goal != goal_) controller_->resetModes();
-  goal_ = goal;
-  ROS_INFO_THROTTLE(0.5, "avoidance controller: %s set to [%.4f %.4f %.4f] m",
-                    scenario_.mode == ControllerMode::kCircle ? "circle centre" : "target",
-                    goal.x(), goal.y(), goal.z());
-  if (move_marker && marker_server_) {
+void AvoidanceControllerNode::onTargetState(const TargetState::ConstPtr& msg) {
+  const Eigen::Vector3d p = toEigen(msg->position), v = toEigen(msg->velocity);
+  if (!p.allFinite() || !v.allFinite()) {
+    ++rejected_targets_;
+    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target state");
+    return;
+  }
+  Eigen::Isometry3d world_from_frame;
+  if (!worldFromFrame(msg->header.frame_id, &world_from_frame)) return;
+  setTarget(world_from_frame * p, world_from_frame.linear() * v, msg->header.stamp, true);
+}
+
+void AvoidanceControllerNode::setTarget(const Eigen::Vector3d& position,
+                                        const Eigen::Vector3d& velocity, const ros::Time& stamp,
+                                        bool move_marker) {
+  // A constrained local minimum (or a blocked attraction being counted) was one for the old
+  // target; a target that moves on as announced is the same task.
+  const Eigen::Vector3d expected =
+      target_position_ + target_velocity_ * (stamp - target_stamp_).toSec();
+  const bool jumped = !have_target_ || (position - expected).norm() > kTargetJump;
+  if (jumped) controller_->resetModes();
+  have_target_ = true;
+  target_position_ = position;
+  target_velocity_ = velocity;
+  target_stamp_ = stamp;
+  if (jumped && velocity.isZero(0.0)) {
+    ROS_INFO_THROTTLE(0.5, "avoidance controller: target set to [%.4f %.4f %.4f] m", position.x(),
+                      position.y(), position.z());
+  }
+  if (move_marker && marker_server_ && velocity.isZero(0.0)) {
     geometry_msgs::Pose pose;
-    pose.position = toPoint(goal);
+    pose.position = toPoint(position);
     pose.orientation.w = 1.0;
     marker_server_->setPose("target", pose);
     marker_server_->applyChanges();
@@ -160,39 +230,19 @@ void AvoidanceControllerNode::onObstacles(const ObstacleArray::ConstPtr& msg) {
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
                                                  const Eigen::VectorXd& state, double epsilon,
-                                                 double tau, Eigen::Vector3d* desired) {
-  const int total = kinematics_->stateSize();
+                                                 Eigen::Vector3d* desired) {
   diagnostics_ = AvoidanceDiagnostics{};
   diagnostics_.epsilon = epsilon;
   diagnostics_.active_segments = msg.active_segments;
-  if (scenario_.mode == ControllerMode::kZero) {
-    *desired = goal_;
-    return Eigen::VectorXd::Zero(total);
-  }
-  const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, msg.header.stamp.toSec());
-  if (scenario_.mode == ControllerMode::kAvoidance) {
-    *desired = goal_;
-    const Eigen::VectorXd u = controller_->step(state, epsilon, goal_, obstacles, &diagnostics_);
-    if (diagnostics_.escape_searched) ++escape_search_steps_;
-    if (diagnostics_.escaping) ++escape_steps_;
-    return u;
-  }
-  // Circle (Fig. 5): the attraction of Eq. 12 to the moving point plus its feed-forward
-  // velocity through the tip Jacobian, u = J^+ (p_dot_d + c (p_d - p)), then the limits.
-  scenario_.circle.centre = goal_;
-  *desired = scenario_.circle.position(tau);
-  Eigen::VectorXd u = controller_->step(state, epsilon, *desired, obstacles, &diagnostics_);
-  if (diagnostics_.gate > 0.0 && state.size() == total) {
-    chain_->update(state);
-    const Eigen::Matrix3Xd jacobian = chain_->jacobian(tipOf(kinematics_->numSegments() - 1));
-    u = potential_field::limitCommand(
-        state,
-        diagnostics_.unlimited_command +
-            diagnostics_.gate * potential_field::dampedInverseTimes(jacobian,
-                                                                    scenario_.circle.velocity(tau),
-                                                                    avoidance_parameters_.damping),
-        avoidance_parameters_, &diagnostics_.limits);
-  }
+  if (zero_mode_ || !have_target_) return Eigen::VectorXd::Zero(kinematics_->stateSize());
+  // The target and the obstacles where they are at the estimate's stamp.
+  const double t = msg.header.stamp.toSec();
+  *desired = target_position_ + target_velocity_ * (msg.header.stamp - target_stamp_).toSec();
+  const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
+  const Eigen::VectorXd u =
+      controller_->step(state, epsilon, *desired, target_velocity_, obstacles, &diagnostics_);
+  if (diagnostics_.escape_searched) ++escape_search_steps_;
+  if (diagnostics_.escaping) ++escape_steps_;
   return u;
 }
 
@@ -205,28 +255,27 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
                       rejected_estimates_, reason.c_str());
     return;
   }
-  if (first_stamp_.isZero()) first_stamp_ = msg->header.stamp;
-  const double tau = (msg->header.stamp - first_stamp_).toSec();
-  Eigen::Vector3d desired;
+  Eigen::Vector3d desired = target_position_;
   Eigen::VectorXd u;
   try {
-    u = command(*msg, data.deviations, data.estimation_error, tau, &desired);
+    u = command(*msg, data.deviations, data.estimation_error, &desired);
   } catch (const std::exception& e) {
     // Not a bad input (those were checked above): hold still rather than die mid-run.
     ++rejected_estimates_;
     ROS_ERROR_THROTTLE(1.0, "avoidance controller: step failed, commanding zero: %s", e.what());
     u = Eigen::VectorXd::Zero(kinematics_->stateSize());
-    desired = goal_;
   }
   std_msgs::Header header;
   header.stamp = msg->header.stamp;
   header.frame_id = world_frame_;
   command_publisher_.publish(toMsg(u, diagnostics_.gate, header));
   ++commands_;
-  geometry_msgs::PointStamped target;
-  target.header = header;
-  target.point = toPoint(desired);
-  target_publisher_.publish(target);
+  if (have_target_ && !zero_mode_) {
+    geometry_msgs::PointStamped target;
+    target.header = header;
+    target.point = toPoint(desired);
+    target_publisher_.publish(target);
+  }
   publishMarkers(header, data.deviations, desired,
                  obstaclesAt(obstacles_, msg->header.stamp.toSec()));
   updater_.update();
@@ -262,17 +311,8 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
     markers.markers.push_back(arrowMarker(header, "nearest_points", id++, o.obstacle_point,
                                           o.body_point, 0.001, colors::repulsion()));
   }
-  if (scenario_.mode != ControllerMode::kZero) {
+  if (have_target_ && !zero_mode_) {
     markers.markers.push_back(pointsMarker(header, "target", 0, {desired}, 0.01, colors::target()));
-  }
-  if (scenario_.mode == ControllerMode::kCircle) {
-    visualization_msgs::Marker path =
-        makeMarker(header, "circle", 0, visualization_msgs::Marker::LINE_STRIP, colors::target());
-    path.scale.x = 0.001;
-    for (int k = 0; k <= 64; ++k) {
-      path.points.push_back(toPoint(scenario_.circle.position(k * scenario_.circle.period / 64)));
-    }
-    markers.markers.push_back(path);
   }
   for (const auto& m : obstacleMarkers(toMsg(obstacles, header), "obstacles", colors::obstacle())) {
     markers.markers.push_back(m);
@@ -285,7 +325,12 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   for (const ObstacleInfluence& o : diagnostics_.obstacles) repelling += o.active ? 1 : 0;
   if (commands_ == 0) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no estimate yet");
-  } else if (diagnostics_.gate <= 0.0 && scenario_.mode != ControllerMode::kZero) {
+  } else if (zero_mode_) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode zero: commanding u = 0");
+  } else if (!have_target_) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                   "no target: commanding u = 0 until one arrives on target or target_state");
+  } else if (diagnostics_.gate <= 0.0) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    "gate closed: waiting for the estimate to converge (Eq. 15)");
   } else if (diagnostics_.escaping) {
@@ -297,7 +342,8 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "commanding");
   }
-  status.add("mode", toString(scenario_.mode));
+  status.add("mode", zero_mode_ ? "zero" : "avoidance");
+  status.add("target moving", !target_velocity_.isZero(0.0));
   status.add("gate w", diagnostics_.gate);
   status.add("epsilon [m]", diagnostics_.epsilon);
   status.add("active segments", diagnostics_.active_segments);

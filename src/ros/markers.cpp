@@ -126,5 +126,18 @@ visualization_msgs::Marker deleteAllMarker(const std_msgs::Header& header, const
   return m;
 }
 
+visualization_msgs::Marker circleMarker(const std_msgs::Header& header,
+                                        const CircleTrajectory& circle) {
+  visualization_msgs::Marker path =
+      makeMarker(header, "circle", 0, visualization_msgs::Marker::LINE_STRIP, colors::target());
+  path.scale.x = 0.001;
+  constexpr int kPoints = 64;  // a smooth circle at rviz scale
+  for (int k = 0; k <= kPoints; ++k) {
+    path.points.push_back(
+        toPoint(circle.position(circle.start_time + k * circle.period / kPoints)));
+  }
+  return path;
+}
+
 }  // namespace ros_glue
 }  // namespace continuum_navigation

@@ -8,6 +8,7 @@
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <regex>
@@ -39,12 +40,23 @@ std::string typeName(const XmlRpc::XmlRpcValue& v) {
 
 }  // namespace
 
-std::string valueText(const XmlRpc::XmlRpcValue& value) {
+namespace {
+/// A value as YAML flow text: for messages (strings in single quotes, doubles to 10 digits) or
+/// exact, for the YAML parsers (strings double-quoted and escaped, doubles to 17 digits).
+void writeValue(std::ostream& os, const XmlRpc::XmlRpcValue& value, bool exact) {
   XmlRpc::XmlRpcValue v = value;
-  std::ostringstream os;
+  const auto text = [exact](const std::string& s) {
+    if (!exact) return "'" + s + "'";
+    std::string out = "\"";
+    for (const char c : s) {
+      if (c == '"' || c == '\\') out += '\\';
+      out += c;
+    }
+    return out + "\"";
+  };
   switch (v.getType()) {
     case XmlRpc::XmlRpcValue::TypeString:
-      os << "'" << static_cast<std::string>(v) << "'";
+      os << text(static_cast<std::string>(v));
       break;
     case XmlRpc::XmlRpcValue::TypeBoolean:
       os << (static_cast<bool>(v) ? "true" : "false");
@@ -53,26 +65,48 @@ std::string valueText(const XmlRpc::XmlRpcValue& value) {
       os << static_cast<int>(v);
       break;
     case XmlRpc::XmlRpcValue::TypeDouble:
-      os << validation::formatValue(static_cast<double>(v));
+      if (exact) {
+        char buffer[32];
+        std::snprintf(buffer, sizeof(buffer), "%.17g", static_cast<double>(v));
+        os << buffer;
+      } else {
+        os << validation::formatValue(static_cast<double>(v));
+      }
       break;
     case XmlRpc::XmlRpcValue::TypeArray:
       os << "[";
-      for (int i = 0; i < v.size(); ++i) os << (i ? ", " : "") << valueText(v[i]);
+      for (int i = 0; i < v.size(); ++i) {
+        os << (i ? ", " : "");
+        writeValue(os, v[i], exact);
+      }
       os << "]";
       break;
     case XmlRpc::XmlRpcValue::TypeStruct: {
       os << "{";
       bool first = true;
       for (auto it = v.begin(); it != v.end(); ++it) {
-        os << (first ? "" : ", ") << it->first << ": " << valueText(it->second);
+        os << (first ? "" : ", ") << (exact ? text(it->first) : it->first) << ": ";
+        writeValue(os, it->second, exact);
         first = false;
       }
       os << "}";
       break;
     }
     default:
-      os << "(invalid)";
+      os << (exact ? "null" : "(invalid)");
   }
+}
+}  // namespace
+
+std::string valueText(const XmlRpc::XmlRpcValue& value) {
+  std::ostringstream os;
+  writeValue(os, value, false);
+  return os.str();
+}
+
+std::string yamlText(const XmlRpc::XmlRpcValue& value) {
+  std::ostringstream os;
+  writeValue(os, value, true);
   return os.str();
 }
 

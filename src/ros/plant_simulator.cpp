@@ -4,6 +4,7 @@
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/validation.hpp"
 
+#include <continuum_navigation/TargetState.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Float64.h>
 
@@ -57,10 +58,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
 
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   const int n = kinematics_->stateSize();
-  Eigen::VectorXd initial = Eigen::VectorXd::Zero(n);
-  if (!scenario_.initial_state.empty()) {
-    initial = Eigen::Map<const Eigen::VectorXd>(scenario_.initial_state.data(), n);
-  }
+  const Eigen::VectorXd initial =
+      scenario_.initial_state.size() > 0 ? scenario_.initial_state : Eigen::VectorXd::Zero(n);
   try {
     plant_ =
         std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length, initial);
@@ -82,6 +81,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
       node_handle_.advertise<TipPositions>("tracker/tip_positions", queue_size);
   state_publisher_ = node_handle_.advertise<TendonState>("true_state", queue_size);
   obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", queue_size);
+  target_publisher_ = node_handle_.advertise<TargetState>("target_state", queue_size);
   clearance_publisher_ =
       private_node_handle_.advertise<std_msgs::Float64>("clearance", queue_size);
   marker_publisher_ =
@@ -235,6 +235,17 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
     clearance_publisher_.publish(clearance);
   }
 
+  // The scenario's target (static, or the circle of Fig. 5) before the frame that leads to the
+  // command that follows it.
+  Eigen::Vector3d target, target_velocity;
+  if (scenario_.targetAt(tau, &target, &target_velocity)) {
+    TargetState msg;
+    msg.header = header;
+    msg.position = toPoint(target);
+    msg.velocity = toVector3(target_velocity);
+    target_publisher_.publish(msg);
+  }
+
   TendonStateData truth;
   truth.num_segments = truth.active_segments = manipulator_parameters_.num_segments;
   truth.deviations = plant_->state();
@@ -247,6 +258,9 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
     visualization_msgs::MarkerArray markers;
     markers.markers = bodyMarkers(*kinematics_, *chain_, header, "true_body",
                                   collision_world_->bodyRadius(), colors::trueBody());
+    if (scenario_.mode == ScenarioMode::kCircle) {
+      markers.markers.push_back(circleMarker(header, scenario_.circle));
+    }
     marker_publisher_.publish(markers);
   }
 

@@ -1,5 +1,7 @@
 #include "continuum_navigation/simulation/obstacle_scenario.hpp"
 
+#include "continuum_navigation/simulation/closed_loop_trial.hpp"
+
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/segment_kinematics.hpp"
@@ -157,201 +159,6 @@ double uniform(std::mt19937_64* rng, double lo, double hi) {
   return lo + (hi - lo) * unit(*rng);
 }
 
-/// One closed-loop trial (Fig. 2): the controller on the estimate, obstacles placed relative to
-/// the TRUE body at their spawn times, metrics on the TRUE body.
-class ObstacleTrial : public ScenarioTrial {
- public:
-  ObstacleTrial(const Kinematics& kinematics, const ObstacleScenarioParameters& s,
-                const AvoidanceParameters& avoidance, const TrialSetup& setup,
-                std::vector<ObstacleAim> aims, double dt)
-      : kinematics_(&kinematics),
-        s_(s),
-        avoidance_(avoidance),
-        aims_(std::move(aims)),
-        target_(s.target.isZero() ? defaultTarget(kinematics) : s.target),
-        controller_(kinematics, avoidance),
-        true_world_(kinematics, avoidance.body_radius),
-        true_chain_(kinematics, setup.true_state),
-        spawned_(aims_.size(), false),
-        obstacle_min_clearance_(aims_.size(), kInf),
-        centres_(aims_.size(), Eigen::Vector3d::Constant(kNaN)),
-        clearances_(aims_.size(), kNaN) {
-    double end_time = 0.0;
-    for (const ObstacleAim& aim : aims_) {
-      end_time = std::max(end_time, aim.spawn_time + 2.0 * s.approach_distance / aim.speed);
-    }
-    end_time += s.settle_time;
-    dt_ = dt;
-    steps_ = static_cast<long>(std::ceil(end_time / dt));
-  }
-
-  long steps(const StepContext&) const override { return steps_; }
-
-  Eigen::VectorXd command(const StepContext& ctx) override {
-    spawnDue(ctx.time);
-    // Fig. 2: the controller sees the estimate and the obstacles, never the true state.
-    const MultiStageEkf& estimator = *ctx.estimator;
-    const std::vector<Obstacle> now = obstaclesAt(placed_, ctx.time);
-    const Eigen::VectorXd u =
-        controller_.step(estimator.state(), estimator.estimationError(), target_, now, &diag_);
-    if (diag_.gate > 0.0 && std::isnan(gate_open_time_)) gate_open_time_ = ctx.time;
-    if (diag_.limits.length_limited > 0 || diag_.limits.velocity_scale < 1.0 ||
-        diag_.limits.velocity_limited > 0 || diag_.limits.saturated > 0) {
-      ++limit_steps_;
-    }
-    if (diag_.escape_searched) ++escape_search_steps_;
-    if (diag_.escaping) ++escape_steps_;
-    return u;
-  }
-
-  void observe(const StepContext& ctx) override {
-    true_chain_.update(*ctx.true_state);
-    true_world_.updateBody(true_chain_);
-    const std::vector<Obstacle> next = obstaclesAt(placed_, ctx.time);
-    true_world_.setObstacles(next);
-    const Eigen::Vector3d tip = true_chain_.position(tipOf(kinematics_->numSegments() - 1));
-    tip_error_ = (tip - target_).norm();
-    if (std::isnan(time_to_target_) && tip_error_ < s_.target_tolerance) {
-      time_to_target_ = ctx.time;
-    }
-    for (std::size_t i = 0; i < next.size(); ++i) {
-      const double clearance = true_world_.clearance(i);
-      min_clearance_ = std::min(min_clearance_, clearance);
-      if (clearance <= 0.0) collision_ = true;
-      // Obstacles are placed in spawn order, which need not be the order of the aims.
-      const std::size_t a = placed_aim_[i];
-      obstacle_min_clearance_[a] = std::min(obstacle_min_clearance_[a], clearance);
-      centres_[a] = next[i].pose.translation();
-      clearances_[a] = clearance;
-    }
-  }
-
-  void finish(const StepContext& ctx, Metrics* m) override {
-    m->set("collision", collision_ ? 1.0 : 0.0);
-    m->set("min_clearance", min_clearance_);
-    m->set("final_tip_error", tip_error_);
-    m->set("time_to_target", time_to_target_);
-    m->set("gate_open_time", gate_open_time_);
-    m->set("gate_open_at_spawn", gate_open_at_spawn_ ? 1.0 : 0.0);
-    m->set("limit_steps", limit_steps_);
-    m->set("escape_search_steps", escape_search_steps_);
-    m->set("escape_steps", escape_steps_);
-    m->set("control_steps", ctx.step);
-    m->set("duration", ctx.step * dt_);
-    int moved = 0, turned = 0;
-    for (const ObstacleAim& aim : aims_) {
-      moved += aim.extension > 0.0 ? 1 : 0;
-      turned += aim.turns > 0 ? 1 : 0;
-    }
-    m->set("starts_moved_back", moved);
-    m->set("paths_turned", turned);
-    for (std::size_t a = 0; a < aims_.size(); ++a) {
-      m->set("min_clearance_" + std::to_string(a), obstacle_min_clearance_[a]);
-    }
-  }
-
-  std::vector<std::string> timeseriesColumns() const override {
-    const char* xyz[] = {"x", "y", "z"};
-    std::vector<std::string> c = {"gate", "escape_searched", "escaping"};
-    for (const char* a : xyz) c.push_back(std::string("target_") + a);
-    for (std::size_t k = 0; k < aims_.size(); ++k) {
-      const std::string o = "obstacle_" + std::to_string(k) + "_";
-      for (const char* a : xyz) c.push_back(o + a);
-      c.push_back(o + "clearance");
-      c.push_back(o + "rho_hat");
-      c.push_back(o + "psp");
-    }
-    const std::size_t body = kinematics_->backboneSamples().size();
-    for (const char* prefix : {"body_", "body_hat_"}) {
-      for (std::size_t k = 0; k < body; ++k) {
-        for (const char* a : xyz) c.push_back(prefix + std::to_string(k) + "_" + a);
-      }
-    }
-    return c;
-  }
-
-  void timeseriesValues(const StepContext& ctx, std::vector<double>* row) const override {
-    *row = {diag_.gate, diag_.escape_searched ? 1.0 : 0.0, diag_.escaping ? 1.0 : 0.0};
-    for (int a = 0; a < 3; ++a) row->push_back(target_[a]);
-    for (std::size_t k = 0; k < aims_.size(); ++k) {
-      for (int a = 0; a < 3; ++a) row->push_back(centres_[k][a]);
-      row->push_back(clearances_[k]);
-      // The controller's view, of the obstacles placed when it ran (NaN / -1 before).
-      const int i = placedIndex(k);
-      const bool seen = i >= 0 && static_cast<std::size_t>(i) < diag_.obstacles.size();
-      row->push_back(seen ? diag_.obstacles[i].rho : kNaN);
-      row->push_back(seen ? double(diag_.obstacles[i].psp_index) : kNaN);
-    }
-    for (const Eigen::Vector3d& p : true_world_.samplePositions()) {
-      row->insert(row->end(), p.data(), p.data() + 3);
-    }
-    const ChainState estimated_chain(*kinematics_, ctx.estimator->fullState());
-    for (const BackbonePoint& point : kinematics_->backboneSamples()) {
-      const Eigen::Vector3d p = estimated_chain.position(point);
-      row->insert(row->end(), p.data(), p.data() + 3);
-    }
-  }
-
- private:
-  /// Places every obstacle whose spawn time has come, relative to the TRUE body at time t.
-  void spawnDue(double t) {
-    for (std::size_t a = 0; a < aims_.size(); ++a) {
-      if (spawned_[a] || t < aims_[a].spawn_time) continue;
-      spawned_[a] = true;
-      placed_.push_back(placeObstacle(&aims_[a], true_chain_, s_, avoidance_.rho0,
-                                      avoidance_.body_radius, static_cast<int>(a)));
-      // A start moved back delays the pass: the trial still ends settle_time after it.
-      const ObstacleAim& aim = aims_[a];
-      steps_ = std::max(
-          steps_,
-          static_cast<long>(std::ceil(
-              (aim.spawn_time + (2.0 * s_.approach_distance + aim.extension) / aim.speed +
-               s_.settle_time) /
-              dt_)));
-      placed_aim_.push_back(a);
-      if (first_spawn_) gate_open_at_spawn_ = std::isfinite(gate_open_time_);
-      first_spawn_ = false;
-    }
-  }
-
-  /// Index in placed_ of the obstacle of aim k, -1 if not placed.
-  int placedIndex(std::size_t k) const {
-    for (std::size_t i = 0; i < placed_aim_.size(); ++i) {
-      if (placed_aim_[i] == k) return static_cast<int>(i);
-    }
-    return -1;
-  }
-
-  const Kinematics* kinematics_;
-  ObstacleScenarioParameters s_;
-  AvoidanceParameters avoidance_;
-  std::vector<ObstacleAim> aims_;
-  Eigen::Vector3d target_;
-  AvoidanceController controller_;
-  CollisionWorld true_world_;
-  ChainState true_chain_;
-  AvoidanceDiagnostics diag_;
-  double dt_ = 0.0;
-  long steps_ = 1;
-  std::vector<Obstacle> placed_;
-  std::vector<std::size_t> placed_aim_;  // aim index of each placed obstacle
-  std::vector<bool> spawned_;
-  bool first_spawn_ = true;
-  // Metrics, on the TRUE body.
-  bool collision_ = false;
-  double min_clearance_ = kInf;
-  double tip_error_ = kNaN;
-  double time_to_target_ = kNaN;
-  double gate_open_time_ = kNaN;
-  bool gate_open_at_spawn_ = false;
-  int limit_steps_ = 0;
-  int escape_search_steps_ = 0;
-  int escape_steps_ = 0;
-  std::vector<double> obstacle_min_clearance_;
-  // This step's per-obstacle values (aim order), for the time series.
-  std::vector<Eigen::Vector3d> centres_;
-  std::vector<double> clearances_;
-};
 }  // namespace
 
 TrialSetup ObstacleScenario::setup(const EvaluationConfig& config, std::mt19937_64* rng) const {
@@ -388,8 +195,12 @@ std::unique_ptr<ScenarioTrial> ObstacleScenario::startTrial(const EvaluationConf
     aim.miss = uniform(rng, -s.miss_max, s.miss_max);
     aims.push_back(aim);
   }
-  return std::make_unique<ObstacleTrial>(kinematics, s, avoidance_, setup, std::move(aims),
-                                         config.plant.dt);
+  ClosedLoopTask task;
+  task.task.mode = ScenarioMode::kAvoidance;
+  task.task.target = s.target.isZero() ? defaultTarget(kinematics) : s.target;
+  task.aims = std::move(aims);
+  task.placement = s;
+  return makeClosedLoopTrial(kinematics, avoidance_, setup, std::move(task), config.plant.dt);
 }
 
 void ObstacleScenario::bindParameters(ParameterTable* table) {
@@ -432,22 +243,7 @@ void ObstacleScenario::validate(const EvaluationConfig& config) const {
 }
 
 void ObstacleScenario::summarize(const std::vector<TrialResult>& trials, Metrics* summary) const {
-  std::vector<double> clearance;
-  int collisions = 0, not_reached = 0;
-  double search_steps = 0.0, steps = 0.0;
-  for (const TrialResult& t : trials) {
-    if (t.metrics.get("collision") > 0.0) ++collisions;
-    if (std::isnan(t.metrics.get("time_to_target"))) ++not_reached;
-    clearance.push_back(t.metrics.get("min_clearance"));
-    search_steps += t.metrics.get("escape_search_steps");
-    steps += t.metrics.get("control_steps");
-  }
-  summary->set("collisions", collisions);
-  summary->set("collision_fraction", trials.empty() ? kNaN : double(collisions) / trials.size());
-  summary->set("min_clearance_p5", sampleQuantile(clearance, 0.05));
-  summary->set("min_clearance_min", sampleQuantile(clearance, 0.0));
-  summary->set("target_not_reached", not_reached);
-  summary->set("escape_search_step_fraction", steps > 0.0 ? search_steps / steps : kNaN);
+  summarizeClosedLoop(trials, summary);
 }
 
 }  // namespace continuum_navigation

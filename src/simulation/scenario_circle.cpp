@@ -1,19 +1,19 @@
-// Scenario circle (Fig. 5): the tip follows a horizontal circle, u = J^+ p_dot (Eq. 3), with J
-// and the tip position taken from the ESTIMATED state.
+// Scenario circle (Fig. 5): the tip follows a horizontal circle under the avoidance controller
+// on the ESTIMATED state, with the circle's velocity as a feed-forward (AvoidanceController::step
+// with a moving target, the law the ROS nodes use too): u from w (p_dot_d + c (p_d - p_hat)).
 //
 // Every trial starts like zero_input (true state and InitState uniform in +-20 mm). The input
 // stays 0 until the estimator has all N segments active and circle_settle_time more seconds
 // have passed (the controller must not act on an unconverged estimate, cf. the weight w of
 // Eq. 15). Then the desired tip position p_d moves on a horizontal circle (normal = world z) of
 // radius circle_radius and period circle_period, counter-clockwise seen from above, starting at
-// the estimated tip position p_hat (centre p_hat - r e_x), and
-//   u = J(x_hat)^+ (p_d_dot + circle_gain (p_d - p_hat)),   J^+ = J^T (J J^T)^-1 (LDLT solve).
-// With the default 15 mm radius every tendon stays well inside the +-30 mm plant limits from any
-// start in +-20 mm (limit_steps counts the steps at which a limit cut the command).
+// the estimated tip position p_hat (centre p_hat - r e_x). With the default 15 mm radius every
+// tendon stays well inside the +-30 mm limits from any start in +-20 mm.
+#include "continuum_navigation/avoidance_controller.hpp"
+#include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "continuum_navigation/simulation/fixed_scenario.hpp"
 #include "continuum_navigation/validation.hpp"
-
-#include <Eigen/Cholesky>
 
 #include <cmath>
 
@@ -23,42 +23,35 @@ namespace {
 struct CircleParameters {
   double radius = 0.015;     ///< scenario.circle_radius [m], in (0, 0.1]
   double period = 5.0;       ///< scenario.circle_period [s], in [0.1, 1000]
-  double gain = 2.0;         ///< scenario.circle_gain: c of Eq. 12 (Table I: 2) [1/s], >= 0
   double settle_time = 1.0;  ///< scenario.circle_settle_time after full activation [s], >= 0
 };
 
 class CircleTrial : public ScenarioTrial {
  public:
-  CircleTrial(const Kinematics& kinematics, const CircleParameters& p)
-      : kinematics_(&kinematics), p_(p), estimate_(kinematics), truth_(kinematics) {}
+  CircleTrial(const Kinematics& kinematics, const CircleParameters& p,
+              const AvoidanceParameters& avoidance)
+      : kinematics_(&kinematics), p_(p), controller_(kinematics, avoidance), truth_(kinematics) {}
 
   Eigen::VectorXd command(const StepContext& ctx) override {
     const MultiStageEkf& est = *ctx.estimator;
     const int big_n = kinematics_->numSegments();
-    Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * big_n);
     if (!tracking_) {
-      if (!est.fullyActive()) return u;
+      if (!est.fullyActive()) return Eigen::VectorXd::Zero(3 * big_n);
       const double full_time = est.activationStep(big_n - 1) * ctx.config->plant.dt;
-      if (ctx.time < full_time + p_.settle_time) return u;
+      if (ctx.time < full_time + p_.settle_time) return Eigen::VectorXd::Zero(3 * big_n);
       tracking_ = true;
-      start_time_ = ctx.time;
-      centre_ = est.tipPositions().tail<3>() - Eigen::Vector3d(p_.radius, 0.0, 0.0);
+      circle_.radius = p_.radius;
+      circle_.period = p_.period;
+      circle_.start_time = ctx.time;
+      circle_.centre = est.tipPositions().tail<3>() - Eigen::Vector3d(p_.radius, 0.0, 0.0);
     }
-    Eigen::Vector3d p_d, p_d_dot;
-    desired(ctx.time, &p_d, &p_d_dot);
-    estimate_.update(est.fullState());
-    const Eigen::Matrix3Xd j = estimate_.jacobian(tipOf(big_n - 1));
-    const Eigen::Vector3d p_hat = est.tipPositions().tail<3>();
-    const Eigen::Vector3d v = p_d_dot + p_.gain * (p_d - p_hat);
-    const Eigen::Matrix3d jjt = j * j.transpose();
-    u = j.transpose() * jjt.ldlt().solve(v);  // Eq. 3
-    return u;
+    return controller_.step(est.state(), est.estimationError(), circle_.position(ctx.time),
+                            circle_.velocity(ctx.time), {});
   }
 
   void observe(const StepContext& ctx) override {
     if (!tracking_) return;
-    Eigen::Vector3d p_d, p_d_dot;
-    desired(ctx.time, &p_d, &p_d_dot);
+    const Eigen::Vector3d p_d = circle_.position(ctx.time);
     truth_.update(*ctx.true_state);
     const Eigen::VectorXd y = truth_.tipPositions();
     tracking_sq_ += (y.tail<3>() - p_d).squaredNorm();
@@ -79,26 +72,18 @@ class CircleTrial : public ScenarioTrial {
   }
 
   void timeseriesValues(const StepContext& ctx, std::vector<double>* values) const override {
-    Eigen::Vector3d p_d = Eigen::Vector3d::Constant(std::nan("")), p_d_dot;
-    if (tracking_) desired(ctx.time, &p_d, &p_d_dot);
+    const Eigen::Vector3d p_d =
+        tracking_ ? circle_.position(ctx.time) : Eigen::Vector3d::Constant(std::nan(""));
     *values = {tracking_ ? 1.0 : 0.0, p_d.x(), p_d.y(), p_d.z()};
   }
 
  private:
-  void desired(double t, Eigen::Vector3d* p, Eigen::Vector3d* p_dot) const {
-    const double w = 2.0 * M_PI / p_.period;
-    const double a = w * (t - start_time_);
-    *p = centre_ + p_.radius * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
-    *p_dot = p_.radius * w * Eigen::Vector3d(-std::sin(a), std::cos(a), 0.0);
-  }
-
   const Kinematics* kinematics_;
   CircleParameters p_;
-  ChainState estimate_;
+  AvoidanceController controller_;
   ChainState truth_;
   bool tracking_ = false;
-  double start_time_ = 0.0;
-  Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
+  CircleTrajectory circle_;  // p_d(t), from the estimated tip when tracking starts
   double tracking_sq_ = 0.0;
   double estimation_sq_ = 0.0;
   long samples_ = 0;
@@ -111,16 +96,17 @@ class CircleScenario : public Scenario {
     start_.bind(table);
     table->bind("scenario.circle_radius", &p_.radius);
     table->bind("scenario.circle_period", &p_.period);
-    table->bind("scenario.circle_gain", &p_.gain);
     table->bind("scenario.circle_settle_time", &p_.settle_time);
+    table->bindFields(&avoidance_);
   }
 
   void validate(const EvaluationConfig& config) const override {
     start_.validate(config);
     validation::requireInRange("scenario.circle_radius", p_.radius, 1e-6, 0.1);
     validation::requireInRange("scenario.circle_period", p_.period, 0.1, 1000.0);
-    validation::requireInRange("scenario.circle_gain", p_.gain, 0.0, 1000.0);
     validation::requireInRange("scenario.circle_settle_time", p_.settle_time, 0.0, 1e5);
+    avoidance_.validate();
+    requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});
   }
 
   TrialSetup setup(const EvaluationConfig& config, std::mt19937_64* rng) const override {
@@ -129,7 +115,7 @@ class CircleScenario : public Scenario {
 
   std::unique_ptr<ScenarioTrial> startTrial(const EvaluationConfig&, const Kinematics& kinematics,
                                             const TrialSetup&, std::mt19937_64*) const override {
-    return std::make_unique<CircleTrial>(kinematics, p_);
+    return std::make_unique<CircleTrial>(kinematics, p_, avoidance_);
   }
 
   /// Pooled over trials (weighted by tracking time): RMS estimation and tracking errors.
@@ -153,6 +139,7 @@ class CircleScenario : public Scenario {
  private:
   UniformStart start_;
   CircleParameters p_;
+  AvoidanceParameters avoidance_;  // the controller (c of Eq. 12, limits, combination)
 };
 
 }  // namespace
@@ -160,5 +147,6 @@ class CircleScenario : public Scenario {
 
 using continuum_navigation::CircleScenario;
 CONTINUUM_NAVIGATION_REGISTER_SCENARIO(CircleScenario, "circle",
-                                       "Fig. 5: tip follows a horizontal circle, u = J^+ p_dot "
-                                       "from the estimated state")
+                                       "Fig. 5: tip follows a horizontal circle, the avoidance "
+                                       "controller on the estimated state with the circle's "
+                                       "velocity as feed-forward")

@@ -1,5 +1,7 @@
 // Batch evaluator of the pose estimator and the avoidance controller. Run `evaluate --help`.
+#include "continuum_navigation/simulation/closed_loop_trial.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "continuum_navigation/simulation/fixed_scenario.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +18,8 @@ namespace {
 const char* kUsage =
     "usage: evaluate [options]\n"
     "  --scenario NAME      scenario (default zero_input); --list shows all\n"
+    "  --scenario-file FILE a fixed scenario, e.g. config/scenarios/obstacle_middle.yaml (the\n"
+    "                       plant simulator's): every trial runs it, with other tracker noise\n"
     "  --estimator NAME     staged (filtered-residual activation, default) | paper (Algorithm 1's\n"
     "                       single-sample test) | standard (all segments from the start)\n"
     "  --trials N           number of trials (default 100)\n"
@@ -66,7 +70,7 @@ void writeFile(const std::string& path, const std::function<void(std::ostream&)>
 
 int main(int argc, char** argv) {
   std::string scenario_name = "zero_input";
-  std::string estimator, json, csv, timeseries;
+  std::string scenario_file, estimator, json, csv, timeseries;
   std::vector<std::string> configs, sets;
   EvaluationOptions options;
   options.timeseries_trial = 0;
@@ -83,6 +87,8 @@ int main(int argc, char** argv) {
       return 0;
     } else if (arg == "--scenario") {
       scenario_name = value();
+    } else if (arg == "--scenario-file") {
+      scenario_file = value();
     } else if (arg == "--estimator") {
       estimator = value();
     } else if (arg == "--trials") {
@@ -131,7 +137,16 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    std::unique_ptr<Scenario> scenario = makeScenario(scenario_name);
+    // A fixed scenario's size checks wait for manipulator.num_segments (Scenario::validate).
+    FixedScenario fixed;
+    if (!scenario_file.empty()) {
+      fixed = readFixedScenario(scenario_file, 0);
+      if (have_duration) fixed.duration = duration;
+      scenario_name = "file:" + fixed.name;
+    }
+    std::unique_ptr<Scenario> scenario = scenario_file.empty()
+                                             ? makeScenario(scenario_name)
+                                             : makeFixedScenarioEvaluation(fixed);
     EvaluationConfig config;
     ParameterTable table;
     config.bind(&table);
@@ -139,7 +154,7 @@ int main(int argc, char** argv) {
     // Keys of the other scenarios: skipped in YAML files, a clear error in --set.
     std::set<std::string> others;
     for (const std::string& name : registeredScenarios()) {
-      if (name == scenario_name) continue;
+      if (name == scenario_name) continue;  // (a file scenario's name starts with "file:")
       std::unique_ptr<Scenario> other = makeScenario(name);
       EvaluationConfig other_config;
       ParameterTable other_table;

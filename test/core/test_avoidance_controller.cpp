@@ -740,3 +740,32 @@ TEST(AvoidanceController, RejectsBadInputs) {
     EXPECT_NE(std::string(e.what()).find("estimated state has 8 entries"), std::string::npos);
   }
 }
+
+TEST(AvoidanceController, AMovingTargetsVelocityIsFedForward) {
+  // With the tip on the target, the tip task is the target's velocity alone: J u = v up to the
+  // damping, in every combination; a closed gate stops it; a static target is step() without it.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d tip = chain.position(tipOf(2));
+  const Eigen::Matrix3Xd jacobian = chain.jacobian(tipOf(2));
+  const Eigen::Vector3d v(0.01, -0.004, 0.002);
+  for (const auto combination :
+       {AvoidanceParameters::Combination::PaperSum, AvoidanceParameters::Combination::Priority,
+        AvoidanceParameters::Combination::Qp}) {
+    AvoidanceParameters p = unlimited();
+    p.combination = combination;
+    AvoidanceController controller(kinematics, p);
+    AvoidanceDiagnostics diag;
+    const Eigen::VectorXd u = controller.step(q, 0.0, tip, v, {}, &diag);
+    EXPECT_NEAR((jacobian * u - v).norm(), 0.0, 0.02 * v.norm());
+    EXPECT_NEAR((diag.attractive_velocity - v).norm(), 0.0, 1e-15);
+    EXPECT_EQ(controller.step(q, 0.06, tip, v, {}).norm(), 0.0);  // gate closed (Eq. 15)
+    const Eigen::Vector3d target(0.05, 0.05, 0.3);
+    EXPECT_EQ(controller.step(q, 0.0, target, Eigen::Vector3d::Zero(), {}),
+              controller.step(q, 0.0, target, {}));
+  }
+  AvoidanceController controller(kinematics, unlimited());
+  EXPECT_THROW(controller.step(q, 0.0, tip, Eigen::Vector3d(NAN, 0.0, 0.0), {}),
+               std::invalid_argument);
+}

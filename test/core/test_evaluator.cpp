@@ -193,7 +193,7 @@ TEST(ParameterTable, LoadsTheShippedConfigFiles) {
   EXPECT_THROW(zero.loadYaml("config/evaluation.yaml"), std::invalid_argument);
   EXPECT_NO_THROW(zero.loadYaml("config/evaluation.yaml",
                                 {"scenario.circle_radius", "scenario.circle_period",
-                                 "scenario.circle_gain", "scenario.circle_settle_time"}));
+                                 "scenario.circle_settle_time"}));
   EXPECT_THROW(zero.loadYaml("config/no_such_file.yaml"), std::invalid_argument);
 }
 

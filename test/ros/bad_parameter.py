@@ -39,7 +39,17 @@ CASES = {
         "avoidance_controller", {"avoidance/combination": "bogus"},
         ["avoidance/combination", "bogus", "paper_sum, priority"]),
     "controller_unknown_mode": (
-        "avoidance_controller", {"scenario/mode": "dance"},
+        "avoidance_controller", {"mode": "dance"}, ["mode", "'dance'", "avoidance, zero"]),
+    "controller_target_wrong_size": (
+        "avoidance_controller", {"target": [0.1, 0.2]}, ["target", "2 entries", "expected 3"]),
+    "controller_reads_no_scenario": (
+        "avoidance_controller", {"scenario/mode": "avoidance"},
+        ["unknown parameter", "scenario/mode"]),
+    "plant_unknown_scenario_key": (
+        "plant_simulator", {"scenario": {"durration": 3.0}},
+        ["scenario/durration", "unknown", "duration"]),
+    "plant_unknown_scenario_mode": (
+        "plant_simulator", {"scenario": {"mode": "dance"}},
         ["scenario/mode", "dance", "zero, circle, avoidance"]),
     # A shared quantity has one home, ~manipulator/<field>, that every node reads.
     "controller_control_period_copy": (

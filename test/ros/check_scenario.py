@@ -75,7 +75,7 @@ class ScenarioTest(unittest.TestCase):
         self.assertEqual(self.summary["non_finite_estimates"], 0)
         # The plant waits for this node (wait_for_subscribers) before its first step, so every
         # step from the start is seen.
-        dt = rospy.get_param("/plant_simulator/plant/dt", 0.025)
+        dt = rospy.get_param("/plant_simulator/manipulator/dt", 0.025)
         self.assertGreaterEqual(self.summary["true_states"], int(self.until / dt),
                                 "true states from the start were missed (the plant started "
                                 "before this node subscribed)")

@@ -1,20 +1,24 @@
 /**
  * @file avoidance_controller_node.hpp
  * @brief ROS node: the PSP potential-field controller (Sec. III-B, Eq. 12-15) on the estimated
- *        state, or the circle-following (Fig. 5) / zero-input (Figs. 3, 4) command of the
- *        estimation scenarios; rviz markers and an interactive target.
+ *        state toward a target; rviz markers and an interactive target. It knows no scenario:
+ *        its target comes from `~target`, the `target` topic (rviz "Publish Point", the
+ *        interactive marker) or a stream on `target_state` (position and velocity, e.g. the
+ *        simulated circle of Fig. 5), whichever came last; `~mode: zero` commands u = 0.
  *
  * One command per estimate, stamped with the estimate's stamp (so the plant simulator's lock
- * step and the estimator can pair them). Obstacles are moved to that stamp with their velocity
- * (constant-velocity prediction), whichever obstacle message arrived last.
+ * step and the estimator can pair them). Obstacles and a moving target are moved to that stamp
+ * with their velocity (constant-velocity prediction), whichever message arrived last. Without a
+ * target the command is 0.
  */
 #pragma once
 
 #include "continuum_navigation/avoidance_controller.hpp"
 #include "continuum_navigation/kinematics.hpp"
-#include "continuum_navigation/ros/scenario.hpp"
+#include "continuum_navigation/ros/parameters.hpp"
 
 #include <continuum_navigation/ObstacleArray.h>
+#include <continuum_navigation/TargetState.h>
 #include <continuum_navigation/TendonState.h>
 
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -39,13 +43,18 @@ class AvoidanceControllerNode {
   void onEstimate(const TendonState::ConstPtr& msg);
   void onObstacles(const ObstacleArray::ConstPtr& msg);
   void onTarget(const geometry_msgs::PointStamped::ConstPtr& msg);
+  void onTargetState(const TargetState::ConstPtr& msg);
   void onMarkerFeedback(const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback);
-  /// Target (avoidance) or circle centre (circle mode) [m].
-  void setGoal(const Eigen::Vector3d& goal, bool move_marker);
-  void createInteractiveMarker();
-  /// u of the current mode; fills diagnostics_ and the desired tip position.
+  /// World pose of a message frame (empty: the world); false (counted, warned) if unknown.
+  bool worldFromFrame(const std::string& frame, Eigen::Isometry3d* world_from_frame);
+  /// A new target p_d [m], moving at velocity [m/s] from stamp on.
+  void setTarget(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
+                 const ros::Time& stamp, bool move_marker);
+  void createInteractiveMarker(const Eigen::Vector3d& position);
+  /// u toward the target at the estimate's stamp (0 in zero mode or without a target); fills
+  /// diagnostics_ and the desired tip position.
   Eigen::VectorXd command(const TendonState& msg, const Eigen::VectorXd& state, double epsilon,
-                          double tau, Eigen::Vector3d* desired);
+                          Eigen::Vector3d* desired);
   void publishMarkers(const std_msgs::Header& header, const Eigen::VectorXd& state,
                       const Eigen::Vector3d& desired, const std::vector<Obstacle>& obstacles);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
@@ -54,7 +63,7 @@ class AvoidanceControllerNode {
   ros::NodeHandle private_node_handle_;
   ManipulatorParameters manipulator_parameters_;
   AvoidanceParameters avoidance_parameters_;
-  SimulationScenario scenario_;
+  bool zero_mode_ = false;  // ~mode: zero (u = 0) instead of avoidance
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<AvoidanceController> controller_;
   std::unique_ptr<ChainState> chain_;
@@ -68,15 +77,19 @@ class AvoidanceControllerNode {
   ros::Subscriber estimate_subscriber_;
   ros::Subscriber obstacle_subscriber_;
   ros::Subscriber target_subscriber_;
+  ros::Subscriber target_state_subscriber_;
   std::unique_ptr<interactive_markers::InteractiveMarkerServer> marker_server_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;  // created on the first target in another frame
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   diagnostic_updater::Updater updater_;
 
-  Eigen::Vector3d goal_;
+  // The target: p_d at target_stamp_, moving on at target_velocity_ (0 for a static one).
+  bool have_target_ = false;
+  Eigen::Vector3d target_position_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d target_velocity_ = Eigen::Vector3d::Zero();
+  ros::Time target_stamp_;
   std::vector<Obstacle> obstacles_;  // reference_time = stamp of their message [s]
   bool have_obstacles_ = false;
-  ros::Time first_stamp_;
   AvoidanceDiagnostics diagnostics_;
   long commands_ = 0;
   long rejected_estimates_ = 0;

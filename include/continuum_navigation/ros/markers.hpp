@@ -8,6 +8,7 @@
 #pragma once
 
 #include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/simulation/fixed_scenario.hpp"
 
 #include <continuum_navigation/ObstacleArray.h>
 
@@ -63,6 +64,10 @@ visualization_msgs::Marker arrowMarker(const std_msgs::Header& header, const std
 std::vector<visualization_msgs::Marker> obstacleMarkers(const ObstacleArray& obstacles,
                                                         const std::string& ns,
                                                         const std_msgs::ColorRGBA& color);
+
+/// The circle of Fig. 5 as a thin LINE_STRIP (namespace "circle").
+visualization_msgs::Marker circleMarker(const std_msgs::Header& header,
+                                        const CircleTrajectory& circle);
 
 /// A DELETEALL marker for namespace-free clearing of stale markers (ids that disappeared).
 visualization_msgs::Marker deleteAllMarker(const std_msgs::Header& header, const std::string& ns);

@@ -92,6 +92,8 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
 
 /// A parameter value as a user would write it in YAML (strings quoted), for messages.
 std::string valueText(const XmlRpc::XmlRpcValue& value);
+/// A parameter value as exact YAML flow text (doubles to 17 digits), for the YAML parsers.
+std::string yamlText(const XmlRpc::XmlRpcValue& value);
 
 /**
  * @brief Queue depth of the node's data streams, `~queue_size` [messages], in [1, 100000].

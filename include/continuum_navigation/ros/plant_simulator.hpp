@@ -57,7 +57,7 @@ class PlantSimulator {
   ros::NodeHandle private_node_handle_;
   ManipulatorParameters manipulator_parameters_;
   PlantParameters plant_parameters_;
-  SimulationScenario scenario_;
+  FixedScenario scenario_;
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<EmTracker> tracker_;
@@ -80,6 +80,7 @@ class PlantSimulator {
   ros::Publisher tracker_publisher_;
   ros::Publisher state_publisher_;
   ros::Publisher obstacle_publisher_;
+  ros::Publisher target_publisher_;
   ros::Publisher clearance_publisher_;
   ros::Publisher marker_publisher_;
   ros::Subscriber command_subscriber_;
