@@ -15,7 +15,7 @@ Eigen::VectorXd benchState() {
 }
 // Argument 0: the paper's Eq. 14 (paper_sum, no centering, no look-ahead, no sideways escape, no
 // escape from pinned poses); 1: the default (qp, centering, 0.5 s look-ahead, sideways escape,
-// escape from pinned poses); 2: an earlier default (priority, centering, 1 s look-ahead); 3: the
+// escape from pinned poses); 2: the priority combination (centering, 1 s look-ahead); 3: the
 // default without the escape search.
 AvoidanceParameters parametersFor(const benchmark::State& state) {
   AvoidanceParameters p;
@@ -81,7 +81,7 @@ BENCHMARK(BM_ControlStepThreeSpheres)
     ->Arg(3)
     ->Unit(benchmark::kMicrosecond);
 
-/// A pinned step (obstacles_multi seed 18 trial 845 at t = 14 s, as in test_avoidance_controller):
+/// A pinned step (the recorded pinned pose of test_avoidance_controller's PinnedCase):
 /// the default runs its escape search (19 candidates x 8 instants); argument 0 without it.
 static void BM_PinnedStep(benchmark::State& state) {
   const Kinematics kinematics{ManipulatorParameters{}};

@@ -57,9 +57,7 @@ def main():
           "Default on seeds 4-10. Not held out: seeds 1-10 were looked at to choose the look-ahead "
           "(0.5 s), the sideways escape (0.5) and the escape's 8 instants.")
     extra(directory, range(11, 51),
-          "Default on seeds 11-50, held out for every parameter; obstacles_multi seed 18 trial 845 "
-          "is the case the escape from pinned poses handles (docs/avoidance.md, \"Escape from "
-          "pinned poses\"), obstacles_multi seed 26 trial 940 the path the base keep-out turns.")
+          "Default on seeds 11-50, held out for every parameter.")
 
 
 def extra(directory, seeds, caption):

@@ -565,9 +565,9 @@ double clearanceAhead(const Kinematics& kinematics, const AvoidanceParameters& p
   return worst;
 }
 
-/// obstacles_multi seed 18 trial 845 at t = 14 s (evaluate --timeseries, controller without the
-/// escape): the dodge of a first sphere has left 8 tendons at their limits; a second sphere is
-/// 9.7 mm from the estimated body, and every direction that increases rho is blocked.
+/// A pinned pose, recorded from an obstacles_multi trial run without the escape (evaluate
+/// --timeseries): the dodge of a first sphere has left 8 tendons at their limits; a second sphere
+/// is 9.7 mm from the estimated body, and every direction that increases rho is blocked.
 struct PinnedCase {
   PinnedCase() : q(9), target(0.021539, 0.021368, 0.352002) {
     q << 0.03002, -0.03009, -0.03005, -0.03007, 0.03006, 0.03010, 0.01582, 0.03010, 0.03008;
