@@ -7,9 +7,11 @@ estimator:
   initial_covariance: 1.3333333333333333e-4  # P0 = initial_covariance I [m^2]: (20 mm)^2 / 3
   init_state: 0.0                # InitState(): every tendon of a new segment [m] (0 = straight)
   activation_threshold: 5.0e-3   # delta [m] (Table I)
-  activation: filtered_residual  # filtered_residual | single_sample (paper) | all_segments (standard EKF)
+  activation: filtered_residual  # filtered_residual | normalised_innovation (scale-free) | single_sample (paper) | all_segments (standard EKF)
   activation_window: 20          # moving-average length / minimum readings per stage [samples]
-  activation_tip_stddev: 1.0e-3  # last active tip's position std must be below this [m]
+  activation_tip_stddev: 1.0e-3  # filtered_residual: last active tip's position std must be below this [m]
+  activation_confidence: 0.99    # normalised_innovation: confidence of the chi-square innovation test [-]
+  activation_covariance_ratio: 0.25  # normalised_innovation: last tip's posterior covariance below this x R [-]
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
   state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L

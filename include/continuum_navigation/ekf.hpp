@@ -64,6 +64,12 @@ class Ekf {
   const Eigen::MatrixXd& covariance() const { return p_; }  ///< P_{k|k}, 3n x 3n [m^2]
   /// y - g(x_hat_{k|k-1}) of the last update, 3n [m] (zero for tips not used).
   const Eigen::VectorXd& priorInnovation() const { return innovation_; }
+  /**
+   * @brief Covariance of tip i's prior innovation in the last update, S_i = C_i P_{k|k-1} C_i^T
+   *        + R, 3 x 3 [m^2] (C_i at the predicted state; zero for a tip not used).
+   * @throws std::invalid_argument for i outside [0, n).
+   */
+  const Eigen::Matrix3d& priorInnovationCovariance(int i) const;
   /// Chain evaluated at x_hat_{k|k}: tip positions (Eq. 11), Jacobians, any backbone point.
   const ChainState& chain() const { return posterior_; }
   /// y_hat_{k|k} = g(x_hat_{k|k}) (Eq. 11), 3n [m].
@@ -87,6 +93,7 @@ class Ekf {
  private:
   void clampState();
   void gain();    // k_ from c_, p_
+  void priorInnovationCovariances(int m);  // innovation_covariance_ of the m tips in use
   void joseph();  // p_ from k_, c_
 
   const Kinematics* kinematics_;
@@ -99,6 +106,7 @@ class Ekf {
   Eigen::VectorXd x_;
   Eigen::MatrixXd p_;
   Eigen::VectorXd innovation_;
+  std::vector<Eigen::Matrix3d> innovation_covariance_;  // S_i per tip, of the last update
   ChainState prior_;
   ChainState posterior_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.

@@ -23,12 +23,22 @@ namespace continuum_navigation {
  *   sqrt(trace(C P C^T) / 3), is below activation_tip_stddev. The average reduces the sensor
  *   noise by sqrt(activation_window), so the test sees the estimation error, not one noisy
  *   sample.
+ * - kNormalisedInnovation: scale-free. Every active tip's prior innovations over its last
+ *   activation_window readings must be consistent with zero mean at activation_confidence, judged
+ *   by the filter's own innovation covariance (InnovationTest, a chi-square test), and the last
+ *   active tip's posterior position covariance must be below activation_covariance_ratio times
+ *   R (trace against trace): both thresholds are relative, none is a length.
  * - kAllSegments: the standard EKF, all N segments active from the first step (for comparison,
  *   Fig. 4).
  */
-enum class ActivationCriterion { kSingleSample, kFilteredResidual, kAllSegments };
+enum class ActivationCriterion {
+  kSingleSample,
+  kFilteredResidual,
+  kNormalisedInnovation,
+  kAllSegments
+};
 
-/// "single_sample" | "filtered_residual" | "all_segments".
+/// "single_sample" | "filtered_residual" | "normalised_innovation" | "all_segments".
 std::string toString(ActivationCriterion criterion);
 /// Inverse of toString(); also accepts "paper" (= single_sample) and "standard" (= all_segments).
 /// @throws std::invalid_argument naming estimator.activation and the accepted values.
@@ -56,6 +66,13 @@ struct EstimatorParameters {
   int activation_window = 20;
   /// kFilteredResidual: the last active tip's position std must be below this [m], > 0.
   double activation_tip_stddev = 1e-3;
+  /// kNormalisedInnovation: confidence of the chi-square test of the windowed mean innovation
+  /// [-], in [0.5, 0.9999] (higher: a larger remaining bias passes).
+  double activation_confidence = 0.99;
+  /// kNormalisedInnovation: the last active tip's posterior position covariance must be below
+  /// this fraction of R (trace against trace) [-], in (0, 10]: the tip is known better than one
+  /// reading tells, whatever the sensor's noise.
+  double activation_covariance_ratio = 0.25;
   /// The estimate is confined to |l_ij| <= state_bound_fraction L, in (0, 1): keeps every arc
   /// length positive so the kinematics stays defined, while leaving room beyond any real tendon
   /// limit so that physically impossible estimates (Fig. 4) remain visible.

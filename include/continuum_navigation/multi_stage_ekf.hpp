@@ -16,6 +16,7 @@
 
 #include "continuum_navigation/ekf.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
+#include "continuum_navigation/innovation_test.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/tracker_frame.hpp"
 
@@ -95,6 +96,8 @@ class MultiStageEkf {
 
  private:
   bool activationTestPasses(const Eigen::VectorXd& y, const std::vector<bool>& used);
+  bool filteredResidualPasses(const std::vector<bool>& used);
+  bool normalisedInnovationPasses(const std::vector<bool>& used);
   void activateNextSegment();
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
 
@@ -109,6 +112,7 @@ class MultiStageEkf {
   // kFilteredResidual: last activation_window prior innovations per active tip (ring buffers).
   std::vector<std::vector<Eigen::Vector3d>> innovation_windows_;
   std::vector<int> window_next_;
+  InnovationTest innovation_test_;  // kNormalisedInnovation
   double estimation_error_ = 0.0;
   std::uint64_t rejected_ = 0;
   std::uint64_t missing_ = 0;

@@ -42,6 +42,7 @@ void Ekf::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0) {
   p_ = 0.5 * (p0 + p0.transpose());
   clampState();
   innovation_.setZero(x_.size());
+  innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
   posterior_.update(x_);
 }
 
@@ -61,6 +62,7 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   p_.swap(p);
   clampState();
   innovation_.setZero(x_.size());
+  innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
   posterior_.update(x_);
 }
 
@@ -180,6 +182,7 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   }
   prior_.update(x_);
   innovation_.setZero(3 * n);
+  innovation_covariance_.assign(n, Eigen::Matrix3d::Zero());
   rows_.clear();
   for (int i = 0; i < n; ++i) {
     if (use[i]) rows_.push_back(i);
@@ -210,6 +213,7 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
       c_.middleRows<3>(3 * r) = jac;
     }
     if (it > 0) nu_.noalias() -= c_ * (x_pred_ - x_);
+    if (it == 0) priorInnovationCovariances(m);
     gain();
     x_prev_ = x_;
     x_ = x_pred_;
@@ -223,6 +227,25 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   joseph();
   posterior_.update(x_);
   return m;
+}
+
+void Ekf::priorInnovationCovariances(int m) {
+  // S_i = C_i P_{k|k-1} C_i^T + R of each tip in use, the 3 x 3 diagonal blocks of S.
+  for (int r = 0; r < m; ++r) {
+    const auto c_i = c_.middleRows<3>(3 * r);
+    Eigen::Matrix3d s_i = c_i * p_ * c_i.transpose();
+    s_i.diagonal().array() += measurement_noise_;
+    innovation_covariance_[rows_[r]] = s_i;
+  }
+}
+
+const Eigen::Matrix3d& Ekf::priorInnovationCovariance(int i) const {
+  if (i < 0 || i >= numSegments()) {
+    throw std::invalid_argument("tip index " + std::to_string(i) +
+                                " is out of range: expected [0, " +
+                                std::to_string(numSegments() - 1) + "]");
+  }
+  return innovation_covariance_[i];
 }
 
 void Ekf::setUpdateIterations(int iterations, double tolerance) {

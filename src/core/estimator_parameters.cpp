@@ -12,6 +12,8 @@ std::string toString(ActivationCriterion criterion) {
       return "single_sample";
     case ActivationCriterion::kFilteredResidual:
       return "filtered_residual";
+    case ActivationCriterion::kNormalisedInnovation:
+      return "normalised_innovation";
     case ActivationCriterion::kAllSegments:
       return "all_segments";
   }
@@ -21,10 +23,11 @@ std::string toString(ActivationCriterion criterion) {
 ActivationCriterion activationCriterionFromString(const std::string& name) {
   if (name == "single_sample" || name == "paper") return ActivationCriterion::kSingleSample;
   if (name == "filtered_residual") return ActivationCriterion::kFilteredResidual;
+  if (name == "normalised_innovation") return ActivationCriterion::kNormalisedInnovation;
   if (name == "all_segments" || name == "standard") return ActivationCriterion::kAllSegments;
   throw std::invalid_argument("parameter 'estimator.activation' = '" + name +
                               "' is not one of: single_sample (paper), filtered_residual, "
-                              "all_segments (standard)");
+                              "normalised_innovation, all_segments (standard)");
 }
 
 void EstimatorParameters::visitFields(FieldVisitor& visitor) {
@@ -38,6 +41,8 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
       [this](const std::string& name) { activation = activationCriterionFromString(name); });
   visitor.field("activation_window", &activation_window);
   visitor.field("activation_tip_stddev", &activation_tip_stddev);
+  visitor.field("activation_confidence", &activation_confidence);
+  visitor.field("activation_covariance_ratio", &activation_covariance_ratio);
   visitor.field("state_bound_fraction", &state_bound_fraction);
   visitor.field("update_iterations", &update_iterations);
   visitor.field("iteration_tolerance", &iteration_tolerance);
@@ -53,6 +58,8 @@ void EstimatorParameters::validate() const {
   requireInRange("estimator.activation_threshold", activation_threshold, 1e-9, 10.0);
   requireIntInRange("estimator.activation_window", activation_window, 1, 100000);
   requireInRange("estimator.activation_tip_stddev", activation_tip_stddev, 1e-9, 10.0);
+  requireInRange("estimator.activation_confidence", activation_confidence, 0.5, 0.9999);
+  requireInRange("estimator.activation_covariance_ratio", activation_covariance_ratio, 1e-9, 10.0);
   requireInRange("estimator.state_bound_fraction", state_bound_fraction, 1e-3, 1.0 - 1e-6);
   requireIntInRange("estimator.update_iterations", update_iterations, 1, 100);
   requireInRange("estimator.iteration_tolerance", iteration_tolerance, 0.0, 1.0);

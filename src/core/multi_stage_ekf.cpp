@@ -22,7 +22,8 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
       num_segments_(kinematics.numSegments()),
       ekf_(kinematics, parameters.process_noise, parameters.measurement_noise,
            parameters.state_bound_fraction * kinematics.parameters().segment_length),
-      full_chain_(kinematics) {
+      full_chain_(kinematics),
+      innovation_test_(parameters_.activation_window, parameters_.activation_confidence) {
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
   reset();
 }
@@ -46,6 +47,7 @@ void MultiStageEkf::reset(const Eigen::VectorXd& init_state) {
   for (int i = 0; i < n0; ++i) activation_step_[i] = 0;
   innovation_windows_.clear();
   window_next_.assign(num_segments_, 0);
+  innovation_test_.reset(num_segments_);
   rejected_ = 0;
   missing_ = 0;
   steps_ = 0;
@@ -104,39 +106,61 @@ bool MultiStageEkf::activationTestPasses(const Eigen::VectorXd& y, const std::ve
       const Eigen::Vector3d e = ekf_.chain().position(tipOf(last)) - y.segment<3>(3 * last);
       return e.norm() < parameters_.activation_threshold;
     }
-    case ActivationCriterion::kFilteredResidual: {
-      // Moving average of the prior innovation of every active tip over its last
-      // activation_window readings: the sensor noise averages down by sqrt(window), the
-      // estimation error does not.
-      const int window = parameters_.activation_window;
-      innovation_windows_.resize(n);
-      bool all_small = true;
-      for (int i = 0; i < n; ++i) {
-        std::vector<Eigen::Vector3d>& w = innovation_windows_[i];
-        if (used[i]) {
-          const Eigen::Vector3d nu = ekf_.priorInnovation().segment<3>(3 * i);
-          if (static_cast<int>(w.size()) < window) {
-            w.push_back(nu);
-          } else {
-            w[static_cast<std::size_t>(window_next_[i])] = nu;
-          }
-          window_next_[i] = (window_next_[i] + 1) % window;
-        }
-        if (static_cast<int>(w.size()) < window) {
-          all_small = false;
-          continue;
-        }
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        for (const Eigen::Vector3d& v : w) mean += v;
-        mean /= window;
-        all_small = all_small && mean.norm() < parameters_.activation_threshold;
-      }
-      if (!all_small) return false;
-      const double tip_stddev = std::sqrt(ekf_.tipCovariance(last).trace() / 3.0);
-      return tip_stddev < parameters_.activation_tip_stddev;
-    }
+    case ActivationCriterion::kFilteredResidual:
+      return filteredResidualPasses(used);
+    case ActivationCriterion::kNormalisedInnovation:
+      return normalisedInnovationPasses(used);
   }
   return false;
+}
+
+bool MultiStageEkf::filteredResidualPasses(const std::vector<bool>& used) {
+  // Moving average of the prior innovation of every active tip over its last activation_window
+  // readings: the sensor noise averages down by sqrt(window), the estimation error does not.
+  const int n = activeSegments();
+  const int window = parameters_.activation_window;
+  innovation_windows_.resize(n);
+  bool all_small = true;
+  for (int i = 0; i < n; ++i) {
+    std::vector<Eigen::Vector3d>& w = innovation_windows_[i];
+    if (used[i]) {
+      const Eigen::Vector3d nu = ekf_.priorInnovation().segment<3>(3 * i);
+      if (static_cast<int>(w.size()) < window) {
+        w.push_back(nu);
+      } else {
+        w[static_cast<std::size_t>(window_next_[i])] = nu;
+      }
+      window_next_[i] = (window_next_[i] + 1) % window;
+    }
+    if (static_cast<int>(w.size()) < window) {
+      all_small = false;
+      continue;
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& v : w) mean += v;
+    mean /= window;
+    all_small = all_small && mean.norm() < parameters_.activation_threshold;
+  }
+  if (!all_small) return false;
+  const double tip_stddev = std::sqrt(ekf_.tipCovariance(n - 1).trace() / 3.0);
+  return tip_stddev < parameters_.activation_tip_stddev;
+}
+
+bool MultiStageEkf::normalisedInnovationPasses(const std::vector<bool>& used) {
+  const int n = activeSegments();
+  bool consistent = true;
+  for (int i = 0; i < n; ++i) {
+    if (used[i]) {
+      innovation_test_.add(i, ekf_.priorInnovation().segment<3>(3 * i),
+                           ekf_.priorInnovationCovariance(i));
+    }
+    consistent = consistent && innovation_test_.passes(i);
+  }
+  if (!consistent) return false;
+  // Relative to R: the newest tip is known better than a single reading says.
+  const double ratio =
+      ekf_.tipCovariance(n - 1).trace() / (3.0 * parameters_.measurement_noise);
+  return ratio < parameters_.activation_covariance_ratio;
 }
 
 void MultiStageEkf::activateNextSegment() {

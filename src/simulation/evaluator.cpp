@@ -162,6 +162,8 @@ std::string estimatorLabel(ActivationCriterion criterion) {
       return "staged";
     case ActivationCriterion::kSingleSample:
       return "paper";
+    case ActivationCriterion::kNormalisedInnovation:
+      return "normalised_innovation";
     case ActivationCriterion::kAllSegments:
       return "standard";
   }
@@ -174,7 +176,7 @@ ActivationCriterion estimatorFromLabel(const std::string& label) {
     return activationCriterionFromString(label);
   } catch (const std::invalid_argument&) {
     throw std::invalid_argument("--estimator '" + label +
-                                "' is not one of: staged, paper, standard");
+                                "' is not one of: staged, paper, normalised_innovation, standard");
   }
 }
 

@@ -235,7 +235,7 @@ TEST(EstimatorParameters, ValidateNamesTheParameter) {
 TEST(EstimatorParameters, CriterionNamesRoundTrip) {
   for (ActivationCriterion c :
        {ActivationCriterion::kSingleSample, ActivationCriterion::kFilteredResidual,
-        ActivationCriterion::kAllSegments}) {
+        ActivationCriterion::kNormalisedInnovation, ActivationCriterion::kAllSegments}) {
     EXPECT_EQ(activationCriterionFromString(toString(c)), c);
   }
   EXPECT_EQ(activationCriterionFromString("paper"), ActivationCriterion::kSingleSample);

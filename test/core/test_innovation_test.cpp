@@ -1,0 +1,143 @@
+// The scale-free activation test (innovation_test.hpp) on constructed innovation sequences, the
+// chi-square quantile against its tabulated values, the Ekf's innovation covariance, and the
+// multi-stage EKF with the normalised_innovation criterion on arms where an absolute threshold
+// stalls.
+#include "continuum_navigation/innovation_test.hpp"
+#include "continuum_navigation/multi_stage_ekf.hpp"
+#include "continuum_navigation/simulation/evaluator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace continuum_navigation;
+
+TEST(InnovationTest, ChiSquareQuantileMatchesTheTables) {
+  // chi^2(3): 0.95 -> 7.8147, 0.99 -> 11.3449, 0.5 -> 2.3660 (standard tables).
+  EXPECT_NEAR(chiSquare3Quantile(0.95), 7.8147, 1e-4);
+  EXPECT_NEAR(chiSquare3Quantile(0.99), 11.3449, 1e-4);
+  EXPECT_NEAR(chiSquare3Quantile(0.5), 2.3660, 1e-4);
+  EXPECT_THROW(chiSquare3Quantile(1.0), std::invalid_argument);
+  EXPECT_THROW(chiSquare3Quantile(0.0), std::invalid_argument);
+}
+
+TEST(InnovationTest, PassesWhiteNoiseAndRejectsABias) {
+  // Innovations of a consistent filter: N(0, S). The same with a bias of 1 sigma per axis.
+  const double sigma = 0.005;
+  const Eigen::Matrix3d s = sigma * sigma * Eigen::Matrix3d::Identity();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, sigma);
+  int white_passes = 0, biased_passes = 0;
+  const int trials = 400;
+  for (int trial = 0; trial < trials; ++trial) {
+    InnovationTest white(20, 0.99), biased(20, 0.99);
+    white.reset(1);
+    biased.reset(1);
+    for (int k = 0; k < 20; ++k) {
+      const Eigen::Vector3d nu(noise(rng), noise(rng), noise(rng));
+      white.add(0, nu, s);
+      biased.add(0, nu + Eigen::Vector3d::Constant(sigma), s);
+    }
+    white_passes += white.passes(0) ? 1 : 0;
+    biased_passes += biased.passes(0) ? 1 : 0;
+  }
+  // T ~ chi^2(3) for white noise: about 99 % pass. The bias makes T noncentral with
+  // lambda = 20 * 3 = 60: below 11.34 in about 0.05 % of the trials.
+  EXPECT_NEAR(white_passes / double(trials), 0.99, 0.02);
+  EXPECT_LT(biased_passes, trials / 100);
+}
+
+TEST(InnovationTest, IsScaleFree) {
+  // The same sequence in millimetres or metres, with S scaled alike: the same statistic.
+  InnovationTest metres(5, 0.99), millimetres(5, 0.99);
+  metres.reset(1);
+  millimetres.reset(1);
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Vector3d nu(0.001 * k, -0.002, 0.0005 * k * k);
+    const Eigen::Matrix3d s = Eigen::Vector3d(1e-5, 2e-5, 3e-5).asDiagonal();
+    metres.add(0, nu, s);
+    millimetres.add(0, 1e3 * nu, 1e6 * s);
+  }
+  EXPECT_NEAR(metres.statistic(0), millimetres.statistic(0), 1e-9 * metres.statistic(0));
+  // Closed form: T = W nu_bar^T S_bar^-1 nu_bar.
+  const Eigen::Vector3d mean(0.002, -0.002, 0.0005 * 6.0);
+  const double t = 5.0 * (mean.array().square() / Eigen::Array3d(1e-5, 2e-5, 3e-5)).sum();
+  EXPECT_NEAR(metres.statistic(0), t, 1e-9 * t);
+}
+
+TEST(InnovationTest, NeedsAFullWindowAndForgetsOldReadings) {
+  InnovationTest test(3, 0.99);
+  test.reset(2);
+  const Eigen::Matrix3d s = Eigen::Matrix3d::Identity();
+  test.add(0, Eigen::Vector3d::Constant(10.0), s);  // a large early innovation
+  test.add(0, Eigen::Vector3d::Zero(), s);
+  EXPECT_TRUE(std::isnan(test.statistic(0)));
+  EXPECT_FALSE(test.passes(0));
+  test.add(0, Eigen::Vector3d::Zero(), s);
+  EXPECT_FALSE(test.passes(0));  // the window still holds it
+  test.add(0, Eigen::Vector3d::Zero(), s);
+  EXPECT_TRUE(test.passes(0));   // pushed out
+  EXPECT_FALSE(test.passes(1));  // tip 1 has no readings
+}
+
+TEST(InnovationTest, EkfReportsTheInnovationCovarianceOfEachTip) {
+  // S_i = C_i P_{k|k-1} C_i^T + R at the predicted state, checked against the direct product.
+  const Kinematics kin{ManipulatorParameters{}};
+  Ekf ekf(kin, 1e-10, 2.5e-5, 0.1);
+  Eigen::VectorXd x0(9);
+  x0 << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
+  const Eigen::MatrixXd p0 = 1e-4 * Eigen::MatrixXd::Identity(9, 9);
+  ekf.reset(x0, p0);
+  ekf.predict(Eigen::VectorXd::Zero(9), 0.025);
+  const ChainState prior(kin, x0);
+  const Eigen::VectorXd y = prior.tipPositions() + Eigen::VectorXd::Constant(9, 1e-3);
+  ekf.update(y, {true, false, true});
+  const Eigen::MatrixXd p_prior = p0 + 1e-10 * Eigen::MatrixXd::Identity(9, 9);
+  for (int i : {0, 2}) {
+    const Eigen::Matrix3Xd c = prior.jacobian(tipOf(i));
+    const Eigen::Matrix3d expected = c * p_prior * c.transpose() + 2.5e-5 * Eigen::Matrix3d::Identity();
+    EXPECT_LT((ekf.priorInnovationCovariance(i) - expected).norm(), 1e-12 * expected.norm()) << i;
+  }
+  EXPECT_EQ(ekf.priorInnovationCovariance(1).norm(), 0.0);  // not used in this update
+  EXPECT_THROW(ekf.priorInnovationCovariance(3), std::invalid_argument);
+}
+
+namespace {
+EvaluationResult zeroInput(int segments, double process_noise, double range, double duration,
+                           ActivationCriterion criterion, int trials) {
+  std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  table.set("manipulator.num_segments", std::to_string(segments));
+  table.set("scenario.initial_state_range", std::to_string(range));
+  table.set("scenario.initial_estimate_range", std::to_string(range));
+  config.estimator.process_noise = process_noise;
+  config.estimator.activation = criterion;
+  config.duration = duration;
+  EvaluationOptions options;
+  options.scenario_name = "zero_input";
+  options.trials = trials;
+  options.threads = 2;
+  return runEvaluation(*scenario, config, options);
+}
+}  // namespace
+
+TEST(InnovationTest, ActivatesEverySegmentWhereAnAbsoluteThresholdStalls) {
+  // Q 100 x Table I, and a long nearly straight arm: the 1 mm tip-stddev threshold of
+  // filtered_residual never lets the later segments in; the relative test does.
+  const auto normalised = ActivationCriterion::kNormalisedInnovation;
+  const EvaluationResult noisy = zeroInput(3, 1e-8, 0.02, 10.0, normalised, 40);
+  EXPECT_EQ(noisy.summary.get("fully_active_fraction"), 1.0);
+  EXPECT_GE(noisy.summary.get("converged_fraction"), 0.9);
+  const EvaluationResult stalled =
+      zeroInput(3, 1e-8, 0.02, 10.0, ActivationCriterion::kFilteredResidual, 10);
+  EXPECT_EQ(stalled.summary.get("fully_active_fraction"), 0.0);
+  for (const int n : {1, 4, 6}) {
+    const EvaluationResult r = zeroInput(n, 1e-10, 0.005, 5.0 * n, normalised, 20);
+    EXPECT_EQ(r.summary.get("fully_active_fraction"), 1.0) << n;
+    EXPECT_EQ(r.summary.get("converged_fraction"), 1.0) << n;
+  }
+}
