@@ -12,6 +12,8 @@ estimator:
   activation_tip_stddev: 1.0e-3  # filtered_residual: last active tip's position std must be below this [m]
   activation_confidence: 0.99    # normalised_innovation: confidence of the chi-square innovation test [-]
   activation_covariance_ratio: 0.25  # normalised_innovation: last tip's posterior covariance below this x R [-]
+  outlier_gate_confidence: 0.0   # drop a tip reading beyond the chi^2(3) quantile at this confidence (0 = no gate; e.g. 0.9999) [-]
+  outlier_reacquire_readings: 8  # after this many dropped readings in a row, take the arm to have moved and use the next [samples]
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
   state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <vector>
 
 namespace continuum_navigation {
@@ -58,6 +59,10 @@ class Ekf {
    * Afterwards priorInnovation() holds y - g(x_{k|k-1}) and tipPositions() g(x_{k|k}).
    */
   int update(const Eigen::VectorXd& y, const std::vector<bool>& use);
+  /// As update(y, use), the outlier gate (setOutlierGate) applied only to the tips whose
+  /// gateable flag is true (n flags).
+  int update(const Eigen::VectorXd& y, const std::vector<bool>& use,
+             const std::vector<bool>& gateable);
 
   int numSegments() const { return static_cast<int>(x_.size() / 3); }
   const Eigen::VectorXd& state() const { return x_; }       ///< x_hat_{k|k}, 3n [m]
@@ -85,6 +90,23 @@ class Ekf {
    * @throws std::invalid_argument unless 1 <= iterations <= 100 and 0 <= tolerance <= 1.
    */
   void setUpdateIterations(int iterations, double tolerance = 0.0);
+
+  /**
+   * @brief A Mahalanobis gate on each tip's reading: a reading whose normalised innovation
+   *        squared nu^T S^-1 nu exceeds threshold is an outlier and not used, unless it is the
+   *        (reacquire_after + 1)-th in a row of that tip: then the arm, not the sensor, has moved
+   *        away from the estimate, so the covariance of the segments up to that tip grows by
+   *        reacquire_covariance I and the reading is used (the gate cannot lock the filter out).
+   * @param threshold on nu^T S^-1 nu [-] (e.g. chiSquare3Quantile(0.9999)); 0 = no gate.
+   * @param reacquire_after readings in a row, >= 1. @param reacquire_covariance [m^2], >= 0.
+   */
+  void setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance);
+  /// Whether the gate dropped tip i's reading in the last update.
+  bool gatedInLastUpdate(int i) const;
+  /// Readings the gate dropped, since construction [-].
+  std::uint64_t gatedMeasurements() const { return gated_; }
+  /// Times a tip's readings were re-acquired after reacquire_after rejections in a row [-].
+  std::uint64_t reacquisitions() const { return reacquisitions_; }
   int updateIterations() const { return iterations_; }
 
   double processNoise() const { return process_noise_; }
@@ -93,7 +115,10 @@ class Ekf {
  private:
   void clampState();
   void gain();    // k_ from c_, p_
-  void priorInnovationCovariances(int m);  // innovation_covariance_ of the m tips in use
+  /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
+  void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
+  Eigen::Matrix3d innovationCovariance(int i) const;  // S_i from prior_jacobians_[i] and p_
+  void gate(const std::vector<bool>& gateable);  // drops the outliers from rows_
   void joseph();  // p_ from k_, c_
 
   const Kinematics* kinematics_;
@@ -107,6 +132,14 @@ class Ekf {
   Eigen::MatrixXd p_;
   Eigen::VectorXd innovation_;
   std::vector<Eigen::Matrix3d> innovation_covariance_;  // S_i per tip, of the last update
+  std::vector<Eigen::Matrix3Xd> prior_jacobians_;      // C_i at the prior, per tip
+  double gate_threshold_ = 0.0;                         // 0: no gate
+  int reacquire_after_ = 1;
+  double reacquire_covariance_ = 0.0;
+  std::vector<int> gate_streak_;  // readings in a row that failed the gate, per tip
+  std::vector<bool> gated_now_;   // per tip, in the last update
+  std::uint64_t gated_ = 0;
+  std::uint64_t reacquisitions_ = 0;
   ChainState prior_;
   ChainState posterior_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.

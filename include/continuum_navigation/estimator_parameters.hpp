@@ -73,6 +73,14 @@ struct EstimatorParameters {
   /// this fraction of R (trace against trace) [-], in (0, 10]: the tip is known better than one
   /// reading tells, whatever the sensor's noise.
   double activation_covariance_ratio = 0.25;
+  /// Outlier gate: a tip reading whose normalised innovation squared exceeds the chi^2(3)
+  /// quantile at this confidence is dropped (Ekf::setOutlierGate) [-]; 0 = no gate, else in
+  /// [0.9, 0.999999] (e.g. 0.9999: 21.1, a 4.6 sigma reading).
+  double outlier_gate_confidence = 0.0;
+  /// Outlier gate: after this many dropped readings in a row of one tip, the next is taken as
+  /// the arm having moved: the covariance of the segments up to that tip grows by
+  /// initial_covariance and the reading is used [samples], in [1, 100000].
+  int outlier_reacquire_readings = 8;
   /// The estimate is confined to |l_ij| <= state_bound_fraction L, in (0, 1): keeps every arc
   /// length positive so the kinematics stays defined, while leaving room beyond any real tendon
   /// limit so that physically impossible estimates (Fig. 4) remain visible.

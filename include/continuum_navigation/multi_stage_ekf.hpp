@@ -83,6 +83,11 @@ class MultiStageEkf {
   double estimationError() const { return estimation_error_; }
   /// Tips flagged valid whose entries were not finite, since reset() [-].
   std::uint64_t rejectedMeasurements() const { return rejected_; }
+  /// Readings dropped by the outlier gate (estimator.outlier_gate_confidence) [-], since
+  /// construction.
+  std::uint64_t gatedMeasurements() const { return ekf_.gatedMeasurements(); }
+  /// Times the gate re-acquired a tip after outlier_reacquire_readings rejections in a row [-].
+  std::uint64_t reacquisitions() const { return ekf_.reacquisitions(); }
   /// Tips not used because their flag was false (dropout), since reset() [-].
   std::uint64_t missingMeasurements() const { return missing_; }
   /// Samples processed since reset() [-].
@@ -99,6 +104,7 @@ class MultiStageEkf {
   bool filteredResidualPasses(const std::vector<bool>& used);
   bool normalisedInnovationPasses(const std::vector<bool>& used);
   void activateNextSegment();
+  std::vector<bool> gateableTips() const;
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
 
   const Kinematics* kinematics_;

@@ -174,6 +174,11 @@ void Ekf::joseph() {
 }
 
 int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
+  return update(y, use, std::vector<bool>(use.size(), true));
+}
+
+int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use,
+                const std::vector<bool>& gateable) {
   const int n = numSegments();
   validation::requireSize("EKF measurement", y.size(), 3 * n);
   if (static_cast<int>(use.size()) != n) {
@@ -181,12 +186,12 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
                                 " flags, expected " + std::to_string(n));
   }
   prior_.update(x_);
-  innovation_.setZero(3 * n);
-  innovation_covariance_.assign(n, Eigen::Matrix3d::Zero());
-  rows_.clear();
-  for (int i = 0; i < n; ++i) {
-    if (use[i]) rows_.push_back(i);
+  if (static_cast<int>(gateable.size()) != n) {
+    throw std::invalid_argument("EKF gate mask has " + std::to_string(gateable.size()) +
+                                " flags, expected " + std::to_string(n));
   }
+  priorInnovations(y, use);
+  gate(gateable);
   const int m = static_cast<int>(rows_.size());
   if (m == 0) {
     posterior_.update(x_);
@@ -194,9 +199,6 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   }
   Eigen::Vector3d tip;
   Eigen::Matrix3Xd jac;
-  for (int i : rows_) {
-    innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - prior_.position(tipOf(i));
-  }
 
   // Iteration 0 is the EKF of Eq. 8: C of Eq. 10 at the predicted state. Further iterations
   // (iterated EKF, Gauss-Newton on the same prior) re-linearise g at the latest iterate x_i:
@@ -205,15 +207,19 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   nu_.resize(3 * m);
   c_.resize(3 * m, 3 * n);
   for (int it = 0; it < iterations_; ++it) {
-    const ChainState& chain = it == 0 ? prior_ : posterior_;
     for (int r = 0; r < m; ++r) {
       const int i = rows_[r];
-      chain.positionAndJacobian(tipOf(i), &tip, &jac);
-      nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
-      c_.middleRows<3>(3 * r) = jac;
+      if (it == 0) {
+        // The linearisation at the prior, computed for the innovations already.
+        nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * i);
+        c_.middleRows<3>(3 * r) = prior_jacobians_[i];
+      } else {
+        posterior_.positionAndJacobian(tipOf(i), &tip, &jac);
+        nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
+        c_.middleRows<3>(3 * r) = jac;
+      }
     }
     if (it > 0) nu_.noalias() -= c_ * (x_pred_ - x_);
-    if (it == 0) priorInnovationCovariances(m);
     gain();
     x_prev_ = x_;
     x_ = x_pred_;
@@ -229,14 +235,75 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   return m;
 }
 
-void Ekf::priorInnovationCovariances(int m) {
-  // S_i = C_i P_{k|k-1} C_i^T + R of each tip in use, the 3 x 3 diagonal blocks of S.
-  for (int r = 0; r < m; ++r) {
-    const auto c_i = c_.middleRows<3>(3 * r);
-    Eigen::Matrix3d s_i = c_i * p_ * c_i.transpose();
-    s_i.diagonal().array() += measurement_noise_;
-    innovation_covariance_[rows_[r]] = s_i;
+void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use) {
+  const int n = numSegments();
+  innovation_.setZero(3 * n);
+  innovation_covariance_.assign(n, Eigen::Matrix3d::Zero());
+  prior_jacobians_.resize(n);
+  gated_now_.assign(n, false);
+  rows_.clear();
+  Eigen::Vector3d tip;
+  for (int i = 0; i < n; ++i) {
+    if (!use[i]) continue;
+    prior_.positionAndJacobian(tipOf(i), &tip, &prior_jacobians_[i]);
+    innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - tip;
+    innovation_covariance_[i] = innovationCovariance(i);
+    rows_.push_back(i);
   }
+}
+
+Eigen::Matrix3d Ekf::innovationCovariance(int i) const {
+  // S_i = C_i P_{k|k-1} C_i^T + R, a 3 x 3 diagonal block of S.
+  const Eigen::Matrix3Xd& c_i = prior_jacobians_[i];
+  Eigen::Matrix3d s_i = c_i * p_.topLeftCorner(c_i.cols(), c_i.cols()) * c_i.transpose();
+  s_i.diagonal().array() += measurement_noise_;
+  return s_i;
+}
+
+void Ekf::gate(const std::vector<bool>& gateable) {
+  if (!(gate_threshold_ > 0.0)) return;
+  const int n = numSegments();
+  gate_streak_.resize(n, 0);
+  std::vector<int> kept;
+  bool reacquired = false;
+  for (const int i : rows_) {
+    const Eigen::Vector3d nu = innovation_.segment<3>(3 * i);
+    const double nis =
+        gateable[i] ? nu.dot(innovation_covariance_[i].ldlt().solve(nu)) : 0.0;
+    if (nis <= gate_threshold_) {
+      gate_streak_[i] = 0;
+    } else if (++gate_streak_[i] <= reacquire_after_) {
+      ++gated_;  // an outlier: this reading does not touch the state or P
+      gated_now_[i] = true;
+      continue;
+    } else {
+      // As many readings in a row that disagree are the arm, not outliers: the estimate of the
+      // segments up to this tip is lost. Their covariance grows by P0, and the reading is used.
+      const Eigen::Index block = 3 * (i + 1);
+      p_.topLeftCorner(block, block).diagonal().array() += reacquire_covariance_;
+      gate_streak_[i] = 0;
+      ++reacquisitions_;
+      reacquired = true;
+    }
+    kept.push_back(i);
+  }
+  rows_ = kept;
+  if (reacquired) {
+    for (const int i : rows_) innovation_covariance_[i] = innovationCovariance(i);
+  }
+}
+
+bool Ekf::gatedInLastUpdate(int i) const {
+  return i >= 0 && i < static_cast<int>(gated_now_.size()) && gated_now_[i];
+}
+
+void Ekf::setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance) {
+  validation::requireInRange("EKF gate threshold", threshold, 0.0, 1e12);
+  validation::requireIntInRange("estimator.outlier_reacquire_readings", reacquire_after, 1, 100000);
+  validation::requireInRange("EKF re-acquisition covariance", reacquire_covariance, 0.0, 1.0);
+  gate_threshold_ = threshold;
+  reacquire_after_ = reacquire_after;
+  reacquire_covariance_ = reacquire_covariance;
 }
 
 const Eigen::Matrix3d& Ekf::priorInnovationCovariance(int i) const {

@@ -25,6 +25,10 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
       full_chain_(kinematics),
       innovation_test_(parameters_.activation_window, parameters_.activation_confidence) {
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
+  if (parameters_.outlier_gate_confidence > 0.0) {
+    ekf_.setOutlierGate(chiSquare3Quantile(parameters_.outlier_gate_confidence),
+                        parameters_.outlier_reacquire_readings, parameters_.initial_covariance);
+  }
   reset();
 }
 
@@ -87,8 +91,13 @@ void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
 
   const int n = activeSegments();
   ekf_.predict(u.head(3 * n), parameters_.dt);
-  const std::vector<bool> used_active(used_.begin(), used_.begin() + n);
-  ekf_.update(y.head(3 * n), used_active);
+  std::vector<bool> used_active(used_.begin(), used_.begin() + n);
+  ekf_.update(y.head(3 * n), used_active, gateableTips());
+  // A reading the outlier gate dropped counts as not used: not in the activation test, not in
+  // epsilon (Eq. 15).
+  for (int i = 0; i < n; ++i) {
+    if (ekf_.gatedInLastUpdate(i)) used_active[i] = used_[i] = false;
+  }
   ++steps_;
   if (n < big_n && activationTestPasses(y, used_active)) activateNextSegment();
   refreshOutputs(y, used_);
@@ -161,6 +170,17 @@ bool MultiStageEkf::normalisedInnovationPasses(const std::vector<bool>& used) {
   const double ratio =
       ekf_.tipCovariance(n - 1).trace() / (3.0 * parameters_.measurement_noise);
   return ratio < parameters_.activation_covariance_ratio;
+}
+
+std::vector<bool> MultiStageEkf::gateableTips() const {
+  // A segment's estimate is not consistent with its covariance before it has settled: its
+  // first activation_window samples after activation are not gated.
+  const int n = activeSegments();
+  std::vector<bool> gateable(n);
+  for (int i = 0; i < n; ++i) {
+    gateable[i] = static_cast<long>(steps_) - activation_step_[i] >= parameters_.activation_window;
+  }
+  return gateable;
 }
 
 void MultiStageEkf::activateNextSegment() {

@@ -227,6 +227,8 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("stale tracker frames", stale_frames_);
   status.add("rejected tips (non-finite)", estimator_->rejectedMeasurements());
   status.add("missing tips (dropout)", estimator_->missingMeasurements());
+  status.add("outlier tips (gated)", estimator_->gatedMeasurements());
+  status.add("tips re-acquired after the gate", estimator_->reacquisitions());
   status.add("rejected commands", rejected_commands_);
   status.add("frames processed without their command", late_commands_);
 }

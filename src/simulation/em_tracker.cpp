@@ -9,12 +9,16 @@ namespace continuum_navigation {
 void TrackerParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("noise_stddev", &noise_stddev);
   visitor.field("dropout_probability", &dropout_probability);
+  visitor.field("outlier_probability", &outlier_probability);
+  visitor.field("outlier_magnitude", &outlier_magnitude);
   visitor.field("seed", &seed);
 }
 
 void TrackerParameters::validate() const {
   validation::requireInRange("tracker.noise_stddev", noise_stddev, 0.0, 1.0);
   validation::requireInRange("tracker.dropout_probability", dropout_probability, 0.0, 1.0);
+  validation::requireInRange("tracker.outlier_probability", outlier_probability, 0.0, 1.0);
+  validation::requireInRange("tracker.outlier_magnitude", outlier_magnitude, 0.0, 10.0);
 }
 
 EmTracker::EmTracker(const Kinematics& kinematics, const TrackerParameters& parameters)
@@ -22,7 +26,9 @@ EmTracker::EmTracker(const Kinematics& kinematics, const TrackerParameters& para
       parameters_(parameters),
       chain_(kinematics),
       rng_(parameters.seed),
+      outlier_rng_(parameters.seed ^ 0x6F75746C69657273ULL),  // "outliers"
       noise_(0.0, 1.0),
+      outlier_direction_(0.0, 1.0),
       uniform_(0.0, 1.0) {
   parameters_.validate();
 }
@@ -39,11 +45,21 @@ TrackerFrame EmTracker::measure(const ChainState& true_chain) {
   TrackerFrame frame;
   frame.positions = true_chain.tipPositions();
   frame.valid.assign(n, true);
+  last_outliers_.assign(n, false);
   for (int i = 0; i < n; ++i) {
     // Draw noise for every sensor in every frame so that the noise sequence does not depend on
     // which sensors dropped out.
     for (int a = 0; a < 3; ++a)
       frame.positions[3 * i + a] += parameters_.noise_stddev * noise_(rng_);
+    if (parameters_.outlier_probability > 0.0 &&
+        uniform_(outlier_rng_) < parameters_.outlier_probability) {
+      const Eigen::Vector3d direction(outlier_direction_(outlier_rng_),
+                                      outlier_direction_(outlier_rng_),
+                                      outlier_direction_(outlier_rng_));
+      frame.positions.segment<3>(3 * i) += parameters_.outlier_magnitude * direction.normalized();
+      ++outliers_;
+      last_outliers_[i] = true;
+    }
     const double draw = uniform_(rng_);
     if (parameters_.dropout_probability > 0.0 && draw < parameters_.dropout_probability) {
       frame.valid[i] = false;

@@ -115,6 +115,26 @@ class EstimationMetrics {
   long sq_samples_ = 0;
 };
 
+/// The largest move of an estimated tip in this step if its frame held an outlier and the
+/// estimate had settled (fully active for activation_window samples), else 0 [m]. (Before,
+/// the estimate moves by centimetres as it converges, outlier or not.)
+double outlierJump(const EmTracker& tracker, const Eigen::VectorXd& tips_before,
+                   const MultiStageEkf& estimator) {
+  const long full = estimator.activationStep(estimator.numSegments() - 1);
+  if (full < 0 ||
+      static_cast<long>(estimator.steps()) - full <= estimator.parameters().activation_window) {
+    return 0.0;
+  }
+  const std::vector<bool>& outliers = tracker.lastOutliers();
+  if (std::find(outliers.begin(), outliers.end(), true) == outliers.end()) return 0.0;
+  double jump = 0.0;
+  for (Eigen::Index i = 0; i < tips_before.size() / 3; ++i) {
+    jump = std::max(jump, (estimator.tipPositions().segment<3>(3 * i) -
+                           tips_before.segment<3>(3 * i)).norm());
+  }
+  return jump;
+}
+
 /// One time-series row: the shared columns, then the scenario's values.
 std::vector<double> timeseriesRow(const StepContext& ctx, const Eigen::VectorXd& u,
                                   const Eigen::VectorXd& y_true, const ScenarioTrial& trial,
@@ -179,6 +199,7 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
   }
 
   int limit_steps = 0;
+  double outlier_jump = 0.0;  // largest move of an estimated tip in a step with an outlier [m]
   for (long k = 1; k <= trial->steps(ctx); ++k) {
     // Control on the estimate, then the plant, the tracker and the estimator advance one step.
     const Eigen::VectorXd u = trial->command(ctx);
@@ -186,7 +207,9 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     if (plant.step(u)) ++limit_steps;
     frame = tracker.measure(plant.state());
     const int n_before = estimator.activeSegments();
+    const Eigen::VectorXd tips_before = estimator.tipPositions();
     estimator.step(u, frame);
+    outlier_jump = std::max(outlier_jump, outlierJump(tracker, tips_before, estimator));
     ctx.step = static_cast<int>(k);
     ctx.time = k * config.plant.dt;
     ctx.frame = &frame;
@@ -199,6 +222,11 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     }
   }
   metrics.finish(estimator, plant.state(), limit_steps, result);
+  Metrics& m = result->metrics;
+  m.set("outliers", static_cast<double>(tracker.outliers()));
+  m.set("gated_measurements", static_cast<double>(estimator.gatedMeasurements()));
+  m.set("reacquisitions", static_cast<double>(estimator.reacquisitions()));
+  m.set("outlier_tip_jump_max", outlier_jump);
   trial->finish(ctx, &result->metrics);
 }
 

@@ -30,7 +30,11 @@ namespace continuum_navigation {
  * final_estimation_error (epsilon of Eq. 15 at the end, measured tips) [m],
  * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m], tip_converged (0/1:
  * final_tip_error_max below convergence_tolerance), rejected_measurements, limit_steps (steps at
- * which a tendon limit stopped the plant); then ScenarioTrial::finish() adds or replaces its own.
+ * which a tendon limit stopped the plant), outliers (tracker readings displaced by
+ * tracker.outlier_magnitude), gated_measurements and reacquisitions (the estimator's outlier
+ * gate), outlier_tip_jump_max (the largest move of an estimated tip in a step whose frame held
+ * an outlier, once the estimate has settled: fully active for estimator.activation_window
+ * samples) [m]; then ScenarioTrial::finish() adds or replaces its own.
  *
  * Time-series columns of every scenario: t [s], active_segments, estimation_error (epsilon)
  * [m], x_true_<i>_<j>, x_hat_<i>_<j> (MultiStageEkf::fullState()), u_<i>_<j> [m/s],
