@@ -234,6 +234,32 @@ double fraction(const std::vector<double>& v, const std::function<bool(double)>&
   return static_cast<double>(count) / static_cast<double>(v.size());
 }
 
+/// Wilson-Hilferty approximation of the chi-square quantile with k degrees of freedom (relative
+/// error below 1e-3 for k >= 3, the smallest used here); z: the standard normal quantile.
+double chiSquareQuantile(double k, double z) {
+  const double a = 2.0 / (9.0 * k);
+  return k * std::pow(1.0 - a + z * std::sqrt(a), 3);
+}
+
+/// The mean NEES over M trials with an honest covariance is chi^2(d M) / M: its two-sided 95 %
+/// band, for the state (d = 3N) and for a tip (d = 3), with M the trials that have a value.
+void setNeesBands(const std::vector<TrialResult>& trials, Metrics* s) {
+  constexpr double kZ975 = 1.959963985;  // standard normal quantile at 0.975
+  const auto band = [&](const std::string& key, double d, const std::string& prefix) {
+    const std::vector<double> v = column(trials, key);
+    const double m = static_cast<double>(
+        std::count_if(v.begin(), v.end(), [](double x) { return std::isfinite(x); }));
+    if (m == 0.0) return;
+    s->set(prefix + "_band_lo", chiSquareQuantile(d * m, -kZ975) / m);
+    s->set(prefix + "_band_hi", chiSquareQuantile(d * m, kZ975) / m);
+  };
+  const int state_size = static_cast<int>(std::count_if(
+      trials.front().metrics.entries().begin(), trials.front().metrics.entries().end(),
+      [](const std::pair<std::string, double>& e) { return e.first.rfind("nees_tip_", 0) == 0; }));
+  band("nees_state", 3.0 * state_size, "nees_state");
+  band("nees_tip_1", 3.0, "nees_tip");
+}
+
 Metrics summarize(const Scenario& scenario, const std::vector<TrialResult>& trials) {
   Metrics s;
   s.set("trials", static_cast<double>(trials.size()));
@@ -281,6 +307,7 @@ Metrics summarize(const Scenario& scenario, const std::vector<TrialResult>& tria
     s.set("premature_activation_fraction",
           fraction(column(trials, "premature_activations"), [](double v) { return v > 0.0; }));
   }
+  if (has("nees_state")) setNeesBands(trials, &s);
   static const std::set<std::string> standard = {"converged",        "state_error_max",
                                                  "tip_rmse",         "time_to_full_activation",
                                                  "impossible_state", "premature_activations"};

@@ -2,6 +2,8 @@
 
 #include "continuum_navigation/validation.hpp"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -37,6 +39,23 @@ std::vector<std::string> timeseriesColumns(int big_n, const std::vector<std::str
   for (int i = 0; i < big_n; ++i) c.push_back("tip_std_" + std::to_string(i + 1));
   c.insert(c.end(), extra.begin(), extra.end());
   return c;
+}
+
+/// Normalised estimation error squared at the end of a trial (fully active estimate only, else
+/// NaN): nees_state = e^T P^-1 e (e = x_hat - x, 3N; chi^2(3N) for an honest covariance) and
+/// nees_tip_<i> = e_i^T Sigma_i^-1 e_i of each tip (Sigma_i = tipCovariance(i); chi^2(3)).
+void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x, Metrics* m) {
+  const int big_n = estimator.numSegments();
+  const bool full = estimator.fullyActive();
+  const Eigen::VectorXd e = estimator.fullState() - x;
+  m->set("nees_state", full ? e.dot(estimator.covariance().ldlt().solve(e)) : kNaN);
+  const ChainState truth(estimator.kinematics(), x);
+  for (int i = 0; i < big_n; ++i) {
+    const Eigen::Vector3d e_i =
+        estimator.tipPositions().segment<3>(3 * i) - truth.position(tipOf(i));
+    m->set("nees_tip_" + std::to_string(i + 1),
+           full ? e_i.dot(estimator.tipCovariance(i).ldlt().solve(e_i)) : kNaN);
+  }
 }
 
 /// Accumulates the estimation metrics every scenario reports over a trial.
@@ -97,6 +116,7 @@ class EstimationMetrics {
                                       .norm());
     }
     m.set("final_tip_error_max", tip_max);
+    setNees(estimator, x, &m);
     // Sec. IV-A's failure mode: every tip estimate within tolerance, the state not.
     m.set("tip_converged", tip_max < tol ? 1.0 : 0.0);
     m.set("rejected_measurements", static_cast<double>(estimator.rejectedMeasurements()));

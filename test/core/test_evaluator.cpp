@@ -114,6 +114,24 @@ TEST(Evaluator, JsonHasTheDocumentedKeys) {
   EXPECT_EQ(csv(r).substr(0, 26), "trial,seed,state_error_max");
 }
 
+TEST(Evaluator, ReportsTheNeesOfStateAndTipsWithTheirChiSquareBands) {
+  const EvaluationResult r = run("zero_input", ActivationCriterion::kFilteredResidual, 100);
+  // The mean of 100 chi^2(9) values is chi^2(900) / 100; its 2.5 % and 97.5 % quantiles by the
+  // Cornish-Fisher expansion k + z sqrt(2 k) + 2 (z^2 - 1) / 3: [8.187, 9.851]; for a tip,
+  // chi^2(300) / 100: [2.539, 3.499].
+  EXPECT_NEAR(r.summary.get("nees_state_band_lo"), 8.187, 0.005);
+  EXPECT_NEAR(r.summary.get("nees_state_band_hi"), 9.851, 0.005);
+  EXPECT_NEAR(r.summary.get("nees_tip_band_lo"), 2.539, 0.005);
+  EXPECT_NEAR(r.summary.get("nees_tip_band_hi"), 3.499, 0.005);
+  // Measured: the covariance at the end is conservative (NEES below the band), never
+  // overconfident (docs/estimation.md).
+  EXPECT_GT(r.summary.get("nees_state_mean"), 0.0);
+  EXPECT_LT(r.summary.get("nees_state_mean"), r.summary.get("nees_state_band_hi"));
+  for (const char* tip : {"nees_tip_1_mean", "nees_tip_2_mean", "nees_tip_3_mean"}) {
+    EXPECT_LT(r.summary.get(tip), r.summary.get("nees_tip_band_hi")) << tip;
+  }
+}
+
 TEST(TrialLoop, EveryScenarioWritesTheSharedColumnsFirst) {
   std::vector<std::string> shared;
   for (const std::string& name : registeredScenarios()) {
