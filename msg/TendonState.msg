@@ -10,3 +10,4 @@ float64[] covariance          # P, row-major (3n x 3n) [m^2]; empty for the true
 float64[] tip_positions       # p(x, chi_i) for i = 1..n, stacked xyz in the world frame [m]
 float64[] tip_covariance      # per active tip, row-major 3x3 position covariance [m^2]; empty for the true state
 float64 estimation_error      # epsilon of Eq. 15: sum over active tips of |y_hat_i - y_i| [m]; 0 for the true state
+float64[] sample_covariance   # per backbone sample of the active segments (the tf frames <prefix>/sample_XX from the base to the last active tip), row-major 3x3 position covariance propagated from P [m^2]; empty for the true state

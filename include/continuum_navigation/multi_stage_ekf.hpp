@@ -76,6 +76,12 @@ class MultiStageEkf {
    */
   Eigen::Matrix3d tipCovariance(int i) const;
   /**
+   * @brief Position covariance of any backbone point [m^2]: J P J^T at the full state (J its
+   *        position Jacobian), P extended by P0 for inactive segments, as tipCovariance().
+   * @throws std::invalid_argument for a point outside the N segments.
+   */
+  Eigen::Matrix3d positionCovariance(const BackbonePoint& point) const;
+  /**
    * @brief epsilon of Eq. 15 [m]: sum over all N tips of norm(y_hat_i - y_i). The true tip
    *        positions are unknown to an estimator, so y_i is the latest valid measurement of tip i
    *        (a tip never measured yet contributes 0).

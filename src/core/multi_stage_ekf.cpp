@@ -220,7 +220,11 @@ Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
                                 " is out of range: expected [0, " +
                                 std::to_string(num_segments_ - 1) + "]");
   }
-  const Eigen::Matrix3Xd j = (fullyActive() ? ekf_.chain() : full_chain_).jacobian(tipOf(i));
+  return positionCovariance(tipOf(i));
+}
+
+Eigen::Matrix3d MultiStageEkf::positionCovariance(const BackbonePoint& point) const {
+  const Eigen::Matrix3Xd j = (fullyActive() ? ekf_.chain() : full_chain_).jacobian(point);
   const Eigen::Index n3 = ekf_.state().size();
   Eigen::Matrix3d cov = j.leftCols(n3) * ekf_.covariance() * j.leftCols(n3).transpose();
   if (j.cols() > n3) {

@@ -89,6 +89,25 @@ bool fromMsg(const TendonVelocity& msg, int num_segments, Eigen::VectorXd* veloc
   return true;
 }
 
+namespace {
+/// 3 x 3 matrices appended row-major, as the messages document (Eigen is column-major).
+void appendRowMajor(const std::vector<Eigen::Matrix3d>& matrices, std::vector<double>* out) {
+  for (const Eigen::Matrix3d& c : matrices) {
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) out->push_back(c(r, k));
+    }
+  }
+}
+
+std::vector<Eigen::Matrix3d> fromRowMajor(const std::vector<double>& values) {
+  std::vector<Eigen::Matrix3d> matrices;
+  for (size_t i = 0; i + 9 <= values.size(); i += 9) {
+    matrices.push_back(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&values[i]));
+  }
+  return matrices;
+}
+}  // namespace
+
 TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header) {
   TendonState msg;
   msg.header = header;
@@ -105,11 +124,8 @@ TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header) {
   }
   msg.tip_positions.assign(data.tip_positions.data(),
                            data.tip_positions.data() + data.tip_positions.size());
-  for (const Eigen::Matrix3d& c : data.tip_covariance) {
-    for (int r = 0; r < 3; ++r) {
-      for (int k = 0; k < 3; ++k) msg.tip_covariance.push_back(c(r, k));
-    }
-  }
+  appendRowMajor(data.tip_covariance, &msg.tip_covariance);
+  appendRowMajor(data.sample_covariance, &msg.sample_covariance);
   msg.estimation_error = data.estimation_error;
   return msg;
 }
@@ -138,8 +154,14 @@ bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, st
                             std::to_string(msg.tip_covariance.size()) + " entries, expected " +
                             std::to_string(9 * n));
   }
+  if (msg.sample_covariance.size() % 9 != 0) {
+    return fail(reason, "tendon state sample covariance has " +
+                            std::to_string(msg.sample_covariance.size()) +
+                            " entries, not a multiple of 9");
+  }
   if (!allFinite(msg.deviations) || !allFinite(msg.covariance) || !allFinite(msg.tip_positions) ||
-      !allFinite(msg.tip_covariance) || !std::isfinite(msg.estimation_error)) {
+      !allFinite(msg.tip_covariance) || !allFinite(msg.sample_covariance) ||
+      !std::isfinite(msg.estimation_error)) {
     return fail(reason, "tendon state is not finite");
   }
   data->num_segments = num_segments;
@@ -153,11 +175,8 @@ bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, st
         Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
             msg.covariance.data(), m, m);
   }
-  data->tip_covariance.clear();
-  for (size_t i = 0; i < msg.tip_covariance.size() / 9; ++i) {
-    data->tip_covariance.push_back(
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&msg.tip_covariance[9 * i]));
-  }
+  data->tip_covariance = fromRowMajor(msg.tip_covariance);
+  data->sample_covariance = fromRowMajor(msg.sample_covariance);
   data->estimation_error = msg.estimation_error;
   return true;
 }

@@ -18,9 +18,10 @@ namespace {
 /// Ellipsoid of a 3 x 3 position covariance: half axes scale * standard deviations.
 visualization_msgs::Marker covarianceMarker(const std_msgs::Header& header, int id,
                                             const Eigen::Vector3d& centre,
-                                            const Eigen::Matrix3d& covariance, double scale) {
-  visualization_msgs::Marker m = makeMarker(
-      header, "tip_covariance", id, visualization_msgs::Marker::SPHERE, colors::covariance());
+                                            const Eigen::Matrix3d& covariance, double scale,
+                                            const std::string& ns) {
+  visualization_msgs::Marker m =
+      makeMarker(header, ns, id, visualization_msgs::Marker::SPHERE, colors::covariance());
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(
       0.5 * (covariance + covariance.transpose()));
   Eigen::Matrix3d axes = solver.eigenvectors();
@@ -76,6 +77,8 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", queue_size);
   covariance_publisher_ = private_node_handle_.advertise<visualization_msgs::MarkerArray>(
       "tip_covariance", queue_size);
+  body_covariance_publisher_ = private_node_handle_.advertise<visualization_msgs::MarkerArray>(
+      "body_covariance", queue_size);
   tracker_subscriber_ = node_handle_.subscribe("tracker/tip_positions", queue_size,
                                                &PoseEstimator::onTipPositions, this,
                                                ros::TransportHints().tcpNoDelay());
@@ -196,11 +199,26 @@ void PoseEstimator::publish(const ros::Time& stamp) {
     data.tip_covariance.push_back(estimator_->tipCovariance(i));
     if (want_markers) {
       markers.markers.push_back(covarianceMarker(header, i, data.tip_positions.segment<3>(3 * i),
-                                                 data.tip_covariance.back(), covariance_scale_));
+                                                 data.tip_covariance.back(), covariance_scale_,
+                                                 "tip_covariance"));
     }
   }
   data.estimation_error = estimator_->estimationError();
+  // The whole estimated body, not only the tips: what an obstacle margin must allow for.
+  const bool want_body = body_covariance_publisher_.getNumSubscribers() > 0;
+  visualization_msgs::MarkerArray body;
+  const ChainState& chain = estimator_->ekf().chain();
+  int id = 0;
+  for (const BackbonePoint& point : kinematics_->backboneSamples(n)) {
+    data.sample_covariance.push_back(estimator_->positionCovariance(point));
+    if (want_body) {
+      body.markers.push_back(covarianceMarker(header, id++, chain.position(point),
+                                              data.sample_covariance.back(), covariance_scale_,
+                                              "body_covariance"));
+    }
+  }
   state_publisher_.publish(toMsg(data, header));
+  if (want_body) body_covariance_publisher_.publish(body);
   output_diagnostic_->tick(stamp);
   tf_publisher_->publish(estimator_->ekf().chain(), stamp);
   if (want_markers) covariance_publisher_.publish(markers);

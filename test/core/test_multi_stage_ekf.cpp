@@ -242,3 +242,23 @@ TEST(EstimatorParameters, CriterionNamesRoundTrip) {
   EXPECT_EQ(activationCriterionFromString("standard"), ActivationCriterion::kAllSegments);
   EXPECT_THROW(activationCriterionFromString("bogus"), std::invalid_argument);
 }
+
+TEST(MultiStageEkf, PositionCovarianceAlongTheWholeBody) {
+  // The fixed base has no uncertainty; a tip's is tipCovariance(); an inactive segment's points
+  // carry the prior P0 (here 2 of 3 segments inactive at the start).
+  const Kinematics kin{ManipulatorParameters{}};
+  MultiStageEkf est(kin, EstimatorParameters{});
+  EXPECT_LT(est.positionCovariance({0, 0.0}).norm(), 1e-18);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT((est.positionCovariance(tipOf(i)) - est.tipCovariance(i)).norm(),
+              1e-15 * est.tipCovariance(i).norm());
+  }
+  // Uncertainty grows from the base outwards along the arm.
+  double previous = 0.0;
+  for (const BackbonePoint& p : kin.backboneSamples()) {
+    const double trace = est.positionCovariance(p).trace();
+    EXPECT_GE(trace, previous - 1e-18);
+    previous = trace;
+  }
+}
+

@@ -19,6 +19,7 @@ import unittest
 import rospy
 import rostest
 import tf2_ros
+from continuum_navigation.msg import TendonState
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
 from scenario_monitor import ScenarioMonitor  # noqa: E402
@@ -37,6 +38,8 @@ class ScenarioTest(unittest.TestCase):
         cls.until = rospy.get_param("~until")
         cls.monitor = ScenarioMonitor()
         cls.monitor.subscribe()
+        cls.last_estimate = None
+        rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
         deadline = time.time() + rospy.get_param("~wall_timeout", 60.0)
         while (min(cls.monitor.t, cls.monitor.t_estimate) < cls.until and time.time() < deadline
                and not rospy.is_shutdown()):
@@ -80,8 +83,23 @@ class ScenarioTest(unittest.TestCase):
                                 "true states from the start were missed (the plant started "
                                 "before this node subscribed)")
 
+    @classmethod
+    def on_estimate(cls, msg):
+        cls.last_estimate = msg
+
     def test_estimation(self):
         limit = rospy.get_param("~max_tip_error")
+        # The covariance of the whole estimated body: one 3 x 3 block per backbone sample of the
+        # active segments (base included), symmetric with a non-negative diagonal.
+        msg = self.last_estimate
+        self.assertIsNotNone(msg, "no estimate received")
+        per_segment = rospy.get_param("/plant_simulator/manipulator/samples_per_segment", 10)
+        samples = per_segment * msg.active_segments + 1
+        self.assertEqual(len(msg.sample_covariance), 9 * samples)
+        for k in range(samples):
+            c = msg.sample_covariance[9 * k:9 * k + 9]
+            self.assertTrue(all(c[4 * a] >= 0.0 for a in range(3)))
+            self.assertAlmostEqual(c[1], c[3], delta=1e-15)
         window = rospy.get_param("~error_window", 2.0)
         self.assertEqual(self.summary["active_segments"], self.summary["num_segments"],
                          "not all segments active")

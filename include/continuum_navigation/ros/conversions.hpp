@@ -59,6 +59,8 @@ struct TendonStateData {
   Eigen::VectorXd tip_positions;                ///< 3 n stacked tip positions in the world [m]
   std::vector<Eigen::Matrix3d> tip_covariance;  ///< n position covariances [m^2]; may be empty
   double estimation_error = 0.0;                ///< epsilon of Eq. 15 [m]
+  /// Position covariance of every backbone sample of the active segments [m^2]; may be empty.
+  std::vector<Eigen::Matrix3d> sample_covariance;
 };
 
 TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header);

@@ -55,6 +55,7 @@ class PoseEstimator {
 
   ros::Publisher state_publisher_;
   ros::Publisher covariance_publisher_;
+  ros::Publisher body_covariance_publisher_;  // ellipsoids at every backbone sample
   ros::Subscriber tracker_subscriber_;
   ros::Subscriber command_subscriber_;
   ros::WallTimer wait_timer_;
