@@ -8,6 +8,8 @@ Private parameters (each check runs only if its parameter is set):
   ~min_clearance [m]         true body never closer than this to an obstacle (0 = no contact)
   ~max_target_error [m]      true tip within this of the target at ~until
   ~check_frames (bool)       every backbone sample frame of both trees resolvable from `world`
+  ~min_gated_outliers        the estimator's diagnostics count at least this many outlier tips
+                             dropped by its gate
   ~wall_timeout [s]          give up after this much wall time
 """
 import math
@@ -20,6 +22,7 @@ import rospy
 import rostest
 import tf2_ros
 from continuum_navigation.msg import TendonState
+from diagnostic_msgs.msg import DiagnosticArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
 from scenario_monitor import ScenarioMonitor  # noqa: E402
@@ -40,6 +43,8 @@ class ScenarioTest(unittest.TestCase):
         cls.monitor.subscribe()
         cls.last_estimate = None
         rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
+        cls.gated_outliers = None
+        rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=100)
         deadline = time.time() + rospy.get_param("~wall_timeout", 60.0)
         while (min(cls.monitor.t, cls.monitor.t_estimate) < cls.until and time.time() < deadline
                and not rospy.is_shutdown()):
@@ -87,6 +92,13 @@ class ScenarioTest(unittest.TestCase):
     def on_estimate(cls, msg):
         cls.last_estimate = msg
 
+    @classmethod
+    def on_diagnostics(cls, msg):
+        for status in msg.status:
+            for value in status.values:
+                if value.key == "outlier tips (gated)":
+                    cls.gated_outliers = int(value.value)
+
     def test_estimation(self):
         limit = rospy.get_param("~max_tip_error")
         # The covariance of the whole estimated body: one 3 x 3 block per backbone sample of the
@@ -130,10 +142,18 @@ class ScenarioTest(unittest.TestCase):
     def test_frames(self):
         self.assertTrue(self.frames_ok, self.frames_error)
 
+    def test_outliers_gated(self):
+        wanted = rospy.get_param("~min_gated_outliers")
+        self.assertIsNotNone(self.gated_outliers, "no estimator diagnostics received")
+        self.assertGreaterEqual(self.gated_outliers, wanted,
+                                "%d outlier tips gated, expected >= %d" % (self.gated_outliers,
+                                                                           wanted))
+
 
 # Each check exists only when its parameter is set, so that no check passes by doing nothing.
 CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
-          "test_target_reached": "~max_target_error", "test_frames": "~check_frames"}
+          "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
+          "test_outliers_gated": "~min_gated_outliers"}
 
 if __name__ == "__main__":
     rospy.init_node("check_scenario")
