@@ -31,11 +31,15 @@ std::vector<TrackerFrame> frames(const Kinematics& kinematics, const Eigen::Vect
 }
 
 /// Steps an estimator over recorded frames until all segments are active, then times step().
-void timeFullyActiveSteps(benchmark::State& state, const EstimatorParameters& p) {
-  const Kinematics kinematics{ManipulatorParameters{}};
+void timeFullyActiveSteps(benchmark::State& state, const EstimatorParameters& p,
+                          int segments = 3) {
+  ManipulatorParameters m;
+  m.num_segments = segments;
+  const Kinematics kinematics{m};
   MultiStageEkf estimator(kinematics, p);
-  const std::vector<TrackerFrame> f = frames(kinematics, randomState(9, 7), 1000);
-  const Eigen::VectorXd u = Eigen::VectorXd::Zero(9);
+  const std::vector<TrackerFrame> f =
+      frames(kinematics, randomState(3 * segments, 7), 1000);
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * segments);
   std::size_t k = 0;
   while (!estimator.fullyActive()) estimator.step(u, f[k++ % f.size()]);
   for (auto _ : state) {
@@ -55,6 +59,17 @@ static void BM_StagedStepThreeActive(benchmark::State& state) {
   timeFullyActiveSteps(state, p);
 }
 BENCHMARK(BM_StagedStepThreeActive)->Arg(1)->Arg(5)->Unit(benchmark::kMicrosecond);
+
+/// As BM_StagedStepThreeActive/5 with the scale-free activation criterion and the outlier gate
+/// (estimator.activation: normalised_innovation, outlier_gate_confidence 0.9999), all N
+/// segments active. Arg: N (3, 8).
+static void BM_StagedStepGated(benchmark::State& state) {
+  EstimatorParameters p;
+  p.activation = ActivationCriterion::kNormalisedInnovation;
+  p.outlier_gate_confidence = 0.9999;
+  timeFullyActiveSteps(state, p, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_StagedStepGated)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
 
 /// Worst case of the iterated EKF: every update re-linearises update_iterations times
 /// (iteration_tolerance = 0), as right after a segment is activated.
