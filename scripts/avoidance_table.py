@@ -34,7 +34,7 @@ def joined(runs, key, fmt):
 
 def main():
     directory = sys.argv[1] if len(sys.argv) > 1 else "output/avoidance"
-    print("Produced by `scripts/avoidance_table` (about 35 min on 2 cores): each cell is `evaluate "
+    print("Produced by `scripts/avoidance_table` (35-55 min on 2 cores, depending on the load): each cell is `evaluate "
           "--scenario S --trials 1000 --seed K --json F [--set ...]`, the rows' `--set` options are "
           "in the script and in docs/avoidance.md; the JSON summaries go to output/avoidance/.")
     print()
