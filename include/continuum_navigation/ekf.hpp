@@ -69,9 +69,12 @@ class Ekf {
   const Eigen::MatrixXd& covariance() const { return p_; }  ///< P_{k|k}, 3n x 3n [m^2]
   /// y - g(x_hat_{k|k-1}) of the last update, 3n [m] (zero for tips not used).
   const Eigen::VectorXd& priorInnovation() const { return innovation_; }
+  /// Whether update() computes priorInnovationCovariance() (always with the outlier gate).
+  void setInnovationStatistics(bool enabled);
   /**
    * @brief Covariance of tip i's prior innovation in the last update, S_i = C_i P_{k|k-1} C_i^T
-   *        + R, 3 x 3 [m^2] (C_i at the predicted state; zero for a tip not used).
+   *        + R, 3 x 3 [m^2] (C_i at the predicted state; zero for a tip not used, and unless
+   *        setInnovationStatistics(true) or the outlier gate is on).
    * @throws std::invalid_argument for i outside [0, n).
    */
   const Eigen::Matrix3d& priorInnovationCovariance(int i) const;
@@ -134,6 +137,7 @@ class Ekf {
   std::vector<Eigen::Matrix3d> innovation_covariance_;  // S_i per tip, of the last update
   std::vector<Eigen::Matrix3Xd> prior_jacobians_;      // C_i at the prior, per tip
   double gate_threshold_ = 0.0;                         // 0: no gate
+  bool innovation_statistics_ = false;                  // compute innovation_covariance_
   int reacquire_after_ = 1;
   double reacquire_covariance_ = 0.0;
   std::vector<int> gate_streak_;  // readings in a row that failed the gate, per tip

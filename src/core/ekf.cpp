@@ -247,7 +247,10 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
     if (!use[i]) continue;
     prior_.positionAndJacobian(tipOf(i), &tip, &prior_jacobians_[i]);
     innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - tip;
-    innovation_covariance_[i] = innovationCovariance(i);
+    // Only for those who use it (the gate, a consistency test): it costs a fifth of an update.
+    if (innovation_statistics_ || gate_threshold_ > 0.0) {
+      innovation_covariance_[i] = innovationCovariance(i);
+    }
     rows_.push_back(i);
   }
 }
@@ -292,6 +295,8 @@ void Ekf::gate(const std::vector<bool>& gateable) {
     for (const int i : rows_) innovation_covariance_[i] = innovationCovariance(i);
   }
 }
+
+void Ekf::setInnovationStatistics(bool enabled) { innovation_statistics_ = enabled; }
 
 bool Ekf::gatedInLastUpdate(int i) const {
   return i >= 0 && i < static_cast<int>(gated_now_.size()) && gated_now_[i];

@@ -25,6 +25,8 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
       full_chain_(kinematics),
       innovation_test_(parameters_.activation_window, parameters_.activation_confidence) {
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
+  ekf_.setInnovationStatistics(parameters_.activation ==
+                               ActivationCriterion::kNormalisedInnovation);
   if (parameters_.outlier_gate_confidence > 0.0) {
     ekf_.setOutlierGate(chiSquare3Quantile(parameters_.outlier_gate_confidence),
                         parameters_.outlier_reacquire_readings, parameters_.initial_covariance);
