@@ -81,7 +81,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
       node_handle_.advertise<TipPositions>("tracker/tip_positions", queue_size);
   state_publisher_ = node_handle_.advertise<TendonState>("true_state", queue_size);
   obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", queue_size);
-  target_publisher_ = node_handle_.advertise<TargetState>("target_state", queue_size);
+  // Latched: a static target is published once, and a late controller still gets it.
+  target_publisher_ = node_handle_.advertise<TargetState>("target_state", queue_size, true);
   clearance_publisher_ =
       private_node_handle_.advertise<std_msgs::Float64>("clearance", queue_size);
   marker_publisher_ =
@@ -235,10 +236,12 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
     clearance_publisher_.publish(clearance);
   }
 
-  // The scenario's target (static, or the circle of Fig. 5) before the frame that leads to the
-  // command that follows it.
+  // The scenario's target before the frame that leads to the command that follows it: the
+  // moving circle of Fig. 5 every step, a static target once (it moves on at velocity 0).
   Eigen::Vector3d target, target_velocity;
-  if (scenario_.targetAt(tau, &target, &target_velocity)) {
+  if (scenario_.targetAt(tau, &target, &target_velocity) &&
+      (!target_published_ || !target_velocity.isZero(0.0))) {
+    target_published_ = true;
     TargetState msg;
     msg.header = header;
     msg.position = toPoint(target);

@@ -81,6 +81,7 @@ class PlantSimulator {
   ros::Publisher state_publisher_;
   ros::Publisher obstacle_publisher_;
   ros::Publisher target_publisher_;
+  bool target_published_ = false;  // a static target is sent once
   ros::Publisher clearance_publisher_;
   ros::Publisher marker_publisher_;
   ros::Subscriber command_subscriber_;
