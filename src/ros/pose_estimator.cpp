@@ -58,6 +58,7 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   reader.get("command_wait", &command_wait_);
   reader.get("covariance_scale", &covariance_scale_);
   reader.get("expected_rate", &expected_rate);
+  reader.get("sample_covariance", &sample_covariance_);
   validateParameters(reader, [&] {
     using namespace validation;
     requirePositive(reader.resolve("command_timeout"), command_timeout_);
@@ -209,7 +210,9 @@ void PoseEstimator::publish(const ros::Time& stamp) {
   visualization_msgs::MarkerArray body;
   const ChainState& chain = estimator_->ekf().chain();
   int id = 0;
-  for (const BackbonePoint& point : kinematics_->backboneSamples(n)) {
+  const std::vector<BackbonePoint> samples =
+      sample_covariance_ ? kinematics_->backboneSamples(n) : std::vector<BackbonePoint>{};
+  for (const BackbonePoint& point : samples) {
     data.sample_covariance.push_back(estimator_->positionCovariance(point));
     if (want_body) {
       body.markers.push_back(covarianceMarker(header, id++, chain.position(point),

@@ -56,6 +56,7 @@ class PoseEstimator {
   ros::Publisher state_publisher_;
   ros::Publisher covariance_publisher_;
   ros::Publisher body_covariance_publisher_;  // ellipsoids at every backbone sample
+  bool sample_covariance_ = true;  // ~sample_covariance: fill TendonState.sample_covariance
   ros::Subscriber tracker_subscriber_;
   ros::Subscriber command_subscriber_;
   ros::WallTimer wait_timer_;
