@@ -27,7 +27,8 @@ namespace continuum_navigation {
  *   activation_window readings must be consistent with zero mean at activation_confidence, judged
  *   by the filter's own innovation covariance (InnovationTest, a chi-square test), and the last
  *   active tip's posterior position covariance must be below activation_covariance_ratio times
- *   R (trace against trace): both thresholds are relative, none is a length.
+ *   R (trace against trace) or have settled (changed by less than activation_covariance_settled
+ *   over the window): every threshold is relative, none is a length.
  * - kAllSegments: the standard EKF, all N segments active from the first step (for comparison,
  *   Fig. 4).
  */
@@ -73,6 +74,10 @@ struct EstimatorParameters {
   /// this fraction of R (trace against trace) [-], in (0, 10]: the tip is known better than one
   /// reading tells, whatever the sensor's noise.
   double activation_covariance_ratio = 0.25;
+  /// kNormalisedInnovation: ... or its trace has changed by less than this fraction over the
+  /// last activation_window samples [-], in [0, 1] (0: the ratio alone): where Q holds the
+  /// posterior above the ratio, it has settled and waiting longer does not lower it.
+  double activation_covariance_settled = 0.1;
   /// Outlier gate: a tip reading whose normalised innovation squared exceeds the chi^2(3)
   /// quantile at this confidence is dropped (Ekf::setOutlierGate) [-]; 0 = no gate, else in
   /// [0.9, 0.999999] (e.g. 0.9999: 21.1, a 4.6 sigma reading).

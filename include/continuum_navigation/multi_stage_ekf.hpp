@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 namespace continuum_navigation {
@@ -125,6 +126,7 @@ class MultiStageEkf {
   std::vector<std::vector<Eigen::Vector3d>> innovation_windows_;
   std::vector<int> window_next_;
   InnovationTest innovation_test_;  // kNormalisedInnovation
+  std::deque<double> tip_traces_;   // kNormalisedInnovation: newest tip's covariance trace
   double estimation_error_ = 0.0;
   std::uint64_t rejected_ = 0;
   std::uint64_t missing_ = 0;

@@ -43,6 +43,7 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("activation_tip_stddev", &activation_tip_stddev);
   visitor.field("activation_confidence", &activation_confidence);
   visitor.field("activation_covariance_ratio", &activation_covariance_ratio);
+  visitor.field("activation_covariance_settled", &activation_covariance_settled);
   visitor.field("outlier_gate_confidence", &outlier_gate_confidence);
   visitor.field("outlier_reacquire_readings", &outlier_reacquire_readings);
   visitor.field("state_bound_fraction", &state_bound_fraction);
@@ -62,6 +63,8 @@ void EstimatorParameters::validate() const {
   requireInRange("estimator.activation_tip_stddev", activation_tip_stddev, 1e-9, 10.0);
   requireInRange("estimator.activation_confidence", activation_confidence, 0.5, 0.9999);
   requireInRange("estimator.activation_covariance_ratio", activation_covariance_ratio, 1e-9, 10.0);
+  requireInRange("estimator.activation_covariance_settled", activation_covariance_settled, 0.0,
+                 1.0);
   if (outlier_gate_confidence != 0.0 &&
       !(outlier_gate_confidence >= 0.9 && outlier_gate_confidence <= 0.999999)) {
     throw std::invalid_argument("parameter 'estimator.outlier_gate_confidence' = " +

@@ -2,6 +2,7 @@
 
 #include "continuum_navigation/validation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -54,6 +55,7 @@ void MultiStageEkf::reset(const Eigen::VectorXd& init_state) {
   innovation_windows_.clear();
   window_next_.assign(num_segments_, 0);
   innovation_test_.reset(num_segments_);
+  tip_traces_.clear();
   rejected_ = 0;
   missing_ = 0;
   steps_ = 0;
@@ -167,11 +169,21 @@ bool MultiStageEkf::normalisedInnovationPasses(const std::vector<bool>& used) {
     }
     consistent = consistent && innovation_test_.passes(i);
   }
+  // The newest tip's posterior: known better than a single reading says (relative to R), or
+  // settled (its trace changed by less than activation_covariance_settled over the last window:
+  // where Q keeps it above the ratio, waiting longer does not lower it).
+  const double trace = ekf_.tipCovariance(n - 1).trace();
+  tip_traces_.push_back(trace);
+  if (static_cast<int>(tip_traces_.size()) > parameters_.activation_window) {
+    tip_traces_.pop_front();
+  }
   if (!consistent) return false;
-  // Relative to R: the newest tip is known better than a single reading says.
-  const double ratio =
-      ekf_.tipCovariance(n - 1).trace() / (3.0 * parameters_.measurement_noise);
-  return ratio < parameters_.activation_covariance_ratio;
+  if (trace / (3.0 * parameters_.measurement_noise) < parameters_.activation_covariance_ratio) {
+    return true;
+  }
+  if (static_cast<int>(tip_traces_.size()) < parameters_.activation_window) return false;
+  const auto [lo, hi] = std::minmax_element(tip_traces_.begin(), tip_traces_.end());
+  return *hi - *lo < parameters_.activation_covariance_settled * *hi;
 }
 
 std::vector<bool> MultiStageEkf::gateableTips() const {
@@ -191,6 +203,7 @@ void MultiStageEkf::activateNextSegment() {
   ekf_.addSegment(placeholders_.segment<3>(3 * n),
                   parameters_.initial_covariance * Eigen::Matrix3d::Identity());
   activation_step_[n] = static_cast<long>(steps_);
+  tip_traces_.clear();  // the newest tip is another one now
 }
 
 Eigen::VectorXd MultiStageEkf::fullState() const {
