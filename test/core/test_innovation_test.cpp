@@ -142,3 +142,27 @@ TEST(InnovationTest, ActivatesEverySegmentWhereAnAbsoluteThresholdStalls) {
     EXPECT_EQ(r.summary.get("converged_fraction"), 1.0) << n;
   }
 }
+
+TEST(InnovationTest, ASettledCovarianceLetsTheNextSegmentIn) {
+  // sigma = 2 mm (R matched) and Q = 1e-8: the last tip's posterior stays above 0.25 R, so the
+  // ratio alone never adds the next segment; once the covariance has settled, it does.
+  const auto run = [](double settled) {
+    std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
+    EvaluationConfig config;
+    ParameterTable table;
+    config.bind(&table);
+    scenario->bindParameters(&table);
+    config.tracker.noise_stddev = 0.002;
+    config.estimator.measurement_noise = 0.002 * 0.002;
+    config.estimator.process_noise = 1e-8;
+    config.estimator.activation = ActivationCriterion::kNormalisedInnovation;
+    config.estimator.activation_covariance_settled = settled;
+    EvaluationOptions options;
+    options.scenario_name = "zero_input";
+    options.trials = 20;
+    options.threads = 2;
+    return runEvaluation(*scenario, config, options);
+  };
+  EXPECT_LT(run(0.0).summary.get("fully_active_fraction"), 0.5);  // 0.15 measured
+  EXPECT_EQ(run(0.1).summary.get("fully_active_fraction"), 1.0);
+}
