@@ -44,15 +44,15 @@ std::vector<std::string> timeseriesColumns(int big_n, const std::vector<std::str
 /// Normalised estimation error squared at the end of a trial (fully active estimate only, else
 /// NaN): nees_state = e^T P^-1 e (e = x_hat - x, 3N; chi^2(3N) for an honest covariance) and
 /// nees_tip_<i> = e_i^T Sigma_i^-1 e_i of each tip (Sigma_i = tipCovariance(i); chi^2(3)).
-void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x, Metrics* m) {
-  const int big_n = estimator.numSegments();
+/// @param truth the chain at the true state x.
+void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x, const ChainState& truth,
+             Metrics* m) {
   const bool full = estimator.fullyActive();
   const Eigen::VectorXd e = estimator.fullState() - x;
   m->set("nees_state", full ? e.dot(estimator.covariance().ldlt().solve(e)) : kNaN);
-  const ChainState truth(estimator.kinematics(), x);
-  for (int i = 0; i < big_n; ++i) {
+  for (int i = 0; i < estimator.numSegments(); ++i) {
     const Eigen::Vector3d e_i =
-        estimator.tipPositions().segment<3>(3 * i) - truth.position(tipOf(i));
+        estimator.tipPositions().segment<3>(3 * i) - truth.tipPositions().segment<3>(3 * i);
     m->set("nees_tip_" + std::to_string(i + 1),
            full ? e_i.dot(estimator.tipCovariance(i).ldlt().solve(e_i)) : kNaN);
   }
@@ -116,7 +116,7 @@ class EstimationMetrics {
                                       .norm());
     }
     m.set("final_tip_error_max", tip_max);
-    setNees(estimator, x, &m);
+    setNees(estimator, x, truth_, &m);
     // Sec. IV-A's failure mode: every tip estimate within tolerance, the state not.
     m.set("tip_converged", tip_max < tol ? 1.0 : 0.0);
     m.set("rejected_measurements", static_cast<double>(estimator.rejectedMeasurements()));
@@ -135,18 +135,21 @@ class EstimationMetrics {
   long sq_samples_ = 0;
 };
 
-/// The largest move of an estimated tip in this step if its frame held an outlier and the
-/// estimate had settled (fully active for activation_window samples), else 0 [m]. (Before,
-/// the estimate moves by centimetres as it converges, outlier or not.)
-double outlierJump(const EmTracker& tracker, const Eigen::VectorXd& tips_before,
-                   const MultiStageEkf& estimator) {
+/// Whether the tracker's last frame held an outlier.
+bool hasOutlier(const EmTracker& tracker) {
+  const std::vector<bool>& outliers = tracker.lastOutliers();
+  return std::find(outliers.begin(), outliers.end(), true) != outliers.end();
+}
+
+/// The largest move of an estimated tip from tips_before, once the estimate has settled (fully
+/// active for activation_window samples), else 0 [m]. (Before, the estimate moves by
+/// centimetres as it converges, outlier or not.)
+double settledTipJump(const Eigen::VectorXd& tips_before, const MultiStageEkf& estimator) {
   const long full = estimator.activationStep(estimator.numSegments() - 1);
   if (full < 0 ||
       static_cast<long>(estimator.steps()) - full <= estimator.parameters().activation_window) {
     return 0.0;
   }
-  const std::vector<bool>& outliers = tracker.lastOutliers();
-  if (std::find(outliers.begin(), outliers.end(), true) == outliers.end()) return 0.0;
   double jump = 0.0;
   for (Eigen::Index i = 0; i < tips_before.size() / 3; ++i) {
     jump = std::max(jump, (estimator.tipPositions().segment<3>(3 * i) -
@@ -212,9 +215,9 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
   ctx.estimator = &estimator;
   ctx.true_state = &plant.state();
 
-  const std::size_t extra_columns = trial->timeseriesColumns().size();
+  const std::vector<std::string> extra = trial->timeseriesColumns();
   if (timeseries != nullptr) {
-    timeseries->columns = timeseriesColumns(kinematics.numSegments(), trial->timeseriesColumns());
+    timeseries->columns = timeseriesColumns(kinematics.numSegments(), extra);
     timeseries->rows.clear();
   }
 
@@ -227,9 +230,13 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     if (plant.step(u)) ++limit_steps;
     frame = tracker.measure(plant.state());
     const int n_before = estimator.activeSegments();
-    const Eigen::VectorXd tips_before = estimator.tipPositions();
-    estimator.step(u, frame);
-    outlier_jump = std::max(outlier_jump, outlierJump(tracker, tips_before, estimator));
+    if (hasOutlier(tracker)) {
+      const Eigen::VectorXd tips_before = estimator.tipPositions();
+      estimator.step(u, frame);
+      outlier_jump = std::max(outlier_jump, settledTipJump(tips_before, estimator));
+    } else {
+      estimator.step(u, frame);
+    }
     ctx.step = static_cast<int>(k);
     ctx.time = k * config.plant.dt;
     ctx.frame = &frame;
@@ -238,7 +245,7 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     trial->observe(ctx);
     if (timeseries != nullptr) {
       timeseries->rows.push_back(
-          timeseriesRow(ctx, u, metrics.trueTips(), *trial, extra_columns));
+          timeseriesRow(ctx, u, metrics.trueTips(), *trial, extra.size()));
     }
   }
   metrics.finish(estimator, plant.state(), limit_steps, result);
