@@ -59,10 +59,6 @@ class Ekf {
    * Afterwards priorInnovation() holds y - g(x_{k|k-1}) and tipPositions() g(x_{k|k}).
    */
   int update(const Eigen::VectorXd& y, const std::vector<bool>& use);
-  /// As update(y, use), the outlier gate (setOutlierGate) applied only to the tips whose
-  /// gateable flag is true (n flags).
-  int update(const Eigen::VectorXd& y, const std::vector<bool>& use,
-             const std::vector<bool>& gateable);
 
   int numSegments() const { return static_cast<int>(x_.size() / 3); }
   const Eigen::VectorXd& state() const { return x_; }       ///< x_hat_{k|k}, 3n [m]
@@ -100,10 +96,14 @@ class Ekf {
    *        (reacquire_after + 1)-th in a row of that tip: then the arm, not the sensor, has moved
    *        away from the estimate, so the covariance of the segments up to that tip grows by
    *        reacquire_covariance I and the reading is used (the gate cannot lock the filter out).
+   *        A segment's tip is not gated in its first settle_updates updates after reset() or
+   *        addSegment(): until then its estimate is not consistent with its covariance.
    * @param threshold on nu^T S^-1 nu [-] (e.g. chiSquare3Quantile(0.9999)); 0 = no gate.
    * @param reacquire_after readings in a row, >= 1. @param reacquire_covariance [m^2], >= 0.
+   * @param settle_updates [-], >= 0.
    */
-  void setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance);
+  void setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance,
+                      int settle_updates = 0);
   /// Whether the gate dropped tip i's reading in the last update.
   bool gatedInLastUpdate(int i) const;
   /// Readings the gate dropped, since construction [-].
@@ -121,7 +121,7 @@ class Ekf {
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
   void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
   Eigen::Matrix3d innovationCovariance(int i) const;  // S_i from prior_jacobians_[i] and p_
-  void gate(const std::vector<bool>& gateable);  // drops the outliers from rows_
+  void gate();  // drops the outliers from rows_ (setOutlierGate)
   void joseph();  // p_ from k_, c_
 
   const Kinematics* kinematics_;
@@ -140,6 +140,8 @@ class Ekf {
   bool innovation_statistics_ = false;                  // compute innovation_covariance_
   int reacquire_after_ = 1;
   double reacquire_covariance_ = 0.0;
+  int settle_updates_ = 0;
+  std::vector<long> segment_updates_;  // updates since each segment was added
   std::vector<int> gate_streak_;  // readings in a row that failed the gate, per tip
   std::vector<bool> gated_now_;   // per tip, in the last update
   std::uint64_t gated_ = 0;

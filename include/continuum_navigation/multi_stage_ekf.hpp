@@ -111,7 +111,6 @@ class MultiStageEkf {
   bool filteredResidualPasses(const std::vector<bool>& used);
   bool normalisedInnovationPasses(const std::vector<bool>& used);
   void activateNextSegment();
-  std::vector<bool> gateableTips() const;
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
 
   const Kinematics* kinematics_;

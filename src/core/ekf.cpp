@@ -43,6 +43,7 @@ void Ekf::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0) {
   clampState();
   innovation_.setZero(x_.size());
   innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
+  segment_updates_.assign(x_.size() / 3, 0);
   posterior_.update(x_);
 }
 
@@ -63,6 +64,7 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   clampState();
   innovation_.setZero(x_.size());
   innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
+  segment_updates_.push_back(0);
   posterior_.update(x_);
 }
 
@@ -174,11 +176,6 @@ void Ekf::joseph() {
 }
 
 int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
-  return update(y, use, std::vector<bool>(use.size(), true));
-}
-
-int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use,
-                const std::vector<bool>& gateable) {
   const int n = numSegments();
   validation::requireSize("EKF measurement", y.size(), 3 * n);
   if (static_cast<int>(use.size()) != n) {
@@ -186,12 +183,9 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use,
                                 " flags, expected " + std::to_string(n));
   }
   prior_.update(x_);
-  if (static_cast<int>(gateable.size()) != n) {
-    throw std::invalid_argument("EKF gate mask has " + std::to_string(gateable.size()) +
-                                " flags, expected " + std::to_string(n));
-  }
   priorInnovations(y, use);
-  gate(gateable);
+  gate();
+  for (long& age : segment_updates_) ++age;
   const int m = static_cast<int>(rows_.size());
   if (m == 0) {
     posterior_.update(x_);
@@ -258,12 +252,12 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
 Eigen::Matrix3d Ekf::innovationCovariance(int i) const {
   // S_i = C_i P_{k|k-1} C_i^T + R, a 3 x 3 diagonal block of S.
   const Eigen::Matrix3Xd& c_i = prior_jacobians_[i];
-  Eigen::Matrix3d s_i = c_i * p_.topLeftCorner(c_i.cols(), c_i.cols()) * c_i.transpose();
+  Eigen::Matrix3d s_i = c_i * p_ * c_i.transpose();
   s_i.diagonal().array() += measurement_noise_;
   return s_i;
 }
 
-void Ekf::gate(const std::vector<bool>& gateable) {
+void Ekf::gate() {
   if (!(gate_threshold_ > 0.0)) return;
   const int n = numSegments();
   gate_streak_.resize(n, 0);
@@ -271,8 +265,10 @@ void Ekf::gate(const std::vector<bool>& gateable) {
   bool reacquired = false;
   for (const int i : rows_) {
     const Eigen::Vector3d nu = innovation_.segment<3>(3 * i);
-    const double nis =
-        gateable[i] ? nu.dot(innovation_covariance_[i].ldlt().solve(nu)) : 0.0;
+    // A segment is not consistent with its covariance before it has settled: its first
+    // settle_updates updates after it was added are not gated.
+    const bool settled = segment_updates_[i] >= settle_updates_;
+    const double nis = settled ? nu.dot(innovation_covariance_[i].ldlt().solve(nu)) : 0.0;
     if (nis <= gate_threshold_) {
       gate_streak_[i] = 0;
     } else if (++gate_streak_[i] <= reacquire_after_) {
@@ -302,8 +298,11 @@ bool Ekf::gatedInLastUpdate(int i) const {
   return i >= 0 && i < static_cast<int>(gated_now_.size()) && gated_now_[i];
 }
 
-void Ekf::setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance) {
+void Ekf::setOutlierGate(double threshold, int reacquire_after, double reacquire_covariance,
+                         int settle_updates) {
   validation::requireInRange("EKF gate threshold", threshold, 0.0, 1e12);
+  validation::requireIntInRange("EKF gate settle updates", settle_updates, 0, 100000);
+  settle_updates_ = settle_updates;
   validation::requireIntInRange("estimator.outlier_reacquire_readings", reacquire_after, 1, 100000);
   validation::requireInRange("EKF re-acquisition covariance", reacquire_covariance, 0.0, 1.0);
   gate_threshold_ = threshold;

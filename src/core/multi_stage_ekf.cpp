@@ -29,8 +29,10 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
   ekf_.setInnovationStatistics(parameters_.activation ==
                                ActivationCriterion::kNormalisedInnovation);
   if (parameters_.outlier_gate_confidence > 0.0) {
+    // A newly activated segment is not gated during its first activation_window samples.
     ekf_.setOutlierGate(chiSquare3Quantile(parameters_.outlier_gate_confidence),
-                        parameters_.outlier_reacquire_readings, parameters_.initial_covariance);
+                        parameters_.outlier_reacquire_readings, parameters_.initial_covariance,
+                        parameters_.activation_window);
   }
   reset();
 }
@@ -96,7 +98,7 @@ void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
   const int n = activeSegments();
   ekf_.predict(u.head(3 * n), parameters_.dt);
   std::vector<bool> used_active(used_.begin(), used_.begin() + n);
-  ekf_.update(y.head(3 * n), used_active, gateableTips());
+  ekf_.update(y.head(3 * n), used_active);
   // A reading the outlier gate dropped counts as not used: not in the activation test, not in
   // epsilon (Eq. 15).
   for (int i = 0; i < n; ++i) {
@@ -184,17 +186,6 @@ bool MultiStageEkf::normalisedInnovationPasses(const std::vector<bool>& used) {
   if (static_cast<int>(tip_traces_.size()) < parameters_.activation_window) return false;
   const auto [lo, hi] = std::minmax_element(tip_traces_.begin(), tip_traces_.end());
   return *hi - *lo < parameters_.activation_covariance_settled * *hi;
-}
-
-std::vector<bool> MultiStageEkf::gateableTips() const {
-  // A segment's estimate is not consistent with its covariance before it has settled: its
-  // first activation_window samples after activation are not gated.
-  const int n = activeSegments();
-  std::vector<bool> gateable(n);
-  for (int i = 0; i < n; ++i) {
-    gateable[i] = static_cast<long>(steps_) - activation_step_[i] >= parameters_.activation_window;
-  }
-  return gateable;
 }
 
 void MultiStageEkf::activateNextSegment() {
