@@ -110,6 +110,12 @@ std::string yamlText(const XmlRpc::XmlRpcValue& value) {
   return os.str();
 }
 
+std::string rosParameterPath(const std::string& key) {
+  std::string name = key;
+  std::replace(name.begin(), name.end(), '.', '/');
+  return name;
+}
+
 namespace {
 
 [[noreturn]] void wrongType(const std::string& resolved, const XmlRpc::XmlRpcValue& v,
@@ -313,10 +319,7 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
       !std::regex_search(core_message, match, leading)) {
     return core_message;
   }
-  std::string field = match[2].str();
-  for (char& c : field) {
-    if (c == '.') c = '/';
-  }
+  const std::string field = rosParameterPath(match[2].str());
   const std::string prefix = match.prefix().str();
   return (prefix.find("parameter") == std::string::npos ? "parameter " : "") + prefix +
          reader.resolve(match[1].str() + "/" + field) + match.suffix().str();
@@ -358,12 +361,6 @@ class RosFieldReader : public FieldVisitor {
   std::string group_;
 };
 
-/// `group.field` as the ROS parameter `group/field`.
-std::string rosKey(const std::string& key) {
-  std::string name = key;
-  std::replace(name.begin(), name.end(), '.', '/');
-  return name;
-}
 
 /// The shared quantities (shared_quantities.hpp) from their home `~manipulator/<field>`, for
 /// every key that carries one. A copy such as `~plant/dt` on the parameter server is refused:
@@ -374,14 +371,16 @@ std::map<std::string, double> sharedQuantitiesFromServer(const ParameterReader& 
   for (const SharedQuantity& quantity : sharedQuantities()) {
     for (const std::string& copy : quantity.copies) {
       XmlRpc::XmlRpcValue v;
-      if (!reader.getRaw(rosKey(copy), &v)) continue;
-      throw ParameterError("parameter " + reader.resolve(rosKey(copy)) + " = " + valueText(v) +
-                           " is " + quantity.description + ", which every node reads from " +
-                           reader.resolve(rosKey(quantity.home)) + ": set that instead");
+      if (!reader.getRaw(rosParameterPath(copy), &v)) continue;
+      throw ParameterError("parameter " + reader.resolve(rosParameterPath(copy)) + " = " +
+                           valueText(v) + " is " + quantity.description +
+                           ", which every node reads from " +
+                           reader.resolve(rosParameterPath(quantity.home)) + ": set that instead");
     }
     XmlRpc::XmlRpcValue v;
-    if (!reader.getRaw(rosKey(quantity.home), &v)) continue;
-    if (!isNumber(v)) wrongType(reader.resolve(rosKey(quantity.home)), v, "a number");
+    if (!reader.getRaw(rosParameterPath(quantity.home), &v)) continue;
+    const std::string home = reader.resolve(rosParameterPath(quantity.home));
+    if (!isNumber(v)) wrongType(home, v, "a number");
     set_values[quantity.home] = toDouble(v);
   }
   return resolveSharedQuantities(set_values);

@@ -18,11 +18,7 @@ FixedScenario loadScenario(const ParameterReader& reader, int num_segments) {
   // "obstacles[0].velocity" -> /plant_simulator/scenario/obstacles[0]/velocity.
   const std::string base = reader.resolve("scenario");
   const ScenarioKeyNamer name = [&base](const std::string& key) {
-    std::string path = key;
-    for (char& c : path) {
-      if (c == '.') c = '/';
-    }
-    return base + (path.empty() ? "" : "/" + path);
+    return base + (key.empty() ? "" : "/" + rosParameterPath(key));
   };
   FixedScenario s;
   try {

@@ -95,6 +95,10 @@ std::string valueText(const XmlRpc::XmlRpcValue& value);
 /// A parameter value as exact YAML flow text (doubles to 17 digits), for the YAML parsers.
 std::string yamlText(const XmlRpc::XmlRpcValue& value);
 
+/// A dotted core key (`group.field`, `obstacles[0].velocity`) as a ROS parameter path
+/// (`group/field`, `obstacles[0]/velocity`).
+std::string rosParameterPath(const std::string& key);
+
 /**
  * @brief Queue depth of the node's data streams, `~queue_size` [messages], in [1, 100000].
  *        Default 1: the newest message wins, so a late node works on current data instead of a
