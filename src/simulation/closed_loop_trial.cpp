@@ -261,8 +261,8 @@ class FixedScenarioEvaluation : public Scenario {
   TrialSetup setup(const EvaluationConfig& config, std::mt19937_64*) const override {
     const Eigen::Index size = 3 * config.manipulator.num_segments;
     TrialSetup setup;
-    setup.true_state =
-        scenario_.initial_state.size() == size ? scenario_.initial_state : Eigen::VectorXd::Zero(size);
+    setup.true_state = scenario_.initial_state.size() == size ? scenario_.initial_state
+                                                              : Eigen::VectorXd::Zero(size);
     setup.initial_estimate = Eigen::VectorXd::Constant(size, config.estimator.init_state);
     return setup;
   }

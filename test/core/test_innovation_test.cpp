@@ -5,6 +5,7 @@
 #include "continuum_navigation/innovation_test.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "zero_input_batch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -97,7 +98,8 @@ TEST(InnovationTest, EkfReportsTheInnovationCovarianceOfEachTip) {
   const Eigen::MatrixXd p_prior = p0 + 1e-10 * Eigen::MatrixXd::Identity(9, 9);
   for (int i : {0, 2}) {
     const Eigen::Matrix3Xd c = prior.jacobian(tipOf(i));
-    const Eigen::Matrix3d expected = c * p_prior * c.transpose() + 2.5e-5 * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d expected =
+        c * p_prior * c.transpose() + 2.5e-5 * Eigen::Matrix3d::Identity();
     EXPECT_LT((ekf.priorInnovationCovariance(i) - expected).norm(), 1e-12 * expected.norm()) << i;
   }
   EXPECT_EQ(ekf.priorInnovationCovariance(1).norm(), 0.0);  // not used in this update
@@ -107,22 +109,14 @@ TEST(InnovationTest, EkfReportsTheInnovationCovarianceOfEachTip) {
 namespace {
 EvaluationResult zeroInput(int segments, double process_noise, double range, double duration,
                            ActivationCriterion criterion, int trials) {
-  std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
-  EvaluationConfig config;
-  ParameterTable table;
-  config.bind(&table);
-  scenario->bindParameters(&table);
-  table.set("manipulator.num_segments", std::to_string(segments));
-  table.set("scenario.initial_state_range", std::to_string(range));
-  table.set("scenario.initial_estimate_range", std::to_string(range));
-  config.estimator.process_noise = process_noise;
-  config.estimator.activation = criterion;
-  config.duration = duration;
-  EvaluationOptions options;
-  options.scenario_name = "zero_input";
-  options.trials = trials;
-  options.threads = 2;
-  return runEvaluation(*scenario, config, options);
+  return test::zeroInputBatch(trials, [&](EvaluationConfig* config, ParameterTable* table) {
+    table->set("manipulator.num_segments", std::to_string(segments));
+    table->set("scenario.initial_state_range", std::to_string(range));
+    table->set("scenario.initial_estimate_range", std::to_string(range));
+    config->estimator.process_noise = process_noise;
+    config->estimator.activation = criterion;
+    config->duration = duration;
+  });
 }
 }  // namespace
 
@@ -147,21 +141,13 @@ TEST(InnovationTest, ASettledCovarianceLetsTheNextSegmentIn) {
   // sigma = 2 mm (R matched) and Q = 1e-8: the last tip's posterior stays above 0.25 R, so the
   // ratio alone never adds the next segment; once the covariance has settled, it does.
   const auto run = [](double settled) {
-    std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
-    EvaluationConfig config;
-    ParameterTable table;
-    config.bind(&table);
-    scenario->bindParameters(&table);
-    config.tracker.noise_stddev = 0.002;
-    config.estimator.measurement_noise = 0.002 * 0.002;
-    config.estimator.process_noise = 1e-8;
-    config.estimator.activation = ActivationCriterion::kNormalisedInnovation;
-    config.estimator.activation_covariance_settled = settled;
-    EvaluationOptions options;
-    options.scenario_name = "zero_input";
-    options.trials = 20;
-    options.threads = 2;
-    return runEvaluation(*scenario, config, options);
+    return test::zeroInputBatch(20, [&](EvaluationConfig* config, ParameterTable*) {
+      config->tracker.noise_stddev = 0.002;
+      config->estimator.measurement_noise = 0.002 * 0.002;
+      config->estimator.process_noise = 1e-8;
+      config->estimator.activation = ActivationCriterion::kNormalisedInnovation;
+      config->estimator.activation_covariance_settled = settled;
+    });
   };
   EXPECT_LT(run(0.0).summary.get("fully_active_fraction"), 0.5);  // 0.15 measured
   EXPECT_EQ(run(0.1).summary.get("fully_active_fraction"), 1.0);

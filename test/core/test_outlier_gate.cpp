@@ -5,6 +5,7 @@
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "zero_input_batch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -135,23 +136,17 @@ TEST(OutlierGate, TwoPercentOutlierFramesInABatch) {
   // gate every trial converges and no outlier moves a settled estimated tip by 5 mm; without it
   // they drag it further.
   const auto run = [](double gate) {
-    std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
-    EvaluationConfig config;
-    ParameterTable table;
-    config.bind(&table);
-    scenario->bindParameters(&table);
-    config.tracker.outlier_probability = 0.0067;
-    config.tracker.outlier_magnitude = 0.1;
-    config.estimator.outlier_gate_confidence = gate;
-    EvaluationOptions options;
-    options.scenario_name = "zero_input";
-    options.trials = 60;
-    options.threads = 2;
-    return runEvaluation(*scenario, config, options);
+    return test::zeroInputBatch(60, [&](EvaluationConfig* config, ParameterTable*) {
+      config->tracker.outlier_probability = 0.0067;
+      config->tracker.outlier_magnitude = 0.1;
+      config->estimator.outlier_gate_confidence = gate;
+    });
   };
   const auto largest_jump = [](const EvaluationResult& r) {
     double jump = 0.0;
-    for (const TrialResult& t : r.trials) jump = std::max(jump, t.metrics.get("outlier_tip_jump_max"));
+    for (const TrialResult& t : r.trials) {
+      jump = std::max(jump, t.metrics.get("outlier_tip_jump_max"));
+    }
     return jump;
   };
   const EvaluationResult gated = run(0.9999);

@@ -52,9 +52,9 @@ std::unique_ptr<ScenarioTrial> makeClosedLoopTrial(const Kinematics& kinematics,
 void summarizeClosedLoop(const std::vector<TrialResult>& trials, Metrics* summary);
 
 /**
- * @brief A fixed scenario (a file of config/scenarios/) as an evaluator scenario: every trial starts
- *        from its initial state with InitState() = estimator.init_state and runs its task for
- *        its duration; trials differ only in the tracker's noise. Parameters: avoidance.*.
+ * @brief A fixed scenario (a file of config/scenarios/) as an evaluator scenario: every trial
+ *        starts from its initial state with InitState() = estimator.init_state and runs its task
+ *        for its duration; trials differ only in the tracker's noise. Parameters: avoidance.*.
  */
 std::unique_ptr<Scenario> makeFixedScenarioEvaluation(const FixedScenario& scenario);
 
