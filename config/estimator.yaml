@@ -7,12 +7,12 @@ estimator:
   initial_covariance: 1.3333333333333333e-4  # P0 = initial_covariance I [m^2]: (20 mm)^2 / 3
   init_state: 0.0                # InitState(): every tendon of a new segment [m] (0 = straight)
   activation_threshold: 5.0e-3   # delta [m] (Table I)
-  activation: filtered_residual  # filtered_residual | normalised_innovation (scale-free) | single_sample (paper) | all_segments (standard EKF)
+  activation: normalised_innovation  # normalised_innovation (scale-free) | filtered_residual | single_sample (paper) | all_segments (standard EKF)
   activation_window: 20          # moving-average length / minimum readings per stage [samples]
   activation_tip_stddev: 1.0e-3  # filtered_residual: last active tip's position std must be below this [m]
   activation_confidence: 0.99    # normalised_innovation: confidence of the chi-square innovation test [-]
   activation_covariance_ratio: 0.25  # normalised_innovation: last tip's posterior covariance below this x R [-]
-  outlier_gate_confidence: 0.0   # drop a tip reading beyond the chi^2(3) quantile at this confidence (0 = no gate; e.g. 0.9999) [-]
+  outlier_gate_confidence: 0.9999  # drop a tip reading beyond the chi^2(3) quantile at this confidence (0 = no gate) [-]
   outlier_reacquire_readings: 8  # after this many dropped readings in a row, take the arm to have moved and use the next [samples]
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]

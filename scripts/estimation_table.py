@@ -9,13 +9,19 @@ import sys
 
 ROWS = [
     # file stem, scenario, estimator, update
-    ("zero_input_staged", "zero_input", "staged (filtered residual, default)", "iterated (5)"),
+    ("zero_input_normalised_innovation", "zero_input",
+     "staged, normalised innovation (default)", "iterated (5)"),
+    ("zero_input_staged", "zero_input", "staged, filtered residual", "iterated (5)"),
     ("zero_input_paper", "zero_input", "paper (single-sample test)", "iterated (5)"),
     ("zero_input_standard", "zero_input", "standard (all N from start)", "iterated (5)"),
-    ("zero_input_staged_ekf1", "zero_input", "staged (filtered residual)", "plain EKF (1)"),
+    ("zero_input_normalised_innovation_ekf1", "zero_input", "staged, normalised innovation",
+     "plain EKF (1)"),
+    ("zero_input_staged_ekf1", "zero_input", "staged, filtered residual", "plain EKF (1)"),
     ("zero_input_paper_ekf1", "zero_input", "paper (single-sample test)", "plain EKF (1)"),
     ("zero_input_standard_ekf1", "zero_input", "standard (all N from start)", "plain EKF (1)"),
-    ("circle_staged", "circle", "staged (filtered residual, default)", "iterated (5)"),
+    ("circle_normalised_innovation", "circle", "staged, normalised innovation (default)",
+     "iterated (5)"),
+    ("circle_staged", "circle", "staged, filtered residual", "iterated (5)"),
     ("circle_paper", "circle", "paper (single-sample test)", "iterated (5)"),
     ("circle_standard", "circle", "standard (all N from start)", "iterated (5)"),
 ]

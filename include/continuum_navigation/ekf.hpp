@@ -94,11 +94,13 @@ class Ekf {
    * @brief A Mahalanobis gate on each tip's reading: a reading whose normalised innovation
    *        squared nu^T S^-1 nu exceeds threshold is an outlier and not used, unless it is the
    *        (reacquire_after + 1)-th in a row of that tip: then the arm, not the sensor, has moved
-   *        away from the estimate, so the covariance of the segments up to that tip grows by
-   *        reacquire_covariance I and the reading is used (the gate cannot lock the filter out).
+   *        away from the estimate, so the covariance of the segment ending at that tip grows
+   *        by reacquire_covariance I and the reading is used (the gate cannot lock the filter
+   *        out). Only that segment: the tips before it still agree, or re-acquire themselves;
+   *        opening the whole chain lets one tip's reading bend every segment below it.
    *        A segment's tip is not gated in its first settle_updates updates after reset() or
    *        addSegment(): until then its estimate is not consistent with its covariance.
-   * @param threshold on nu^T S^-1 nu [-] (e.g. chiSquare3Quantile(0.9999)); 0 = no gate.
+   * @param threshold on nu^T S^-1 nu [-] (e.g. chiSquareQuantile(3.0, 0.9999)); 0 = no gate.
    * @param reacquire_after readings in a row, >= 1. @param reacquire_covariance [m^2], >= 0.
    * @param settle_updates [-], >= 0.
    */

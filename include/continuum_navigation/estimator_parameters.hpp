@@ -61,9 +61,11 @@ struct EstimatorParameters {
   /// at init_state. Must lie within +-state_bound_fraction L.
   double init_state = 0.0;
   double activation_threshold = 5e-3;  ///< delta [m] (Table I: 5e-3), > 0
-  ActivationCriterion activation = ActivationCriterion::kFilteredResidual;
-  /// kFilteredResidual: moving-average length = minimum readings per stage [samples], in
-  /// [1, 100000].
+  /// Stage activation test. Default kNormalisedInnovation: its thresholds are relative to the
+  /// filter's own S and R, so it holds on any N, Q and R (docs/estimation.md, the goal grid).
+  ActivationCriterion activation = ActivationCriterion::kNormalisedInnovation;
+  /// kFilteredResidual and kNormalisedInnovation: moving-average length = minimum readings per
+  /// stage [samples], in [1, 100000].
   int activation_window = 20;
   /// kFilteredResidual: the last active tip's position std must be below this [m], > 0.
   double activation_tip_stddev = 1e-3;
@@ -80,10 +82,11 @@ struct EstimatorParameters {
   double activation_covariance_settled = 0.1;
   /// Outlier gate: a tip reading whose normalised innovation squared exceeds the chi^2(3)
   /// quantile at this confidence is dropped (Ekf::setOutlierGate) [-]; 0 = no gate, else in
-  /// [0.9, 0.999999] (e.g. 0.9999: 21.1, a 4.6 sigma reading).
-  double outlier_gate_confidence = 0.0;
+  /// [0.9, 0.999999]. Default 0.9999 (21.1, a 4.6 sigma reading): about one honest reading in
+  /// 10^4 is dropped, an EM tracker's metal-induced jumps are.
+  double outlier_gate_confidence = 0.9999;
   /// Outlier gate: after this many dropped readings in a row of one tip, the next is taken as
-  /// the arm having moved: the covariance of the segments up to that tip grows by
+  /// the arm having moved: the covariance of the segment ending at that tip grows by
   /// initial_covariance and the reading is used [samples], in [1, 100000].
   int outlier_reacquire_readings = 8;
   /// The estimate is confined to |l_ij| <= state_bound_fraction L, in (0, 1): keeps every arc

@@ -1,9 +1,10 @@
 /**
  * @file innovation_test.hpp
  * @brief A scale-free test of whether the EKF's estimate of the active tips has converged: the
- *        windowed mean of each tip's prior innovation against the spread the filter itself
- *        predicts for it (a chi-square test), so that its threshold is a probability, not a
- *        length tied to the arm's size, N, Q or R (docs/estimation.md, "Activation").
+ *        windowed mean and the windowed spread of each tip's prior innovation against what the
+ *        filter itself predicts for them (chi-square tests), so that the thresholds are
+ *        probabilities, not lengths tied to the arm's size, N, Q or R (docs/estimation.md,
+ *        "Activation criteria").
  */
 #pragma once
 
@@ -14,21 +15,17 @@
 namespace continuum_navigation {
 
 /**
- * @brief The chi-square quantile with 3 degrees of freedom: x with P(X <= x) = probability,
- *        X ~ chi^2(3). @param probability in (0, 1).
- * @throws std::invalid_argument outside (0, 1).
- */
-double chiSquare3Quantile(double probability);
-
-/**
- * @brief Innovation bias test per tip.
+ * @brief Innovation consistency test per tip: no bias, and no more spread than predicted.
  *
  * For a consistent filter the prior innovations nu_k of a tip are zero-mean with covariance S_k
- * (Ekf::priorInnovationCovariance); over the last W readings their mean nu_bar then has
- * covariance S_bar / W (S_bar the mean of the S_k, successive innovations taken as
- * independent), and T = W nu_bar^T S_bar^-1 nu_bar is chi^2(3). A remaining estimation error
- * biases the innovations and raises T; the tip passes while T is below the chi-square quantile
- * at the given confidence.
+ * (Ekf::priorInnovationCovariance), successive ones independent. Over the last W readings:
+ * - bias: their mean nu_bar has covariance S_bar / W (S_bar the mean of the S_k), so
+ *   T = W nu_bar^T S_bar^-1 nu_bar is chi^2(3). A remaining estimation error biases the
+ *   innovations and raises T.
+ * - spread: the normalised innovations squared sum to chi^2(3 W), their mean
+ *   U = (1/W) sum nu_k^T S_k^-1 nu_k has expectation 3. Readings noisier than R says, or an
+ *   error the filter believes smaller than it is, raise U.
+ * The tip passes while T and W U are below their chi-square quantiles at the given confidence.
  */
 class InnovationTest {
  public:
@@ -42,21 +39,27 @@ class InnovationTest {
   void reset(int num_tips);
   /// Adds one reading of tip i: innovation nu [m] and its covariance s [m^2].
   void add(int tip, const Eigen::Vector3d& nu, const Eigen::Matrix3d& s);
-  /// Whether tip i has W readings and T below the threshold.
+  /// Whether tip i has W readings, T below threshold() and U below spreadThreshold().
   bool passes(int tip) const;
   /// T of tip i over its last readings (NaN before W readings).
   double statistic(int tip) const;
+  /// U of tip i over its last readings (NaN before W readings).
+  double spread(int tip) const;
   double threshold() const { return threshold_; }
+  /// chi^2(3 W) quantile / W.
+  double spreadThreshold() const { return spread_threshold_; }
   int window() const { return window_; }
 
  private:
   struct Window {
     std::vector<Eigen::Vector3d> nu;
     std::vector<Eigen::Matrix3d> s;
+    std::vector<double> nis;  // nu^T S^-1 nu of each reading
     int next = 0;
   };
   int window_;
   double threshold_;
+  double spread_threshold_;
   std::vector<Window> tips_;
 };
 

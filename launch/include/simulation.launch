@@ -9,7 +9,7 @@
 <launch>
   <arg name="scenario" doc="scenario file name in config/scenarios/, without .yaml"/>
   <arg name="activation" default=""
-       doc="override estimator/activation: filtered_residual | single_sample | all_segments"/>
+       doc="override estimator/activation: normalised_innovation | filtered_residual | single_sample | all_segments"/>
   <arg name="rviz" default="true" doc="start rviz with rviz_config"/>
   <arg name="rviz_config" default="$(find continuum_navigation)/rviz/continuum_navigation.rviz"/>
   <arg name="record" default="" doc="if set, record all topics to this bag path"/>

@@ -277,9 +277,9 @@ void Ekf::gate() {
       continue;
     } else {
       // As many readings in a row that disagree are the arm, not outliers: the estimate of the
-      // segments up to this tip is lost. Their covariance grows by P0, and the reading is used.
-      const Eigen::Index block = 3 * (i + 1);
-      p_.topLeftCorner(block, block).diagonal().array() += reacquire_covariance_;
+      // segment ending at this tip is lost (the tips before it still agree, or re-acquire
+      // themselves). Its covariance grows by P0, and the reading is used.
+      p_.block<3, 3>(3 * i, 3 * i).diagonal().array() += reacquire_covariance_;
       gate_streak_[i] = 0;
       ++reacquisitions_;
       reacquired = true;

@@ -1,5 +1,6 @@
 #include "continuum_navigation/multi_stage_ekf.hpp"
 
+#include "continuum_navigation/chi_square.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <algorithm>
@@ -30,7 +31,7 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
                                ActivationCriterion::kNormalisedInnovation);
   if (parameters_.outlier_gate_confidence > 0.0) {
     // A newly activated segment is not gated during its first activation_window samples.
-    ekf_.setOutlierGate(chiSquare3Quantile(parameters_.outlier_gate_confidence),
+    ekf_.setOutlierGate(chiSquareQuantile(3.0, parameters_.outlier_gate_confidence),
                         parameters_.outlier_reacquire_readings, parameters_.initial_covariance,
                         parameters_.activation_window);
   }

@@ -61,8 +61,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   const Eigen::VectorXd initial =
       scenario_.initial_state.size() > 0 ? scenario_.initial_state : Eigen::VectorXd::Zero(n);
   try {
-    plant_ =
-        std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length, initial);
+    plant_ = std::make_unique<Plant>(plant_parameters_, manipulator_parameters_.segment_length,
+                                     initial, plantNoiseSeed(tracker_parameters.seed));
   } catch (const std::invalid_argument& e) {
     throw ParameterError("parameter " + reader.resolve("scenario/initial_state") +
                          " is outside the plant's tendon limits: " + e.what());
@@ -154,10 +154,12 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   clock.clock = ros::Time(start_time_);
   clock_publisher_.publish(clock);
   // The estimator listens to the tracker, the controller publishes commands, and the observers
-  // that asked to be waited for (monitor, recorder, tests) listen to true_state.
+  // that asked to be waited for (monitor, recorder, tests) listen to true_state. A recorder
+  // (rosbag record --all) must also have found the markers, or the bag shows no true body.
   const bool connected =
       tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0 &&
-      static_cast<int>(state_publisher_.getNumSubscribers()) >= wait_for_subscribers_;
+      static_cast<int>(state_publisher_.getNumSubscribers()) >= wait_for_subscribers_ &&
+      (!recording_ || marker_publisher_.getNumSubscribers() > 0);
   if (connected && connected_since_.isZero()) connected_since_ = now;
   const bool ready = connected && (now - connected_since_).toSec() >= startup_delay_;
   const bool timed_out = (now - startup_begin_).toSec() >= startup_timeout_;

@@ -2,6 +2,7 @@
 
 #include "continuum_navigation/simulation/trial_loop.hpp"
 
+#include "continuum_navigation/chi_square.hpp"
 #include "continuum_navigation/shared_quantities.hpp"
 #include "continuum_navigation/validation.hpp"
 
@@ -234,24 +235,16 @@ double fraction(const std::vector<double>& v, const std::function<bool(double)>&
   return static_cast<double>(count) / static_cast<double>(v.size());
 }
 
-/// Wilson-Hilferty approximation of the chi-square quantile with k degrees of freedom (relative
-/// error below 1e-3 for k >= 3, the smallest used here); z: the standard normal quantile.
-double chiSquareQuantile(double k, double z) {
-  const double a = 2.0 / (9.0 * k);
-  return k * std::pow(1.0 - a + z * std::sqrt(a), 3);
-}
-
 /// The mean NEES over M trials with an honest covariance is chi^2(d M) / M: its two-sided 95 %
 /// band, for the state (d = 3N) and for a tip (d = 3), with M the trials that have a value.
 void setNeesBands(const std::vector<TrialResult>& trials, Metrics* s) {
-  constexpr double kZ975 = 1.959963985;  // standard normal quantile at 0.975
   const auto band = [&](const std::string& key, double d, const std::string& prefix) {
     const std::vector<double> v = column(trials, key);
     const double m = static_cast<double>(
         std::count_if(v.begin(), v.end(), [](double x) { return std::isfinite(x); }));
     if (m == 0.0) return;
-    s->set(prefix + "_band_lo", chiSquareQuantile(d * m, -kZ975) / m);
-    s->set(prefix + "_band_hi", chiSquareQuantile(d * m, kZ975) / m);
+    s->set(prefix + "_band_lo", chiSquareQuantile(d * m, 0.025) / m);
+    s->set(prefix + "_band_hi", chiSquareQuantile(d * m, 0.975) / m);
   };
   const int state_size = static_cast<int>(std::count_if(
       trials.front().metrics.entries().begin(), trials.front().metrics.entries().end(),

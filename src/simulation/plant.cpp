@@ -2,6 +2,7 @@
 
 #include "continuum_navigation/validation.hpp"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -11,6 +12,7 @@ void PlantParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("dt", &dt);
   visitor.field("tendon_min", &tendon_min);
   visitor.field("tendon_max", &tendon_max);
+  visitor.field("process_noise", &process_noise);
 }
 
 void PlantParameters::validate(double segment_length) const {
@@ -18,11 +20,12 @@ void PlantParameters::validate(double segment_length) const {
   requireInRange("plant.dt", dt, 1e-6, 1.0);
   requireInRange("plant.tendon_min", tendon_min, -segment_length * (1.0 - 1e-9), 0.0);
   requireInRange("plant.tendon_max", tendon_max, std::nextafter(tendon_min, 1.0), segment_length);
+  requireNonNegative("plant.process_noise", process_noise);
 }
 
 Plant::Plant(const PlantParameters& parameters, double segment_length,
-             const Eigen::VectorXd& initial_state)
-    : parameters_(parameters) {
+             const Eigen::VectorXd& initial_state, std::uint64_t seed)
+    : parameters_(parameters), rng_(seed) {
   parameters_.validate(segment_length);
   reset(initial_state);
 }
@@ -43,7 +46,11 @@ void Plant::reset(const Eigen::VectorXd& state) {
 bool Plant::step(const Eigen::VectorXd& u) {
   validation::requireSize("tendon velocity command", u.size(), state_.size());
   validation::requireFinite("tendon velocity command", u);
-  const Eigen::VectorXd next = state_ + parameters_.dt * u;
+  Eigen::VectorXd next = state_ + parameters_.dt * u;
+  if (parameters_.process_noise > 0.0) {
+    const double stddev = std::sqrt(parameters_.process_noise);
+    for (Eigen::Index i = 0; i < next.size(); ++i) next[i] += stddev * normal_(rng_);
+  }
   state_ = next.cwiseMax(parameters_.tendon_min).cwiseMin(parameters_.tendon_max);
   return (state_ - next).cwiseAbs().maxCoeff() > 0.0;
 }

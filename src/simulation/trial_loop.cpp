@@ -202,7 +202,8 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
   TrackerParameters tracker_parameters = config.tracker;
   tracker_parameters.seed = rng();
 
-  Plant plant(config.plant, config.manipulator.segment_length, setup.true_state);
+  Plant plant(config.plant, config.manipulator.segment_length, setup.true_state,
+              plantNoiseSeed(tracker_parameters.seed));
   EmTracker tracker(kinematics, tracker_parameters);
   MultiStageEkf estimator(kinematics, config.estimator);
   estimator.reset(setup.initial_estimate);

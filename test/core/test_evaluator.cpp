@@ -198,7 +198,8 @@ TEST(ParameterTable, LoadsTheShippedConfigFiles) {
   table.loadYaml("config/tracker.yaml");
   EXPECT_EQ(config.estimator.process_noise, 1e-10);
   EXPECT_EQ(config.tracker.noise_stddev, 5e-3);
-  EXPECT_EQ(config.estimator.activation, ActivationCriterion::kFilteredResidual);
+  EXPECT_EQ(config.estimator.activation, ActivationCriterion::kNormalisedInnovation);
+  EXPECT_EQ(config.estimator.outlier_gate_confidence, 0.9999);
   EXPECT_EQ(table.get("scenario.circle_radius"), "0.015");
   EXPECT_NO_THROW(config.validate());
 

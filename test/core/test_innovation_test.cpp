@@ -2,6 +2,7 @@
 // chi-square quantile against its tabulated values, the Ekf's innovation covariance, and the
 // multi-stage EKF with the normalised_innovation criterion on arms where an absolute threshold
 // stalls.
+#include "continuum_navigation/chi_square.hpp"
 #include "continuum_navigation/innovation_test.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
@@ -16,11 +17,23 @@ using namespace continuum_navigation;
 
 TEST(InnovationTest, ChiSquareQuantileMatchesTheTables) {
   // chi^2(3): 0.95 -> 7.8147, 0.99 -> 11.3449, 0.5 -> 2.3660 (standard tables).
-  EXPECT_NEAR(chiSquare3Quantile(0.95), 7.8147, 1e-4);
-  EXPECT_NEAR(chiSquare3Quantile(0.99), 11.3449, 1e-4);
-  EXPECT_NEAR(chiSquare3Quantile(0.5), 2.3660, 1e-4);
-  EXPECT_THROW(chiSquare3Quantile(1.0), std::invalid_argument);
-  EXPECT_THROW(chiSquare3Quantile(0.0), std::invalid_argument);
+  EXPECT_NEAR(chiSquareQuantile(3.0, 0.95), 7.8147, 1e-4);
+  EXPECT_NEAR(chiSquareQuantile(3.0, 0.99), 11.3449, 1e-4);
+  EXPECT_NEAR(chiSquareQuantile(3.0, 0.5), 2.3660, 1e-4);
+  // Other degrees of freedom, both tails: chi^2(1) 0.95 -> 3.8415, chi^2(10) 0.95 -> 18.307,
+  // chi^2(60) 0.99 -> 88.379, chi^2(100) 0.025 -> 74.222.
+  EXPECT_NEAR(chiSquareQuantile(1.0, 0.95), 3.8415, 1e-4);
+  EXPECT_NEAR(chiSquareQuantile(10.0, 0.95), 18.307, 1e-3);
+  EXPECT_NEAR(chiSquareQuantile(60.0, 0.99), 88.379, 1e-3);
+  EXPECT_NEAR(chiSquareQuantile(100.0, 0.025), 74.222, 1e-3);
+  // Large dof (the evaluator's NEES bands over 1000 trials): mean k, standard deviation
+  // sqrt(2 k), nearly normal.
+  const double k = 9000.0;
+  EXPECT_NEAR(chiSquareQuantile(k, 0.975), k + 1.96 * std::sqrt(2.0 * k), 2.0);
+  EXPECT_NEAR(chiSquareCdf(k, chiSquareQuantile(k, 0.025)), 0.025, 1e-9);
+  EXPECT_THROW(chiSquareQuantile(3.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(chiSquareQuantile(3.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(chiSquareQuantile(0.0, 0.5), std::invalid_argument);
 }
 
 TEST(InnovationTest, PassesWhiteNoiseAndRejectsABias) {
@@ -43,10 +56,34 @@ TEST(InnovationTest, PassesWhiteNoiseAndRejectsABias) {
     white_passes += white.passes(0) ? 1 : 0;
     biased_passes += biased.passes(0) ? 1 : 0;
   }
-  // T ~ chi^2(3) for white noise: about 99 % pass. The bias makes T noncentral with
-  // lambda = 20 * 3 = 60: below 11.34 in about 0.05 % of the trials.
-  EXPECT_NEAR(white_passes / double(trials), 0.99, 0.02);
+  // White noise: T ~ chi^2(3) and 20 U ~ chi^2(60), each below its 0.99 quantile in 99 % of
+  // trials, both in about 98 %. The bias makes T noncentral with lambda = 20 * 3 = 60: below
+  // 11.34 in about 0.05 % of the trials.
+  EXPECT_NEAR(white_passes / double(trials), 0.98, 0.02);
   EXPECT_LT(biased_passes, trials / 100);
+}
+
+TEST(InnovationTest, RejectsReadingsNoisierThanPredicted) {
+  // Zero-mean innovations twice as wide as S says (a sensor noisier than R): the mean alone
+  // often looks unbiased, the spread (mean nu^T S^-1 nu about 12, threshold 4.42) never passes.
+  const double sigma = 0.005;
+  const Eigen::Matrix3d s = sigma * sigma * Eigen::Matrix3d::Identity();
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> noise(0.0, 2.0 * sigma);
+  int unbiased = 0, passes = 0;
+  const int trials = 400;
+  for (int trial = 0; trial < trials; ++trial) {
+    InnovationTest test(20, 0.99);
+    test.reset(1);
+    for (int k = 0; k < 20; ++k) {
+      test.add(0, Eigen::Vector3d(noise(rng), noise(rng), noise(rng)), s);
+    }
+    unbiased += test.statistic(0) < test.threshold() ? 1 : 0;
+    passes += test.passes(0) ? 1 : 0;
+  }
+  EXPECT_GT(unbiased, trials / 3);  // 4 T ~ chi^2(3): T below 11.34 in 58 %
+  EXPECT_EQ(passes, 0);
+  EXPECT_NEAR(InnovationTest(20, 0.99).spreadThreshold(), 88.379 / 20.0, 1e-3);
 }
 
 TEST(InnovationTest, IsScaleFree) {
@@ -65,6 +102,14 @@ TEST(InnovationTest, IsScaleFree) {
   const Eigen::Vector3d mean(0.002, -0.002, 0.0005 * 6.0);
   const double t = 5.0 * (mean.array().square() / Eigen::Array3d(1e-5, 2e-5, 3e-5)).sum();
   EXPECT_NEAR(metres.statistic(0), t, 1e-9 * t);
+  // U = (1/W) sum nu_k^T S^-1 nu_k.
+  double u = 0.0;
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Array3d nu(0.001 * k, -0.002, 0.0005 * k * k);
+    u += (nu.square() / Eigen::Array3d(1e-5, 2e-5, 3e-5)).sum() / 5.0;
+  }
+  EXPECT_NEAR(metres.spread(0), u, 1e-9 * u);
+  EXPECT_NEAR(millimetres.spread(0), u, 1e-9 * u);
 }
 
 TEST(InnovationTest, NeedsAFullWindowAndForgetsOldReadings) {
@@ -151,4 +196,41 @@ TEST(InnovationTest, ASettledCovarianceLetsTheNextSegmentIn) {
   };
   EXPECT_LT(run(0.0).summary.get("fully_active_fraction"), 0.5);  // 0.15 measured
   EXPECT_EQ(run(0.1).summary.get("fully_active_fraction"), 1.0);
+}
+
+namespace {
+/// Active segments after `steps` samples of a two-segment arm at rest, bent, whose tracker
+/// reads with noise sigma and adds `bias` to the first sensor; R = (5 mm)^2 (Table I).
+int activeAfter(int steps, double sigma, const Eigen::Vector3d& bias) {
+  ManipulatorParameters mp;
+  mp.num_segments = 2;
+  const Kinematics kin{mp};
+  EstimatorParameters p;
+  p.activation = ActivationCriterion::kNormalisedInnovation;
+  MultiStageEkf estimator(kin, p);
+  Eigen::VectorXd truth(6);
+  truth << 0.008, -0.005, -0.003, -0.004, 0.006, -0.002;
+  const Eigen::VectorXd tips = kin.evaluate(truth).tipPositions();
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, sigma);
+  TrackerFrame frame;
+  frame.valid = {true, true};
+  for (int k = 0; k < steps; ++k) {
+    frame.positions = tips;
+    for (Eigen::Index i = 0; i < tips.size(); ++i) frame.positions[i] += noise(rng);
+    frame.positions.head<3>() += bias;
+    estimator.step(Eigen::VectorXd::Zero(6), frame);
+  }
+  return estimator.activeSegments();
+}
+}  // namespace
+
+TEST(InnovationTest, AFirstStageThatCannotExplainItsSensorKeepsTheNextOut) {
+  // Honest readings: the second segment comes in within 5 s. A first tip 150 mm further out
+  // along the base axis (a misregistered sensor; beyond the longest extension the estimate's
+  // bound allows), or readings 4x noisier than R says: the innovations stay outside the
+  // chi-square band, and the stage never ends.
+  EXPECT_EQ(activeAfter(200, 0.005, Eigen::Vector3d::Zero()), 2);
+  EXPECT_EQ(activeAfter(800, 0.005, Eigen::Vector3d(0.0, 0.0, 0.15)), 1);
+  EXPECT_EQ(activeAfter(800, 0.02, Eigen::Vector3d::Zero()), 1);
 }

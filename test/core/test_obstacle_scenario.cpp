@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 
 using namespace continuum_navigation;
 
@@ -68,11 +69,13 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   EXPECT_NEAR(steps, 24 * r.summary.get("duration_mean") / 0.025, 24.0);
   EXPECT_DOUBLE_EQ(r.summary.get("escape_search_step_fraction"), searched / steps);
   EXPECT_LT(r.summary.get("escape_search_step_fraction"), 0.05);
-  // Their rates (about 1 % collisions for paper_sum) need a larger batch to be told from 5 %.
-  for (const char* combination : {"priority", "paper_sum"}) {
+  // Their rates need a larger batch: priority <= 5 %; paper_sum (with the default's other terms)
+  // about 7 % of 1000 trials (docs/avoidance.md), <= 10 % here.
+  for (const auto& [combination, collisions] :
+       {std::pair<const char*, double>{"priority", 0.05}, {"paper_sum", 0.10}}) {
     const EvaluationResult other =
         run("obstacles_multi", 100, "avoidance.combination", combination);
-    EXPECT_LE(other.summary.get("collision_fraction"), 0.05) << combination;
+    EXPECT_LE(other.summary.get("collision_fraction"), collisions) << combination;
     EXPECT_LE(other.summary.get("final_tip_error_p95"), 5e-3) << combination;
   }
 }

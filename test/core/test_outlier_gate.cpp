@@ -1,7 +1,7 @@
 // Outliers: the simulated tracker's displaced readings, the EKF's Mahalanobis gate and its
 // re-acquisition, and the estimator with 2 % outlier frames in a batch.
 #include "continuum_navigation/ekf.hpp"
-#include "continuum_navigation/innovation_test.hpp"
+#include "continuum_navigation/chi_square.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/simulation/evaluator.hpp"
@@ -79,7 +79,7 @@ TEST(Tracker, OutliersAreDisplacedByTheirMagnitudeAndLeaveTheNoiseAlone) {
 TEST(OutlierGate, ATenCentimetreJumpIsDroppedAndCounted) {
   const Kinematics kin{ManipulatorParameters{}};
   const Eigen::VectorXd q = bentState();
-  Ekf ekf = settledEkf(kin, q, chiSquare3Quantile(0.9999));
+  Ekf ekf = settledEkf(kin, q, chiSquareQuantile(3.0, 0.9999));
   const Eigen::VectorXd x = ekf.state();
   Eigen::VectorXd y = ChainState(kin, q).tipPositions();
   y.segment<3>(6) += Eigen::Vector3d(0.1, 0.0, 0.0);  // the top sensor 10 cm off
@@ -101,7 +101,7 @@ TEST(OutlierGate, ATrueStepOfTheArmIsReacquired) {
   // then the estimator takes the arm to have moved and follows it.
   const Kinematics kin{ManipulatorParameters{}};
   const Eigen::VectorXd q = bentState();
-  Ekf ekf = settledEkf(kin, q, chiSquare3Quantile(0.9999));
+  Ekf ekf = settledEkf(kin, q, chiSquareQuantile(3.0, 0.9999));
   Eigen::VectorXd moved = q;
   moved.segment<3>(3) += Eigen::Vector3d(0.01, -0.01, 0.0);  // segment 2 bends by 1 cm of tendon
   const Eigen::VectorXd y = ChainState(kin, moved).tipPositions();
@@ -112,6 +112,27 @@ TEST(OutlierGate, ATrueStepOfTheArmIsReacquired) {
   EXPECT_GE(ekf.reacquisitions(), 1u);
   EXPECT_LE(ekf.gatedMeasurements(), 16u);  // 8 per re-acquired tip at most
   EXPECT_LT((ekf.tipPositions() - y).norm(), 1e-4);
+}
+
+TEST(OutlierGate, AReacquisitionOpensOnlyTheSegmentOfItsTip) {
+  // Only the top segment moves: tips 1 and 2 still agree, so re-acquiring tip 3 must not let
+  // the update bend segments 1 and 2 to explain it (on a long arm that cascades).
+  const Kinematics kin{ManipulatorParameters{}};
+  const Eigen::VectorXd q = bentState();
+  Ekf ekf = settledEkf(kin, q, chiSquareQuantile(3.0, 0.9999));
+  Eigen::VectorXd moved = q;
+  moved.segment<3>(6) += Eigen::Vector3d(0.01, -0.01, 0.0);
+  const Eigen::VectorXd y = ChainState(kin, moved).tipPositions();
+  double lower_moved = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    ekf.predict(Eigen::VectorXd::Zero(9), 0.025);
+    ekf.update(y, {true, true, true});
+    lower_moved =
+        std::max(lower_moved, (ekf.state().head<6>() - q.head<6>()).cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(ekf.reacquisitions(), 1u);
+  EXPECT_LT(lower_moved, 1e-4) << "segments 1 and 2 moved";
+  EXPECT_LT((ekf.state() - moved).cwiseAbs().maxCoeff(), 1e-4);
 }
 
 TEST(OutlierGate, ParametersAreChecked) {

@@ -41,6 +41,25 @@ TEST(Plant, RejectsBadCommandWithoutTouchingState) {
   EXPECT_EQ(plant.state(), before);
 }
 
+TEST(Plant, RandomWalkHasConfiguredVariance) {
+  PlantParameters p;
+  p.process_noise = 1e-8;  // (0.1 mm)^2 per sample
+  const int steps = 400;
+  const int walks = 100;
+  double sum_sq = 0.0;
+  for (int w = 0; w < walks; ++w) {
+    Plant plant(p, 0.12, Eigen::VectorXd::Zero(9), 1000 + w);
+    for (int k = 0; k < steps; ++k) plant.step(Eigen::VectorXd::Zero(9));
+    sum_sq += plant.state().squaredNorm();
+  }
+  // After k samples each tendon has variance k q; 900 draws give the variance within ~5 %.
+  const double variance = sum_sq / (9.0 * walks);
+  EXPECT_NEAR(variance, steps * p.process_noise, 0.15 * steps * p.process_noise);
+  Plant exact(PlantParameters{}, 0.12, Eigen::VectorXd::Zero(9), 7);
+  exact.step(Eigen::VectorXd::Zero(9));
+  EXPECT_EQ(exact.state(), Eigen::VectorXd::Zero(9));
+}
+
 TEST(Plant, ParametersValidated) {
   PlantParameters p;
   p.dt = 0.0;
@@ -55,6 +74,9 @@ TEST(Plant, ParametersValidated) {
   EXPECT_THROW(p.validate(0.12), std::invalid_argument);
   p = PlantParameters();
   p.tendon_max = p.tendon_min;
+  EXPECT_THROW(p.validate(0.12), std::invalid_argument);
+  p = PlantParameters();
+  p.process_noise = -1e-9;
   EXPECT_THROW(p.validate(0.12), std::invalid_argument);
   EXPECT_THROW(Plant(PlantParameters{}, 0.12, Eigen::VectorXd::Constant(9, 0.5)),
                std::invalid_argument);
