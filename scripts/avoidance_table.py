@@ -54,13 +54,18 @@ def main():
                 joined(runs, "final_tip_error_p95", lambda v: "%.2f" % (1e3 * v)),
                 joined(runs, "time_to_target_p50", lambda v: "%.1f" % v)))
     extra(directory, range(4, 11),
-          "Default on seeds 4-10. Not held out: seeds 1-10 were looked at to choose the look-ahead "
+          "Default on seeds %s. Not held out: seeds 1-10 were looked at to choose the look-ahead "
           "(0.5 s), the sideways escape (0.5) and the escape's 8 instants.")
-    extra(directory, range(11, 51),
-          "Default on seeds 11-50, held out for every parameter.")
+    extra(directory, range(11, 51), "Default on seeds %s, held out for every parameter.")
 
 
 def extra(directory, seeds, caption):
+    """The default's table over the seeds that were run (caption: %s = their range)."""
+    seeds = [seed for seed in seeds
+             if any(load(directory, scenario, "default", seed) for scenario, _ in SCENARIOS)]
+    if not seeds:
+        return
+    caption = caption % ("%d-%d" % (seeds[0], seeds[-1]))
     runs_by_scenario = [(label, [load(directory, scenario, "default", seed) for seed in seeds])
                         for scenario, label in SCENARIOS]
     if all(r is None for _, runs in runs_by_scenario for r in runs):

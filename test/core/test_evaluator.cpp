@@ -1,6 +1,7 @@
 // Batch evaluator: registry, parameters, determinism across thread counts, outputs, and the
 // estimation goals on a small trial count (the full 1000-trial figures are in docs/estimation.md).
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "zero_input_batch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -116,9 +117,9 @@ TEST(Evaluator, JsonHasTheDocumentedKeys) {
 
 TEST(Evaluator, ReportsTheNeesOfStateAndTipsWithTheirChiSquareBands) {
   const EvaluationResult r = run("zero_input", ActivationCriterion::kFilteredResidual, 100);
-  // The mean of 100 chi^2(9) values is chi^2(900) / 100; its 2.5 % and 97.5 % quantiles by the
-  // Cornish-Fisher expansion k + z sqrt(2 k) + 2 (z^2 - 1) / 3: [8.187, 9.851]; for a tip,
-  // chi^2(300) / 100: [2.539, 3.499].
+  // The mean of 100 chi^2(9) values is chi^2(900) / 100; its 2.5 % and 97.5 % quantiles
+  // (tables, or k + z sqrt(2 k) + 2 (z^2 - 1) / 3): [8.187, 9.851]; for a tip, chi^2(300) / 100:
+  // [2.539, 3.499].
   EXPECT_NEAR(r.summary.get("nees_state_band_lo"), 8.187, 0.005);
   EXPECT_NEAR(r.summary.get("nees_state_band_hi"), 9.851, 0.005);
   EXPECT_NEAR(r.summary.get("nees_tip_band_lo"), 2.539, 0.005);
@@ -130,6 +131,28 @@ TEST(Evaluator, ReportsTheNeesOfStateAndTipsWithTheirChiSquareBands) {
   for (const char* tip : {"nees_tip_1_mean", "nees_tip_2_mean", "nees_tip_3_mean"}) {
     EXPECT_LT(r.summary.get(tip), r.summary.get("nees_tip_band_hi")) << tip;
   }
+}
+
+TEST(Evaluator, TheCovarianceIsHonestWhereThePlantHasTheNoiseQDescribes) {
+  // The plant walks randomly with variance Q per sample, as the filter's model says: the mean
+  // NEES of state and tips lies in its 95 % band. On the exact plant of Eq. 6 (no walk) the
+  // filter's Q still widens P: conservative, below the band.
+  const auto batch = [](double walk) {
+    return test::zeroInputBatch(300, [&](EvaluationConfig* config, ParameterTable*) {
+      config->plant.process_noise = walk;
+    });
+  };
+  const EvaluationResult honest = batch(EstimatorParameters{}.process_noise);
+  const double lo = honest.summary.get("nees_state_band_lo");
+  const double hi = honest.summary.get("nees_state_band_hi");
+  EXPECT_GT(honest.summary.get("nees_state_mean"), lo);
+  EXPECT_LT(honest.summary.get("nees_state_mean"), hi);
+  for (const char* tip : {"nees_tip_1_mean", "nees_tip_2_mean", "nees_tip_3_mean"}) {
+    EXPECT_GT(honest.summary.get(tip), honest.summary.get("nees_tip_band_lo")) << tip;
+    EXPECT_LT(honest.summary.get(tip), honest.summary.get("nees_tip_band_hi")) << tip;
+  }
+  EXPECT_GE(honest.summary.get("converged_fraction"), 0.99);
+  EXPECT_LT(batch(0.0).summary.get("nees_state_mean"), lo);
 }
 
 TEST(TrialLoop, EveryScenarioWritesTheSharedColumnsFirst) {
