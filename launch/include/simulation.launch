@@ -67,8 +67,11 @@
     <param if="$(eval record != '')" name="startup_delay" value="1.5"/>
   </node>
 
+  <!-- The plant simulator is required: it ends the run. The estimator and the controller are
+       restarted when they die; meanwhile the controller's watchdog holds the arm (u = 0), and
+       after a restart it holds until the estimate covers every segment again. -->
   <node if="$(arg estimator)" name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
-        required="true" output="$(arg output)" machine="$(arg estimator_machine)"
+        respawn="true" respawn_delay="1" output="$(arg output)" machine="$(arg estimator_machine)"
         launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
@@ -77,7 +80,7 @@
   </node>
 
   <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
-        required="true" output="$(arg output)" machine="$(arg controller_machine)"
+        respawn="true" respawn_delay="1" output="$(arg output)" machine="$(arg controller_machine)"
         launch-prefix="$(arg node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>

@@ -1,6 +1,7 @@
 #include "continuum_navigation/ros/avoidance_controller_node.hpp"
 
 #include "continuum_navigation/ros/conversions.hpp"
+#include "continuum_navigation/ros/diagnostics.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
 #include "continuum_navigation/validation.hpp"
@@ -34,8 +35,19 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   reader.get("world_frame", &world_frame_);
   reader.get("arrow_scale", &arrow_scale_);
   reader.get("interactive_target", &interactive_target_);
+  std::string obstacle_fault = "hold";
+  reader.get("estimate_timeout", &estimate_timeout_);
+  reader.get("obstacle_timeout", &obstacle_timeout_);
+  reader.get("obstacle_fault", &obstacle_fault);
   validateParameters(reader, [&] {
     validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_);
+    validation::requirePositive(reader.resolve("estimate_timeout"), estimate_timeout_);
+    validation::requireNonNegative(reader.resolve("obstacle_timeout"), obstacle_timeout_);
+    if (obstacle_fault != "hold" && obstacle_fault != "warn") {
+      throw std::invalid_argument("parameter " + reader.resolve("obstacle_fault") + " = '" +
+                                  obstacle_fault +
+                                  "' is out of range: expected one of hold, warn");
+    }
     if (mode != "avoidance" && mode != "zero") {
       throw std::invalid_argument("parameter " + reader.resolve("mode") + " = '" + mode +
                                   "' is out of range: expected one of avoidance, zero");
@@ -50,6 +62,7 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
         Eigen::Map<const Eigen::VectorXd>(target.data(), static_cast<Eigen::Index>(target.size())));
   });
   zero_mode_ = mode == "zero";
+  hold_on_obstacle_fault_ = obstacle_fault == "hold";
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("diagnostic_period");  // read by diagnostic_updater
   reader.refuseUnknown();
@@ -89,6 +102,10 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
 
   updater_.setHardwareID("none");
   updater_.add("avoidance controller", this, &AvoidanceControllerNode::diagnose);
+  // ROS time, so that it follows /clock: in lock step the clock stands still while the plant
+  // waits for a command, and a fresh estimate never looks stale there.
+  watchdog_timer_ = node_handle_.createTimer(ros::Duration(manipulator_parameters_.dt),
+                                             &AvoidanceControllerNode::onWatchdog, this);
   if (have_target_) {
     ROS_INFO("avoidance controller: mode %s, target [%g %g %g] m", mode.c_str(),
              target_position_.x(), target_position_.y(), target_position_.z());
@@ -220,12 +237,64 @@ void AvoidanceControllerNode::onObstacles(const ObstacleArray::ConstPtr& msg) {
   std::string reason;
   if (!fromMsg(*msg, &obstacles, &reason)) {
     ++rejected_obstacles_;
+    obstacles_rejected_ = true;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring obstacles (%ld so far): %s",
                       rejected_obstacles_, reason.c_str());
     return;
   }
   obstacles_ = std::move(obstacles);
   have_obstacles_ = true;
+  obstacles_rejected_ = false;
+  obstacle_time_ = ros::Time::now();
+}
+
+AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
+    const ros::Time& now) const {
+  using Estimate = InputFaults::Estimate;
+  using Obstacles = InputFaults::Obstacles;
+  InputFaults faults;
+  if (have_estimate_) {
+    faults.estimate_age = (now - estimate_time_).toSec();
+    if (faults.estimate_age > estimate_timeout_) faults.estimate = Estimate::kStale;
+  } else {
+    // Waiting is normal at start; "after the start" counts from the first valid ROS time.
+    faults.estimate_age = start_time_.isZero() ? 0.0 : (now - start_time_).toSec();
+    faults.estimate =
+        faults.estimate_age > estimate_timeout_ ? Estimate::kMissing : Estimate::kWaiting;
+  }
+  if (obstacles_rejected_) {
+    faults.obstacles = Obstacles::kRejected;
+  } else if (have_obstacles_ && obstacle_timeout_ > 0.0) {
+    faults.obstacle_age = (now - obstacle_time_).toSec();
+    if (faults.obstacle_age > obstacle_timeout_) faults.obstacles = Obstacles::kStale;
+  }
+  return faults;
+}
+
+void AvoidanceControllerNode::publishHold(const ros::Time& stamp) {
+  std_msgs::Header header;
+  header.stamp = stamp;
+  header.frame_id = world_frame_;
+  command_publisher_.publish(
+      toMsg(Eigen::VectorXd::Zero(kinematics_->stateSize()), 0.0, header));
+  ++hold_commands_;
+}
+
+void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
+  const ros::Time now = ros::Time::now();
+  if (now.isZero()) return;  // sim time before the first /clock
+  if (start_time_.isZero()) start_time_ = now;
+  // Only without a fresh estimate: otherwise each estimate has its command (lock step), and an
+  // obstacle fault turns that command into the hold (onEstimate).
+  const InputFaults faults = inputFaults(now);
+  if (faults.estimate == InputFaults::Estimate::kMissing ||
+      faults.estimate == InputFaults::Estimate::kStale) {
+    ROS_WARN_THROTTLE(1.0,
+                      "avoidance controller: no estimate for %.3f s (> %g s): holding (u = 0)",
+                      faults.estimate_age, estimate_timeout_);
+    publishHold(now);
+  }
+  updateDiagnostics(updater_, inputFaults(now), &reported_faults_);
 }
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
@@ -255,10 +324,31 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
                       rejected_estimates_, reason.c_str());
     return;
   }
+  const ros::Time now = ros::Time::now();
+  if (start_time_.isZero()) start_time_ = now;
+  // Back from a gap (e.g. a restarted estimator): the modes carried over belong to the old run.
+  // A restarted estimator's first estimates cover n < N segments, and step() commands u = 0
+  // until all are active again: the arm stays held until the new estimate is complete.
+  const InputFaults::Estimate before = inputFaults(now).estimate;
+  if (before == InputFaults::Estimate::kMissing || before == InputFaults::Estimate::kStale) {
+    controller_->resetModes();
+  }
+  have_estimate_ = true;
+  estimate_time_ = now;
   Eigen::Vector3d desired = target_position_;
   Eigen::VectorXd u;
+  // The estimate is fresh now; only an obstacle fault can hold (~obstacle_fault: hold).
+  const bool hold = inputFaults(now).hold(hold_on_obstacle_fault_);
   try {
-    u = command(*msg, data.deviations, data.estimation_error, &desired);
+    if (hold) {
+      diagnostics_ = AvoidanceDiagnostics{};
+      diagnostics_.epsilon = data.estimation_error;
+      diagnostics_.active_segments = msg->active_segments;
+      u = Eigen::VectorXd::Zero(kinematics_->stateSize());
+      ++hold_commands_;
+    } else {
+      u = command(*msg, data.deviations, data.estimation_error, &desired);
+    }
   } catch (const std::exception& e) {
     // Not a bad input (those were checked above): hold still rather than die mid-run.
     ++rejected_estimates_;
@@ -278,7 +368,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   }
   publishMarkers(header, data.deviations, desired,
                  obstaclesAt(obstacles_, msg->header.stamp.toSec()));
-  updater_.update();
+  updateDiagnostics(updater_, inputFaults(now), &reported_faults_);
 }
 
 void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
@@ -323,8 +413,29 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
 void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   int repelling = 0;
   for (const ObstacleInfluence& o : diagnostics_.obstacles) repelling += o.active ? 1 : 0;
-  if (commands_ == 0) {
-    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no estimate yet");
+  using Estimate = InputFaults::Estimate;
+  using Obstacles = InputFaults::Obstacles;
+  using Status = diagnostic_msgs::DiagnosticStatus;
+  const InputFaults faults = inputFaults(ros::Time::now());
+  // A fault that holds the arm is an error; one that only warns (obstacle_fault: warn) a warning.
+  const unsigned char obstacle_level = hold_on_obstacle_fault_
+                                           ? static_cast<unsigned char>(Status::ERROR)
+                                           : static_cast<unsigned char>(Status::WARN);
+  const char* obstacle_action =
+      hold_on_obstacle_fault_ ? "holding (u = 0)" : "commanding with the last valid obstacles";
+  if (faults.estimate == Estimate::kWaiting) {
+    status.summary(Status::WARN, "no estimate yet");
+  } else if (faults.estimate == Estimate::kMissing) {
+    status.summaryf(Status::ERROR, "no estimate yet after %.3f s: holding (u = 0)",
+                    faults.estimate_age);
+  } else if (faults.estimate == Estimate::kStale) {
+    status.summaryf(Status::ERROR, "estimate stale (%.3f s): holding (u = 0)",
+                    faults.estimate_age);
+  } else if (faults.obstacles == Obstacles::kRejected) {
+    status.summaryf(obstacle_level, "obstacle array rejected: %s", obstacle_action);
+  } else if (faults.obstacles == Obstacles::kStale) {
+    status.summaryf(obstacle_level, "obstacles stale (%.3f s): %s", faults.obstacle_age,
+                    obstacle_action);
   } else if (zero_mode_) {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode zero: commanding u = 0");
   } else if (!have_target_) {
@@ -355,6 +466,9 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("escape search steps", escape_search_steps_);
   status.add("escape steps", escape_steps_);
   status.add("commands", commands_);
+  status.add("hold commands (input missing or stale)", hold_commands_);
+  status.add("estimate age [s]", faults.estimate_age);
+  status.add("obstacle fault", hold_on_obstacle_fault_ ? "hold" : "warn");
   status.add("rejected estimates", rejected_estimates_);
   status.add("rejected obstacle arrays", rejected_obstacles_);
   status.add("rejected targets", rejected_targets_);

@@ -1,6 +1,7 @@
 #include "continuum_navigation/ros/pose_estimator.hpp"
 
 #include "continuum_navigation/ros/conversions.hpp"
+#include "continuum_navigation/ros/diagnostics.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
 #include "continuum_navigation/validation.hpp"
@@ -59,12 +60,14 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   reader.get("covariance_scale", &covariance_scale_);
   reader.get("expected_rate", &expected_rate);
   reader.get("sample_covariance", &sample_covariance_);
+  reader.get("tracker_timeout", &tracker_timeout_);
   validateParameters(reader, [&] {
     using namespace validation;
     requirePositive(reader.resolve("command_timeout"), command_timeout_);
     requireNonNegative(reader.resolve("command_wait"), command_wait_);
     requirePositive(reader.resolve("covariance_scale"), covariance_scale_);
     requirePositive(reader.resolve("expected_rate"), expected_rate);
+    requirePositive(reader.resolve("tracker_timeout"), tracker_timeout_);
   });
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("diagnostic_period");  // read by diagnostic_updater
@@ -99,12 +102,16 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   output_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
       "estimated_state output", updater_, frequency,
       diagnostic_updater::TimeStampStatusParam(-1.0, 0.5));
+  // ROS time: follows /clock, so a lock-step run that waits is not a silent tracker.
+  diagnostic_timer_ = node_handle_.createTimer(ros::Duration(parameters.dt),
+                                               &PoseEstimator::onDiagnosticTimer, this);
   ROS_INFO("pose estimator: %s activation, %d segments", toString(parameters.activation).c_str(),
            manipulator.num_segments);
 }
 
 void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
   input_diagnostic_->tick();
+  frame_time_ = ros::Time::now();
   TrackerFrame frame;
   std::string reason;
   if (!fromMsg(*msg, kinematics_->numSegments(), &frame, &reason)) {
@@ -225,14 +232,33 @@ void PoseEstimator::publish(const ros::Time& stamp) {
   output_diagnostic_->tick(stamp);
   tf_publisher_->publish(estimator_->ekf().chain(), stamp);
   if (want_markers) covariance_publisher_.publish(markers);
-  updater_.update();
+}
+
+int PoseEstimator::trackerSilence(const ros::Time& now) const {
+  if (frame_time_.isZero()) return 0;  // "no tracker frame yet" is its own status
+  const double age = (now - frame_time_).toSec();
+  return age > 10.0 * tracker_timeout_ ? 2 : age > tracker_timeout_ ? 1 : 0;
+}
+
+void PoseEstimator::onDiagnosticTimer(const ros::TimerEvent&) {
+  const ros::Time now = ros::Time::now();
+  if (now.isZero()) return;  // sim time before the first /clock
+  updateDiagnostics(updater_, trackerSilence(now), &reported_silence_);
 }
 
 void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   const int n = estimator_->activeSegments();
   const int total = estimator_->numSegments();
-  if (!have_previous_) {
+  const ros::Time now = ros::Time::now();
+  const int silence = trackerSilence(now);
+  if (frame_time_.isZero()) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no tracker frame yet");
+  } else if (silence > 0) {
+    status.summaryf(silence > 1 ? diagnostic_msgs::DiagnosticStatus::ERROR
+                                : diagnostic_msgs::DiagnosticStatus::WARN,
+                    "no tracker frame for %.3f s", (now - frame_time_).toSec());
+  } else if (!have_previous_) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no tracker frame processed yet");
   } else if (n < total) {
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "estimating %d of %d segments", n,
                     total);
@@ -241,6 +267,8 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   }
   status.add("active segments", n);
   status.add("segments", total);
+  status.add("last tracker frame age [s]",
+             frame_time_.isZero() ? -1.0 : (now - frame_time_).toSec());
   status.add("epsilon [m]", estimator_->estimationError());
   status.add("activation", toString(estimator_->parameters().activation));
   status.add("steps", estimator_->steps());

@@ -72,6 +72,18 @@ CASES = {
         ["unknown parameter", "frame_prefx", "frame_prefix?"]),
     "controller_queue_size_out_of_range": (
         "avoidance_controller", {"queue_size": 0}, ["queue_size", "= 0 ", "[1, 100000]"]),
+    # The watchdogs' timeouts and the obstacle fault behaviour.
+    "controller_estimate_timeout_out_of_range": (
+        "avoidance_controller", {"estimate_timeout": 0.0},
+        ["estimate_timeout", "= 0 ", "(0, inf)"]),
+    "controller_obstacle_timeout_out_of_range": (
+        "avoidance_controller", {"obstacle_timeout": -1.0},
+        ["obstacle_timeout", "= -1 ", "[0, inf)"]),
+    "controller_unknown_obstacle_fault": (
+        "avoidance_controller", {"obstacle_fault": "panic"},
+        ["obstacle_fault", "'panic'", "hold, warn"]),
+    "estimator_tracker_timeout_out_of_range": (
+        "pose_estimator", {"tracker_timeout": -0.1}, ["tracker_timeout", "= -0.1 ", "(0, inf)"]),
 }
 
 

@@ -10,6 +10,13 @@
  * step and the estimator can pair them). Obstacles and a moving target are moved to that stamp
  * with their velocity (constant-velocity prediction), whichever message arrived last. Without a
  * target the command is 0.
+ *
+ * A watchdog on a ROS timer at the control rate holds the arm (u = 0, stamped with the current
+ * time) while no estimate has arrived for `~estimate_timeout`, and, with `~obstacle_fault: hold`,
+ * commands u = 0 while the obstacles are stale or their last array was rejected; it publishes
+ * nothing while the estimates are fresh, so lock step keeps one command per estimate. After a
+ * restart of either node the arm stays held until the estimate covers every segment again, since
+ * AvoidanceController::step commands u = 0 while n < N.
  */
 #pragma once
 
@@ -45,6 +52,8 @@ class AvoidanceControllerNode {
   void onTarget(const geometry_msgs::PointStamped::ConstPtr& msg);
   void onTargetState(const TargetState::ConstPtr& msg);
   void onMarkerFeedback(const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback);
+  /// Holds (u = 0) while the estimate is missing or stale; diagnostics at once on a change.
+  void onWatchdog(const ros::TimerEvent& event);
   /// World pose of a message frame (empty: the world); false (counted, warned) if unknown.
   bool worldFromFrame(const std::string& frame, Eigen::Isometry3d* world_from_frame);
   /// A new target p_d [m], moving at velocity [m/s] from stamp on.
@@ -59,6 +68,25 @@ class AvoidanceControllerNode {
                       const Eigen::Vector3d& desired, const std::vector<Obstacle>& obstacles);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
+  /// What the inputs lack at ROS time now; ages in ROS seconds since the last accepted message.
+  struct InputFaults {
+    enum class Estimate { kFresh, kWaiting, kMissing, kStale } estimate = Estimate::kFresh;
+    enum class Obstacles { kFine, kStale, kRejected } obstacles = Obstacles::kFine;
+    double estimate_age = 0.0;   // [s]
+    double obstacle_age = 0.0;   // [s]
+    /// u = 0 instead of the controller's command.
+    bool hold(bool hold_on_obstacles) const {
+      return estimate == Estimate::kMissing || estimate == Estimate::kStale ||
+             (hold_on_obstacles && obstacles != Obstacles::kFine);
+    }
+    bool operator==(const InputFaults& o) const {
+      return estimate == o.estimate && obstacles == o.obstacles;
+    }
+  };
+  InputFaults inputFaults(const ros::Time& now) const;
+  /// Publishes u = 0 with the gate closed, stamped `stamp`.
+  void publishHold(const ros::Time& stamp);
+
   ros::NodeHandle node_handle_;
   ros::NodeHandle private_node_handle_;
   ManipulatorParameters manipulator_parameters_;
@@ -70,6 +98,9 @@ class AvoidanceControllerNode {
   std::string world_frame_ = "world";
   double arrow_scale_ = 0.5;  // [s]: a repulsion velocity v is drawn as an arrow of length v * s
   bool interactive_target_ = true;
+  double estimate_timeout_ = 0.1;  // [s] ROS time: 4 tracker periods without an estimate: hold
+  double obstacle_timeout_ = 0.5;  // [s] ROS time: obstacles older than this are stale; 0 = never
+  bool hold_on_obstacle_fault_ = true;  // ~obstacle_fault: hold (true) | warn
 
   ros::Publisher command_publisher_;
   ros::Publisher marker_publisher_;
@@ -82,6 +113,7 @@ class AvoidanceControllerNode {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;  // created on the first target in another frame
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   diagnostic_updater::Updater updater_;
+  ros::Timer watchdog_timer_;
 
   // The target: p_d at target_stamp_, moving on at target_velocity_ (0 for a static one).
   bool have_target_ = false;
@@ -90,6 +122,13 @@ class AvoidanceControllerNode {
   ros::Time target_stamp_;
   std::vector<Obstacle> obstacles_;  // reference_time = stamp of their message [s]
   bool have_obstacles_ = false;
+  bool obstacles_rejected_ = false;  // the last obstacle array was refused entirely
+  ros::Time obstacle_time_;          // ROS time the last accepted obstacle array arrived
+  bool have_estimate_ = false;
+  ros::Time estimate_time_;          // ROS time the last accepted estimate arrived
+  ros::Time start_time_;             // first non-zero ROS time the node saw
+  InputFaults reported_faults_;      // as of the last diagnostics
+  long hold_commands_ = 0;           // u = 0 published for a missing or stale input
   AvoidanceDiagnostics diagnostics_;
   long commands_ = 0;
   long rejected_estimates_ = 0;

@@ -8,6 +8,10 @@
  * the one the plant applied between the two frames (Eq. 6). If that command has not arrived yet
  * while a controller is connected, the frame is held for at most ~command_wait wall seconds, so
  * the result does not depend on which of the two messages the network delivers first.
+ *
+ * The diagnostics go out from a ROS timer at the tracker rate, not from the frames, so that a
+ * silent tracker shows on /diagnostics: WARN after `~tracker_timeout` without a frame, ERROR
+ * after ten times that.
  */
 #pragma once
 
@@ -36,6 +40,10 @@ class PoseEstimator {
   void onTipPositions(const TipPositions::ConstPtr& msg);
   void onCommand(const TendonVelocity::ConstPtr& msg);
   void onCommandWait(const ros::WallTimerEvent& event);
+  /// Diagnostics at the tracker rate; at once when the tracker's silence changes its level.
+  void onDiagnosticTimer(const ros::TimerEvent& event);
+  /// 0 fresh, 1 WARN (older than tracker_timeout_), 2 ERROR (older than 10 x), at ROS time now.
+  int trackerSilence(const ros::Time& now) const;
   /// True if a controller is connected and its command for the previous frame is missing.
   bool commandMissing() const;
   void processPending();
@@ -52,6 +60,7 @@ class PoseEstimator {
   double command_timeout_ = 0.1;   // [s] ROS time: older commands count as zero
   double command_wait_ = 0.2;      // [s] wall: longest hold of a frame for its command
   double covariance_scale_ = 3.0;  // ellipsoid half axes in standard deviations [-]
+  double tracker_timeout_ = 0.1;   // [s] ROS time: 4 tracker periods without a frame: WARN
 
   ros::Publisher state_publisher_;
   ros::Publisher covariance_publisher_;
@@ -62,6 +71,9 @@ class PoseEstimator {
   ros::WallTimer wait_timer_;
 
   diagnostic_updater::Updater updater_;
+  ros::Timer diagnostic_timer_;
+  ros::Time frame_time_;            // ROS time the last tracker frame arrived (zero: none yet)
+  int reported_silence_ = 0;        // trackerSilence() as of the last diagnostics
   double min_frequency_ = 0.0;
   double max_frequency_ = 0.0;
   std::unique_ptr<diagnostic_updater::HeaderlessTopicDiagnostic> input_diagnostic_;
