@@ -287,14 +287,13 @@ void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
   // Only without a fresh estimate: otherwise each estimate has its command (lock step), and an
   // obstacle fault turns that command into the hold (onEstimate).
   const InputFaults faults = inputFaults(now);
-  if (faults.estimate == InputFaults::Estimate::kMissing ||
-      faults.estimate == InputFaults::Estimate::kStale) {
+  if (faults.estimateLost()) {
     ROS_WARN_THROTTLE(1.0,
                       "avoidance controller: no estimate for %.3f s (> %g s): holding (u = 0)",
                       faults.estimate_age, estimate_timeout_);
     publishHold(now);
   }
-  updateDiagnostics(updater_, inputFaults(now), &reported_faults_);
+  updateDiagnostics(updater_, faults, &reported_faults_);
 }
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
@@ -329,10 +328,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   // Back from a gap (e.g. a restarted estimator): the modes carried over belong to the old run.
   // A restarted estimator's first estimates cover n < N segments, and step() commands u = 0
   // until all are active again: the arm stays held until the new estimate is complete.
-  const InputFaults::Estimate before = inputFaults(now).estimate;
-  if (before == InputFaults::Estimate::kMissing || before == InputFaults::Estimate::kStale) {
-    controller_->resetModes();
-  }
+  if (inputFaults(now).estimateLost()) controller_->resetModes();
   have_estimate_ = true;
   estimate_time_ = now;
   Eigen::Vector3d desired = target_position_;

@@ -74,10 +74,13 @@ class AvoidanceControllerNode {
     enum class Obstacles { kFine, kStale, kRejected } obstacles = Obstacles::kFine;
     double estimate_age = 0.0;   // [s]
     double obstacle_age = 0.0;   // [s]
+    /// No estimate to command from: the watchdog publishes the hold.
+    bool estimateLost() const {
+      return estimate == Estimate::kMissing || estimate == Estimate::kStale;
+    }
     /// u = 0 instead of the controller's command.
     bool hold(bool hold_on_obstacles) const {
-      return estimate == Estimate::kMissing || estimate == Estimate::kStale ||
-             (hold_on_obstacles && obstacles != Obstacles::kFine);
+      return estimateLost() || (hold_on_obstacles && obstacles != Obstacles::kFine);
     }
     bool operator==(const InputFaults& o) const {
       return estimate == o.estimate && obstacles == o.obstacles;
