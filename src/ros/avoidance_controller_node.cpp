@@ -278,6 +278,11 @@ void AvoidanceControllerNode::publishHold(const ros::Time& stamp) {
   command_publisher_.publish(
       toMsg(Eigen::VectorXd::Zero(kinematics_->stateSize()), 0.0, header));
   ++hold_commands_;
+  holding_ = true;
+}
+
+void AvoidanceControllerNode::updateDiagnostics(const InputFaults& faults) {
+  ros_glue::updateDiagnostics(updater_, std::make_pair(faults, holding_), &reported_);
 }
 
 void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
@@ -293,7 +298,7 @@ void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
                       faults.estimate_age, estimate_timeout_);
     publishHold(now);
   }
-  updateDiagnostics(updater_, faults, &reported_faults_);
+  updateDiagnostics(faults);
 }
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
@@ -356,6 +361,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   header.frame_id = world_frame_;
   command_publisher_.publish(toMsg(u, diagnostics_.gate, header));
   ++commands_;
+  holding_ = hold;
   if (have_target_ && !zero_mode_) {
     geometry_msgs::PointStamped target;
     target.header = header;
@@ -364,7 +370,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   }
   publishMarkers(header, data.deviations, desired,
                  obstaclesAt(obstacles_, msg->header.stamp.toSec()));
-  updateDiagnostics(updater_, inputFaults(now), &reported_faults_);
+  updateDiagnostics(inputFaults(now));
 }
 
 void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
