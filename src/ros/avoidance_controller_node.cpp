@@ -339,7 +339,8 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   Eigen::Vector3d desired = target_position_;
   Eigen::VectorXd u;
   // The estimate is fresh now; only an obstacle fault can hold (~obstacle_fault: hold).
-  const bool hold = inputFaults(now).hold(hold_on_obstacle_fault_);
+  const InputFaults faults = inputFaults(now);
+  const bool hold = faults.hold(hold_on_obstacle_fault_);
   try {
     if (hold) {
       diagnostics_ = AvoidanceDiagnostics{};
@@ -370,7 +371,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   }
   publishMarkers(header, data.deviations, desired,
                  obstaclesAt(obstacles_, msg->header.stamp.toSec()));
-  updateDiagnostics(inputFaults(now));
+  updateDiagnostics(faults);
 }
 
 void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
