@@ -48,8 +48,13 @@ class Ekf {
    */
   void addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new);
 
-  /// Prediction (Eq. 8, first two lines): x <- x + dt u, P <- P + Q. @param u 3n [m/s].
-  void predict(const Eigen::VectorXd& u, double dt);
+  /**
+   * @brief Prediction (Eq. 8, first two lines): x <- x + dt u, P <- P + s Q.
+   * @param u 3n [m/s]. @param dt interval [s].
+   * @param noise_scale s [-], >= 0: Q is the noise of one nominal period, so a prediction over
+   *        k periods adds k Q (a random walk's variance grows with the interval).
+   */
+  void predict(const Eigen::VectorXd& u, double dt, double noise_scale = 1.0);
 
   /**
    * @brief Measurement update (Eq. 8, last three lines) with the tips whose flag is true.

@@ -60,6 +60,13 @@ class MultiStageEkf {
   void step(const Eigen::VectorXd& u, const Eigen::VectorXd& y, const std::vector<bool>& valid);
   /// step(u, frame.positions, frame.valid).
   void step(const Eigen::VectorXd& u, const TrackerFrame& frame);
+  /**
+   * @brief As step(), predicting over the real interval since the previous frame instead of
+   *        estimator.dt: x <- x + interval u, and Q scaled by interval / estimator.dt.
+   * @param interval [s], finite and > 0 (a caller bounds it: see the pose estimator node).
+   * @throws std::invalid_argument as step(), or on an interval out of range.
+   */
+  void step(const Eigen::VectorXd& u, const TrackerFrame& frame, double interval);
 
   int numSegments() const { return num_segments_; }          ///< N
   int activeSegments() const { return ekf_.numSegments(); }  ///< n
@@ -107,6 +114,9 @@ class MultiStageEkf {
   const Ekf& ekf() const { return ekf_; }
 
  private:
+  /// step() over `interval` [s] (validated by the caller).
+  void stepOver(const Eigen::VectorXd& u, const Eigen::VectorXd& y, const std::vector<bool>& valid,
+                double interval);
   bool activationTestPasses(const Eigen::VectorXd& y, const std::vector<bool>& used);
   bool filteredResidualPasses(const std::vector<bool>& used);
   bool normalisedInnovationPasses(const std::vector<bool>& used);

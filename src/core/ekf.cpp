@@ -68,10 +68,10 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   posterior_.update(x_);
 }
 
-void Ekf::predict(const Eigen::VectorXd& u, double dt) {
+void Ekf::predict(const Eigen::VectorXd& u, double dt, double noise_scale) {
   validation::requireSize("EKF input", u.size(), x_.size());
-  x_ += dt * u;                             // f of Eq. 6
-  p_.diagonal().array() += process_noise_;  // A P A^T + Q with A = I (Eq. 9)
+  x_ += dt * u;                                           // f of Eq. 6
+  p_.diagonal().array() += noise_scale * process_noise_;  // A P A^T + Q with A = I (Eq. 9)
   clampState();
 }
 

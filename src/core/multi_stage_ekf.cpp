@@ -71,8 +71,21 @@ void MultiStageEkf::step(const Eigen::VectorXd& u, const TrackerFrame& frame) {
   step(u, frame.positions, frame.valid);
 }
 
+void MultiStageEkf::step(const Eigen::VectorXd& u, const TrackerFrame& frame, double interval) {
+  if (!std::isfinite(interval) || interval <= 0.0) {
+    throw std::invalid_argument("estimator interval " + std::to_string(interval) +
+                                " s is out of range: expected a finite value > 0");
+  }
+  stepOver(u, frame.positions, frame.valid, interval);
+}
+
 void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
                          const std::vector<bool>& valid) {
+  stepOver(u, y, valid, parameters_.dt);
+}
+
+void MultiStageEkf::stepOver(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
+                             const std::vector<bool>& valid, double interval) {
   const int big_n = num_segments_;
   validation::requireSize("estimator input u", u.size(), 3 * big_n);
   validation::requireFinite("estimator input u", u);
@@ -94,10 +107,10 @@ void MultiStageEkf::step(const Eigen::VectorXd& u, const Eigen::VectorXd& y,
   // Inactive placeholders follow the input (Eq. 6) so that InitState() of a segment activated
   // while the arm moves starts from init_state plus the commanded displacement.
   const double bound = parameters_.state_bound_fraction * kinematics_->parameters().segment_length;
-  placeholders_ = (placeholders_ + parameters_.dt * u).cwiseMax(-bound).cwiseMin(bound);
+  placeholders_ = (placeholders_ + interval * u).cwiseMax(-bound).cwiseMin(bound);
 
   const int n = activeSegments();
-  ekf_.predict(u.head(3 * n), parameters_.dt);
+  ekf_.predict(u.head(3 * n), interval, interval / parameters_.dt);
   std::vector<bool> used_active(used_.begin(), used_.begin() + n);
   ekf_.update(y.head(3 * n), used_active);
   // A reading the outlier gate dropped counts as not used: not in the activation test, not in

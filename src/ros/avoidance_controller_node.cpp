@@ -4,11 +4,11 @@
 #include "continuum_navigation/ros/diagnostics.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/world_frame.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonVelocity.h>
 
-#include <tf2_eigen/tf2_eigen.h>
 #include <visualization_msgs/InteractiveMarker.h>
 #include <visualization_msgs/MarkerArray.h>
 
@@ -67,6 +67,7 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   reader.declare("diagnostic_period");  // read by diagnostic_updater
   reader.refuseUnknown();
 
+  world_ = std::make_unique<WorldFrame>(world_frame_);
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
   chain_ = std::make_unique<ChainState>(*kinematics_);
@@ -163,29 +164,22 @@ void AvoidanceControllerNode::onMarkerFeedback(
 
 bool AvoidanceControllerNode::worldFromFrame(const std::string& frame,
                                              Eigen::Isometry3d* world_from_frame) {
-  if (frame.empty() || frame == world_frame_) {
-    world_from_frame->setIdentity();
-    return true;
-  }
-  if (!tf_buffer_) {
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
-  }
-  try {
-    *world_from_frame = tf2::transformToEigen(
-        tf_buffer_->lookupTransform(world_frame_, frame, ros::Time(0), ros::Duration(0.5)));
-    return true;
-  } catch (const tf2::TransformException& e) {
-    ++rejected_targets_;
-    ROS_WARN("avoidance controller: ignoring target in frame '%s': %s", frame.c_str(), e.what());
-    return false;
-  }
+  std::string reason;
+  if (world_->lookup(frame, world_from_frame, &reason)) return true;
+  ++rejected_targets_;
+  target_error_ = reason;
+  target_refused_ = true;
+  ROS_ERROR_THROTTLE(1.0, "avoidance controller: ignoring target (%ld so far): %s",
+                     rejected_targets_, reason.c_str());
+  return false;
 }
 
 void AvoidanceControllerNode::onTarget(const geometry_msgs::PointStamped::ConstPtr& msg) {
   const Eigen::Vector3d p = toEigen(msg->point);
   if (!p.allFinite()) {
     ++rejected_targets_;
+    target_error_ = "non-finite target";
+    target_refused_ = true;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target");
     return;
   }
@@ -198,6 +192,8 @@ void AvoidanceControllerNode::onTargetState(const TargetState::ConstPtr& msg) {
   const Eigen::Vector3d p = toEigen(msg->position), v = toEigen(msg->velocity);
   if (!p.allFinite() || !v.allFinite()) {
     ++rejected_targets_;
+    target_error_ = "non-finite target state";
+    target_refused_ = true;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target state");
     return;
   }
@@ -215,6 +211,7 @@ void AvoidanceControllerNode::setTarget(const Eigen::Vector3d& position,
       target_position_ + target_velocity_ * (stamp - target_stamp_).toSec();
   const bool jumped = !have_target_ || (position - expected).norm() > kTargetJump;
   if (jumped) controller_->resetModes();
+  target_refused_ = false;
   have_target_ = true;
   target_position_ = position;
   target_velocity_ = velocity;
@@ -238,10 +235,21 @@ void AvoidanceControllerNode::onObstacles(const ObstacleArray::ConstPtr& msg) {
   if (!fromMsg(*msg, &obstacles, &reason)) {
     ++rejected_obstacles_;
     obstacles_rejected_ = true;
+    obstacle_error_ = reason;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring obstacles (%ld so far): %s",
                       rejected_obstacles_, reason.c_str());
     return;
   }
+  Eigen::Isometry3d world_from_frame;
+  if (!world_->lookup(msg->header.frame_id, &world_from_frame, &reason)) {
+    ++rejected_obstacles_;
+    obstacles_rejected_ = true;
+    obstacle_error_ = reason;
+    ROS_ERROR_THROTTLE(1.0, "avoidance controller: ignoring obstacles (%ld so far): %s",
+                       rejected_obstacles_, reason.c_str());
+    return;
+  }
+  transformObstacles(world_from_frame, &obstacles);
   obstacles_ = std::move(obstacles);
   have_obstacles_ = true;
   obstacles_rejected_ = false;
@@ -255,7 +263,12 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
   InputFaults faults;
   if (have_estimate_) {
     faults.estimate_age = (now - estimate_time_).toSec();
-    if (faults.estimate_age > estimate_timeout_) faults.estimate = Estimate::kStale;
+    faults.stamp_age = (now - estimate_stamp_).toSec();
+    if (faults.estimate_age > estimate_timeout_) {
+      faults.estimate = Estimate::kStale;
+    } else if (std::abs(faults.stamp_age) > estimate_timeout_) {
+      faults.estimate = Estimate::kOld;
+    }
   } else {
     // Waiting is normal at start; "after the start" counts from the first valid ROS time.
     faults.estimate_age = start_time_.isZero() ? 0.0 : (now - start_time_).toSec();
@@ -281,13 +294,17 @@ void AvoidanceControllerNode::publishHold(const ros::Time& stamp) {
   holding_ = true;
 }
 
-void AvoidanceControllerNode::updateDiagnostics(const InputFaults& faults) {
-  ros_glue::updateDiagnostics(updater_, std::make_pair(faults, holding_), &reported_);
+void AvoidanceControllerNode::updateDiagnostics(const InputFaults& faults, bool time_went_back) {
+  ros_glue::updateDiagnostics(updater_, std::make_pair(faults, holding_), &reported_,
+                              time_went_back);
 }
 
 void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
+  const bool time_went_back = now < watchdog_time_;
+  if (time_went_back) restartAfterClockJump(now);
+  watchdog_time_ = now;
   if (start_time_.isZero()) start_time_ = now;
   // Only without a fresh estimate: otherwise each estimate has its command (lock step), and an
   // obstacle fault turns that command into the hold (onEstimate).
@@ -298,7 +315,21 @@ void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
                       faults.estimate_age, estimate_timeout_);
     publishHold(now);
   }
-  updateDiagnostics(faults);
+  updateDiagnostics(faults, time_went_back);
+}
+
+void AvoidanceControllerNode::restartAfterClockJump(const ros::Time& now) {
+  ++clock_jumps_;
+  ROS_WARN("avoidance controller: ROS time jumped back %.3f s (%.3f s -> %.3f s): forgetting "
+           "the estimate and the obstacles of the old time line",
+           (watchdog_time_ - now).toSec(), watchdog_time_.toSec(), now.toSec());
+  have_estimate_ = false;
+  have_obstacles_ = false;
+  obstacles_.clear();
+  obstacles_rejected_ = false;
+  start_time_ = now;
+  target_stamp_ = now;  // a moving target goes on from where it is, not from the old stamp
+  controller_->resetModes();
 }
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
@@ -336,11 +367,18 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   if (inputFaults(now).estimateLost()) controller_->resetModes();
   have_estimate_ = true;
   estimate_time_ = now;
+  estimate_stamp_ = msg->header.stamp;
   Eigen::Vector3d desired = target_position_;
   Eigen::VectorXd u;
-  // The estimate is fresh now; only an obstacle fault can hold (~obstacle_fault: hold).
+  // The estimate has just arrived; its stamp (kOld) or an obstacle fault can still hold.
   const InputFaults faults = inputFaults(now);
   const bool hold = faults.hold(hold_on_obstacle_fault_);
+  if (faults.estimate == InputFaults::Estimate::kOld) {
+    ROS_WARN_THROTTLE(1.0,
+                      "avoidance controller: estimate stamped %.3f s from the ROS time (> %g s): "
+                      "holding (u = 0)",
+                      faults.stamp_age, estimate_timeout_);
+  }
   try {
     if (hold) {
       diagnostics_ = AvoidanceDiagnostics{};
@@ -369,8 +407,10 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
     target.point = toPoint(desired);
     target_publisher_.publish(target);
   }
-  publishMarkers(header, data.deviations, desired,
-                 obstaclesAt(obstacles_, msg->header.stamp.toSec()));
+  // Obstacles are moved to the estimate's stamp only when that stamp is current.
+  const ros::Time obstacle_stamp =
+      faults.estimate == InputFaults::Estimate::kOld ? now : msg->header.stamp;
+  publishMarkers(header, data.deviations, desired, obstaclesAt(obstacles_, obstacle_stamp.toSec()));
   updateDiagnostics(faults);
 }
 
@@ -434,11 +474,20 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else if (faults.estimate == Estimate::kStale) {
     status.summaryf(Status::ERROR, "estimate stale (%.3f s): holding (u = 0)",
                     faults.estimate_age);
+  } else if (faults.estimate == Estimate::kOld) {
+    status.summaryf(Status::ERROR,
+                    "estimate stamped %.3f s from the ROS time (clock or time jump): holding "
+                    "(u = 0)",
+                    faults.stamp_age);
   } else if (faults.obstacles == Obstacles::kRejected) {
-    status.summaryf(obstacle_level, "obstacle array rejected: %s", obstacle_action);
+    status.summaryf(obstacle_level, "obstacle array rejected (%s): %s", obstacle_error_.c_str(),
+                    obstacle_action);
   } else if (faults.obstacles == Obstacles::kStale) {
     status.summaryf(obstacle_level, "obstacles stale (%.3f s): %s", faults.obstacle_age,
                     obstacle_action);
+  } else if (target_refused_) {
+    status.summaryf(Status::WARN, "target refused (%s): %s", target_error_.c_str(),
+                    have_target_ ? "keeping the previous target" : "no target, u = 0");
   } else if (zero_mode_) {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode zero: commanding u = 0");
   } else if (!have_target_) {
@@ -471,10 +520,13 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("commands", commands_);
   status.add("hold commands (input missing or stale)", hold_commands_);
   status.add("estimate age [s]", faults.estimate_age);
+  status.add("estimate stamp age [s]", faults.stamp_age);
+  status.add("ROS time jumps back", clock_jumps_);
   status.add("obstacle fault", hold_on_obstacle_fault_ ? "hold" : "warn");
   status.add("rejected estimates", rejected_estimates_);
   status.add("rejected obstacle arrays", rejected_obstacles_);
   status.add("rejected targets", rejected_targets_);
+  status.add("last rejected target", target_error_);
 }
 
 }  // namespace ros_glue

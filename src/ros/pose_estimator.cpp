@@ -4,6 +4,7 @@
 #include "continuum_navigation/ros/diagnostics.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/world_frame.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <continuum_navigation/TendonState.h>
@@ -61,6 +62,8 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   reader.get("expected_rate", &expected_rate);
   reader.get("sample_covariance", &sample_covariance_);
   reader.get("tracker_timeout", &tracker_timeout_);
+  reader.get("max_frame_interval", &max_frame_interval_);
+  reader.get("time_jump_tolerance", &time_jump_tolerance_);
   validateParameters(reader, [&] {
     using namespace validation;
     requirePositive(reader.resolve("command_timeout"), command_timeout_);
@@ -68,11 +71,15 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
     requirePositive(reader.resolve("covariance_scale"), covariance_scale_);
     requirePositive(reader.resolve("expected_rate"), expected_rate);
     requirePositive(reader.resolve("tracker_timeout"), tracker_timeout_);
+    requireInRange(reader.resolve("max_frame_interval"), max_frame_interval_, 1e-6, 3600.0);
+    requireNonNegative(reader.resolve("time_jump_tolerance"), time_jump_tolerance_);
   });
+  nominal_interval_ = 1.0 / expected_rate;
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("diagnostic_period");  // read by diagnostic_updater
   reader.refuseUnknown();
 
+  world_ = std::make_unique<WorldFrame>(world_frame_);
   kinematics_ = std::make_unique<Kinematics>(manipulator);
   estimator_ = std::make_unique<MultiStageEkf>(*kinematics_, parameters);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
@@ -120,12 +127,26 @@ void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
                       rejected_frames_, reason.c_str());
     return;
   }
+  Eigen::Isometry3d world_from_frame;
+  if (!world_->lookup(msg->header.frame_id, &world_from_frame, &reason)) {
+    ++unknown_frame_frames_;
+    frame_error_ = reason;
+    ROS_ERROR_THROTTLE(1.0, "pose estimator: ignoring tracker frame (%ld so far): %s",
+                       unknown_frame_frames_, reason.c_str());
+    return;
+  }
+  frame_error_.clear();
+  transformFrame(world_from_frame, &frame);
   if (pending_) processPending();  // a newer frame: stop waiting for the older one's command
   if (have_previous_ && msg->header.stamp <= previous_stamp_) {
-    ++stale_frames_;
-    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame at %.3f s, not after %.3f s",
-                      msg->header.stamp.toSec(), previous_stamp_.toSec());
-    return;
+    const double back = (previous_stamp_ - msg->header.stamp).toSec();
+    if (back <= time_jump_tolerance_) {
+      ++stale_frames_;
+      ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame at %.3f s, not after %.3f s",
+                        msg->header.stamp.toSec(), previous_stamp_.toSec());
+      return;
+    }
+    restartAfterTimeJump(msg->header.stamp, back);
   }
   if (commandMissing()) {
     pending_ = true;
@@ -174,12 +195,47 @@ void PoseEstimator::processPending() {
   process(pending_frame_, pending_stamp_);
 }
 
+void PoseEstimator::restartAfterTimeJump(const ros::Time& stamp, double back) {
+  ++time_jumps_;
+  ROS_WARN("pose estimator: tracker time jumped back %.3f s (%.3f s -> %.3f s): restarting the "
+           "estimate (%ld time jumps so far)",
+           back, previous_stamp_.toSec(), stamp.toSec(), time_jumps_);
+  estimator_->reset();
+  last_jump_ = back;
+  jump_time_ = ros::Time::now();
+  have_previous_ = false;
+  // Commands and the interval statistics belong to the old time line.
+  have_command_ = false;
+  pending_ = false;
+  wait_timer_.stop();
+  mean_interval_ = 0.0;
+}
+
+double PoseEstimator::predictionInterval(const ros::Time& stamp) {
+  if (!have_previous_) return nominal_interval_;  // the first frame: nothing to measure yet
+  const double interval = (stamp - previous_stamp_).toSec();
+  // Frames off the nominal rate are counted; the filter still predicts over their interval.
+  if (interval < 0.5 * nominal_interval_ || interval > 2.0 * nominal_interval_) {
+    ++off_rate_frames_;
+  }
+  mean_interval_ = mean_interval_ > 0.0 ? 0.9 * mean_interval_ + 0.1 * interval : interval;
+  if (interval <= max_frame_interval_) return interval;
+  // The command over a gap is unknown (the controller held or stopped): bound the prediction.
+  ++long_intervals_;
+  ROS_WARN_THROTTLE(1.0,
+                    "pose estimator: %.3f s since the last tracker frame; predicting over %g s "
+                    "(~max_frame_interval, %ld such gaps so far)",
+                    interval, max_frame_interval_, long_intervals_);
+  return max_frame_interval_;
+}
+
 void PoseEstimator::process(const TrackerFrame& frame, const ros::Time& stamp) {
   // u_k applies from its stamp until the next frame; an old one means the controller stopped.
   const bool fresh = have_command_ && (stamp - command_stamp_).toSec() <= command_timeout_;
   const Eigen::VectorXd u = fresh ? command_ : Eigen::VectorXd::Zero(command_.size());
+  const double interval = predictionInterval(stamp);
   try {
-    estimator_->step(u, frame);
+    estimator_->step(u, frame, interval);
   } catch (const std::invalid_argument& e) {
     ++rejected_frames_;
     ROS_WARN_THROTTLE(1.0, "pose estimator: step rejected: %s", e.what());
@@ -234,8 +290,20 @@ void PoseEstimator::publish(const ros::Time& stamp) {
   if (want_markers) covariance_publisher_.publish(markers);
 }
 
+bool PoseEstimator::restartedRecently(const ros::Time& now) const {
+  return last_jump_ > 0.0 &&
+         (estimator_->activeSegments() < estimator_->numSegments() ||
+          (now - jump_time_).toSec() < 1.0);
+}
+
+bool PoseEstimator::rateOff() const {
+  return mean_interval_ > 0.0 &&
+         (mean_interval_ < 0.5 * nominal_interval_ || mean_interval_ > 2.0 * nominal_interval_);
+}
+
 int PoseEstimator::trackerSilence(const ros::Time& now) const {
   if (frame_time_.isZero()) return 0;  // "no tracker frame yet" is its own status
+  // Negative when the ROS clock went back (a looping bag): a fresh frame will follow.
   const double age = (now - frame_time_).toSec();
   return age > 10.0 * tracker_timeout_ ? 2 : age > tracker_timeout_ ? 1 : 0;
 }
@@ -243,7 +311,13 @@ int PoseEstimator::trackerSilence(const ros::Time& now) const {
 void PoseEstimator::onDiagnosticTimer(const ros::TimerEvent&) {
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
-  updateDiagnostics(updater_, trackerSilence(now), &reported_silence_);
+  const bool time_went_back = now < diagnostic_time_;
+  diagnostic_time_ = now;
+  // The silence of a tracker is counted on the new time line from the jump on.
+  if (time_went_back && !frame_time_.isZero()) frame_time_ = now;
+  updateDiagnostics(updater_,
+                    std::make_tuple(trackerSilence(now), rateOff(), restartedRecently(now)),
+                    &reported_, time_went_back);
 }
 
 void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
@@ -257,8 +331,21 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
     status.summaryf(silence > 1 ? diagnostic_msgs::DiagnosticStatus::ERROR
                                 : diagnostic_msgs::DiagnosticStatus::WARN,
                     "no tracker frame for %.3f s", (now - frame_time_).toSec());
+  } else if (!frame_error_.empty()) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "tracker frames refused: %s",
+                    frame_error_.c_str());
   } else if (!have_previous_) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no tracker frame processed yet");
+  } else if (rateOff()) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN,
+                    "tracker frames every %.1f ms, nominal %.1f ms (~expected_rate): predicting "
+                    "over the measured interval",
+                    1e3 * mean_interval_, 1e3 * nominal_interval_);
+  } else if (restartedRecently(now)) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN,
+                    "estimate restarted: the tracker time jumped back %.3f s (%d of %d segments "
+                    "estimated)",
+                    last_jump_, n, total);
   } else if (n < total) {
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "estimating %d of %d segments", n,
                     total);
@@ -274,6 +361,11 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("steps", estimator_->steps());
   status.add("rejected tracker frames", rejected_frames_);
   status.add("stale tracker frames", stale_frames_);
+  status.add("tracker frames in a frame without a transform", unknown_frame_frames_);
+  status.add("tracker time jumps (estimate restarted)", time_jumps_);
+  status.add("frames off the nominal interval", off_rate_frames_);
+  status.add("mean frame interval [s]", mean_interval_);
+  status.add("gaps longer than max_frame_interval", long_intervals_);
   status.add("rejected tips (non-finite)", estimator_->rejectedMeasurements());
   status.add("missing tips (dropout)", estimator_->missingMeasurements());
   status.add("outlier tips (gated)", estimator_->gatedMeasurements());

@@ -262,3 +262,31 @@ TEST(MultiStageEkf, PositionCovarianceAlongTheWholeBody) {
   }
 }
 
+
+// The real interval between frames: the commanded motion counted once per second of time, not
+// once per frame, and Q growing with the interval (a random walk).
+TEST(MultiStageEkf, PredictsOverTheIntervalBetweenFrames) {
+  const Kinematics kin{ManipulatorParameters{}};
+  EstimatorParameters p;
+  p.activation = ActivationCriterion::kAllSegments;
+  p.process_noise = 1e-8;
+  MultiStageEkf nominal(kin, p), fast(kin, p), slow(kin, p);
+  TrackerFrame dark;  // no reading: the step is the prediction alone
+  dark.positions = Eigen::VectorXd::Constant(9, std::nan(""));
+  dark.valid.assign(3, false);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(9, 0.004);  // [m/s]
+  for (int k = 0; k < 5; ++k) fast.step(u, dark, p.dt / 5.0);
+  nominal.step(u, dark);
+  slow.step(u, dark, 3.0 * p.dt);
+  EXPECT_NEAR((fast.state() - nominal.state()).cwiseAbs().maxCoeff(), 0.0, 1e-15);
+  EXPECT_NEAR(fast.state()[0], p.dt * u[0], 1e-15);
+  EXPECT_NEAR(slow.state()[0], 3.0 * p.dt * u[0], 1e-15);
+  const double p0 = p.initial_covariance;
+  EXPECT_NEAR(fast.covariance()(0, 0) - p0, p.process_noise, 1e-18);
+  EXPECT_NEAR(nominal.covariance()(0, 0) - p0, p.process_noise, 1e-18);
+  EXPECT_NEAR(slow.covariance()(0, 0) - p0, 3.0 * p.process_noise, 1e-18);
+  EXPECT_THROW(fast.step(u, dark, 0.0), std::invalid_argument);
+  EXPECT_THROW(fast.step(u, dark, -p.dt), std::invalid_argument);
+  EXPECT_THROW(fast.step(u, dark, std::nan("")), std::invalid_argument);
+  EXPECT_EQ(fast.steps(), 5u);
+}

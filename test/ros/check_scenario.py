@@ -10,6 +10,8 @@ Private parameters (each check runs only if its parameter is set):
   ~check_frames (bool)       every backbone sample frame of both trees resolvable from `world`
   ~min_gated_outliers        the estimator's diagnostics count at least this many outlier tips
                              dropped by its gate
+  ~expect_status             list of "task|LEVEL|text": some /diagnostics status of that task
+                             (OK, WARN or ERROR) whose message contains text, during the run
   ~wall_timeout [s]          give up after this much wall time
 """
 import math
@@ -44,6 +46,7 @@ class ScenarioTest(unittest.TestCase):
         cls.last_estimate = None
         rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
         cls.gated_outliers = None
+        cls.statuses = set()  # (task, level, message) seen on /diagnostics
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=100)
         deadline = time.time() + rospy.get_param("~wall_timeout", 60.0)
         while (min(cls.monitor.t, cls.monitor.t_estimate) < cls.until and time.time() < deadline
@@ -95,6 +98,7 @@ class ScenarioTest(unittest.TestCase):
     @classmethod
     def on_diagnostics(cls, msg):
         for status in msg.status:
+            cls.statuses.add((status.name.split(": ", 1)[-1], status.level, status.message))
             for value in status.values:
                 if value.key == "outlier tips (gated)":
                     cls.gated_outliers = int(value.value)
@@ -149,11 +153,21 @@ class ScenarioTest(unittest.TestCase):
                                 "%d outlier tips gated, expected >= %d" % (self.gated_outliers,
                                                                            wanted))
 
+    def test_expected_status(self):
+        levels = {"OK": 0, "WARN": 1, "ERROR": 2}
+        for expectation in rospy.get_param("~expect_status"):
+            task, level, text = expectation.split("|", 2)
+            found = [s for s in self.statuses
+                     if s[0] == task and s[1] == levels[level] and text in s[2]]
+            self.assertTrue(found, "no %s status of '%s' containing '%s'; seen: %s" % (
+                level, task, text, sorted(m for t, _, m in self.statuses if t == task)[:20]))
+
 
 # Each check exists only when its parameter is set, so that no check passes by doing nothing.
 CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
           "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
-          "test_outliers_gated": "~min_gated_outliers"}
+          "test_outliers_gated": "~min_gated_outliers",
+          "test_expected_status": "~expect_status"}
 
 if __name__ == "__main__":
     rospy.init_node("check_scenario")

@@ -23,6 +23,7 @@
 #include "continuum_navigation/avoidance_controller.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/world_frame.hpp"
 
 #include <continuum_navigation/ObstacleArray.h>
 #include <continuum_navigation/TargetState.h>
@@ -32,8 +33,6 @@
 #include <geometry_msgs/PointStamped.h>
 #include <interactive_markers/interactive_marker_server.h>
 #include <ros/ros.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/InteractiveMarkerFeedback.h>
 
 #include <memory>
@@ -55,7 +54,8 @@ class AvoidanceControllerNode {
   void onMarkerFeedback(const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback);
   /// Holds (u = 0) while the estimate is missing or stale; diagnostics at once on a change.
   void onWatchdog(const ros::TimerEvent& event);
-  /// World pose of a message frame (empty: the world); false (counted, warned) if unknown.
+  /// World pose of a target's frame (empty: the world), never waiting; false (counted, logged)
+  /// if tf has no transform.
   bool worldFromFrame(const std::string& frame, Eigen::Isometry3d* world_from_frame);
   /// A new target p_d [m], moving at velocity [m/s] from stamp on.
   void setTarget(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
@@ -71,28 +71,34 @@ class AvoidanceControllerNode {
 
   /// What the inputs lack at ROS time now; ages in ROS seconds since the last accepted message.
   struct InputFaults {
-    enum class Estimate { kFresh, kWaiting, kMissing, kStale } estimate = Estimate::kFresh;
+    /// kOld: arrived in time, but stamped more than estimate_timeout from the ROS time.
+    enum class Estimate { kFresh, kWaiting, kMissing, kStale, kOld } estimate = Estimate::kFresh;
     enum class Obstacles { kFine, kStale, kRejected } obstacles = Obstacles::kFine;
     double estimate_age = 0.0;   // [s]
     double obstacle_age = 0.0;   // [s]
+    double stamp_age = 0.0;      // [s] ROS time minus the last estimate's stamp
     /// No estimate to command from: the watchdog publishes the hold.
     bool estimateLost() const {
       return estimate == Estimate::kMissing || estimate == Estimate::kStale;
     }
     /// u = 0 instead of the controller's command.
     bool hold(bool hold_on_obstacles) const {
-      return estimateLost() || (hold_on_obstacles && obstacles != Obstacles::kFine);
+      return estimateLost() || estimate == Estimate::kOld ||
+             (hold_on_obstacles && obstacles != Obstacles::kFine);
     }
     bool operator==(const InputFaults& o) const {
       return estimate == o.estimate && obstacles == o.obstacles;
     }
   };
   InputFaults inputFaults(const ros::Time& now) const;
+  /// ROS time went back (a looping bag with /clock): the inputs of the old time line are
+  /// forgotten, so nothing is commanded from them or moved to their stamps.
+  void restartAfterClockJump(const ros::Time& now);
   /// Publishes u = 0 with the gate closed, stamped `stamp`.
   void publishHold(const ros::Time& stamp);
   /// Diagnostics at once when the faults or the kind of command (hold or not) changed, else
   /// when they are due: the first command after a fault clears shows without a period's delay.
-  void updateDiagnostics(const InputFaults& faults);
+  void updateDiagnostics(const InputFaults& faults, bool time_went_back = false);
 
   ros::NodeHandle node_handle_;
   ros::NodeHandle private_node_handle_;
@@ -117,8 +123,7 @@ class AvoidanceControllerNode {
   ros::Subscriber target_subscriber_;
   ros::Subscriber target_state_subscriber_;
   std::unique_ptr<interactive_markers::InteractiveMarkerServer> marker_server_;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;  // created on the first target in another frame
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<WorldFrame> world_;  // obstacles and targets in other frames move into it
   diagnostic_updater::Updater updater_;
   ros::Timer watchdog_timer_;
 
@@ -130,9 +135,15 @@ class AvoidanceControllerNode {
   std::vector<Obstacle> obstacles_;  // reference_time = stamp of their message [s]
   bool have_obstacles_ = false;
   bool obstacles_rejected_ = false;  // the last obstacle array was refused entirely
+  std::string obstacle_error_;       // why
+  std::string target_error_;         // why the last refused target was refused
+  bool target_refused_ = false;      // the last target message was refused
   ros::Time obstacle_time_;          // ROS time the last accepted obstacle array arrived
   bool have_estimate_ = false;
   ros::Time estimate_time_;          // ROS time the last accepted estimate arrived
+  ros::Time estimate_stamp_;         // its header stamp
+  ros::Time watchdog_time_;          // ROS time of the last watchdog tick
+  long clock_jumps_ = 0;             // times the ROS time went back
   ros::Time start_time_;             // first non-zero ROS time the node saw
   bool holding_ = false;             // the last command was a hold (u = 0 for a fault)
   std::pair<InputFaults, bool> reported_;  // faults and holding_ as of the last diagnostics

@@ -12,13 +12,15 @@ namespace ros_glue {
 
 /**
  * @brief Publishes the updater's diagnostics now if `faults` differs from `*reported` (and
- *        remembers it), else when its `diagnostic_period` [s] is due.
+ *        remembers it) or the ROS time went back, else when its `diagnostic_period` [s] is due.
+ * @param time_went_back the updater's schedule is in the old time line, where it would stay
+ *        silent until the clock caught up: publishing now restarts it in the new one.
  * @tparam Faults anything comparable with ==, e.g. an enum or a struct of them.
  */
 template <typename Faults>
 void updateDiagnostics(diagnostic_updater::Updater& updater, const Faults& faults,
-                       Faults* reported) {
-  if (faults == *reported) {
+                       Faults* reported, bool time_went_back = false) {
+  if (faults == *reported && !time_went_back) {
     updater.update();
   } else {
     *reported = faults;

@@ -18,6 +18,7 @@
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/ros/backbone_tf.hpp"
+#include "continuum_navigation/ros/world_frame.hpp"
 
 #include <continuum_navigation/TendonVelocity.h>
 #include <continuum_navigation/TipPositions.h>
@@ -27,6 +28,7 @@
 #include <ros/ros.h>
 
 #include <memory>
+#include <tuple>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -47,6 +49,16 @@ class PoseEstimator {
   /// True if a controller is connected and its command for the previous frame is missing.
   bool commandMissing() const;
   void processPending();
+  /// A frame stamped more than ~time_jump_tolerance before the previous one (a looping bag, a
+  /// restarted driver): back to the start of Algorithm 1 on the new time line.
+  void restartAfterTimeJump(const ros::Time& stamp, double back);
+  /// The interval the filter predicts over for a frame at `stamp` [s]: since the previous
+  /// frame, at most ~max_frame_interval; counts frames off the nominal rate.
+  double predictionInterval(const ros::Time& stamp);
+  /// Restarted by a time jump less than 1 s ago, or not fully active again since.
+  bool restartedRecently(const ros::Time& now) const;
+  /// The mean frame interval is off the nominal one (~expected_rate) by more than a factor 2.
+  bool rateOff() const;
   void process(const TrackerFrame& frame, const ros::Time& stamp);
   void publish(const ros::Time& stamp);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
@@ -56,11 +68,15 @@ class PoseEstimator {
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<MultiStageEkf> estimator_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
+  std::unique_ptr<WorldFrame> world_;  // tracker frames in another frame are moved into it
   std::string world_frame_ = "world";
   double command_timeout_ = 0.1;   // [s] ROS time: older commands count as zero
   double command_wait_ = 0.2;      // [s] wall: longest hold of a frame for its command
   double covariance_scale_ = 3.0;  // ellipsoid half axes in standard deviations [-]
   double tracker_timeout_ = 0.1;   // [s] ROS time: 4 tracker periods without a frame: WARN
+  double max_frame_interval_ = 0.1;   // [s] longest interval the filter predicts over
+  double time_jump_tolerance_ = 0.5;  // [s] a stamp further back than this restarts the estimate
+  double nominal_interval_ = 0.025;   // [s] 1 / ~expected_rate
 
   ros::Publisher state_publisher_;
   ros::Publisher covariance_publisher_;
@@ -73,7 +89,8 @@ class PoseEstimator {
   diagnostic_updater::Updater updater_;
   ros::Timer diagnostic_timer_;
   ros::Time frame_time_;            // ROS time the last tracker frame arrived (zero: none yet)
-  int reported_silence_ = 0;        // trackerSilence() as of the last diagnostics
+  /// trackerSilence(), rateOff(), restartedRecently() as of the last diagnostics.
+  std::tuple<int, bool, bool> reported_;
   double min_frequency_ = 0.0;
   double max_frequency_ = 0.0;
   std::unique_ptr<diagnostic_updater::HeaderlessTopicDiagnostic> input_diagnostic_;
@@ -91,6 +108,15 @@ class PoseEstimator {
   long rejected_commands_ = 0;
   long late_commands_ = 0;
   long stale_frames_ = 0;
+  long time_jumps_ = 0;
+  long unknown_frame_frames_ = 0;  // frames refused: no transform from their frame_id
+  std::string frame_error_;        // why the last frame was refused for its frame, or empty
+  double last_jump_ = 0.0;      // [s] how far the last time jump went back (0: none)
+  ros::Time jump_time_;         // ROS time of the restart: reported for 1 s, or until n = N
+  ros::Time diagnostic_time_;   // ROS time of the last diagnostics tick
+  long off_rate_frames_ = 0;    // intervals outside [0.5, 2] x the nominal one
+  long long_intervals_ = 0;     // intervals bounded to max_frame_interval_
+  double mean_interval_ = 0.0;  // [s] exponential mean of the frame intervals (0: none yet)
 };
 
 }  // namespace ros_glue

@@ -1,0 +1,153 @@
+#!/usr/bin/python3
+"""rostest node: tracker time that cannot be trusted, in simulated time owned by this node.
+
+pose_estimator and avoidance_controller run; this node is the tracker (frames of the straight
+arm every 25 ms) and the clock (5 ms steps at real-time pace, as watchdog.py). `~case`:
+- `stamp_jump`: the clock runs on, the frame stamps jump back 10 s (a driver replaying old
+  data), then forward again. The estimator restarts on the jump back; the controller holds while
+  the estimates are stamped 10 s in the past and names that; both recover.
+- `loop`: the clock and the stamps jump back 10 s together (a looping bag with /clock). The
+  estimator restarts and re-converges at once instead of dropping 10 s of frames; the controller
+  forgets the old time line (no command stamped in it after the jump) and commands again; both
+  keep publishing diagnostics.
+"""
+import os
+import sys
+import time
+import unittest
+
+import rospy
+import rostest
+from continuum_navigation.msg import TendonState, TipPositions
+from diagnostic_msgs.msg import DiagnosticStatus
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from watchdog import (DT, LATENCY, STRAIGHT_TIPS, Recorder, WatchdogCase,  # noqa: E402
+                      _header)
+
+PKG = "continuum_navigation"
+JUMP = 10.0  # [s]
+
+
+class TimeRecorder(Recorder):
+    """Also the simulated time at which each command and estimate arrived."""
+
+    def __init__(self):
+        Recorder.__init__(self, [""])
+        self.arrivals = []   # (arrival, stamp, max |u|)
+        self.estimates = []  # (arrival, stamp, active segments)
+        self.subscribers.append(rospy.Subscriber("estimated_state", TendonState,
+                                                 self.on_estimate, queue_size=1000))
+
+    def on_command(self, msg, ns):
+        Recorder.on_command(self, msg, ns)
+        with self.lock:
+            self.arrivals.append((self.now, msg.header.stamp.to_sec(),
+                                  max(abs(v) for v in msg.velocities)))
+
+    def on_estimate(self, msg):
+        with self.lock:
+            self.estimates.append((self.now, msg.header.stamp.to_sec(), msg.active_segments))
+
+    def arrived_in(self, entries, phase):
+        begin, end = phase
+        with self.lock:
+            return [e for e in entries if begin < e[0] <= end]
+
+
+class TimeCase(WatchdogCase):
+    @classmethod
+    def start(cls, start):
+        cls.recorder = recorder = TimeRecorder()
+        recorder.now = start
+        cls.tracker = rospy.Publisher("tracker/tip_positions", TipPositions, queue_size=100)
+        recorder.wait_for(lambda: cls.tracker.get_num_connections() > 0 and
+                          recorder.subscribers[1].get_num_connections() > 0)
+        cls.phases = {}
+
+    @classmethod
+    def frames(cls, offset=0.0):
+        def tick(stamp):
+            cls.tracker.publish(TipPositions(header=_header(stamp + offset),
+                                             positions=STRAIGHT_TIPS, valid=[True] * 3))
+        return tick
+
+    def assertMovesOnArrival(self, phase, after):
+        begin, end = self.phases[phase]
+        commands = self.recorder.arrived_in(self.recorder.arrivals, (begin + after, end))
+        self.assertGreater(len(commands), 0.5 * (end - begin - after) / DT,
+                           "%s: %d commands" % (phase, len(commands)))
+        self.assertTrue(all(c[2] > 1e-6 for c in commands), "%s: zero commands" % phase)
+
+
+class StampJump(TimeCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.start(1.0 + JUMP)
+        cls.phases["frames"] = cls.recorder.run(2.0, cls.frames())
+        cls.phases["old stamps"] = cls.recorder.run(1.5, cls.frames(-JUMP))
+        cls.phases["stamps fixed"] = cls.recorder.run(1.5, cls.frames())
+        time.sleep(0.3)
+
+    def test_estimator_restarts_and_goes_on(self):
+        self.assertStatus("pose_estimator", "pose estimation", "old stamps",
+                          DiagnosticStatus.WARN, "the tracker time jumped back 9.975 s")
+        # Estimates of the new time line at once: nothing dropped as "not newer".
+        estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["old stamps"])
+        self.assertGreater(len(estimates), 0.9 * 1.5 / DT)
+        self.assertTrue(all(abs(a - JUMP - s) < 1e-6 for a, s, _ in estimates[1:]))
+        # The stamps jump forward 10 s: not a restart, the estimate goes on.
+        estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["stamps fixed"])
+        self.assertGreater(len(estimates), 0.9 * 1.5 / DT)
+        self.assertStatus("pose_estimator", "pose estimation", "stamps fixed",
+                          DiagnosticStatus.OK, "segments estimated", within=1.5)
+
+    def test_controller_holds_on_old_estimates(self):
+        begin, end = self.phases["old stamps"]
+        commands = self.recorder.arrived_in(self.recorder.arrivals, (begin + 0.1, end))
+        self.assertGreater(len(commands), 0.8 * 1.4 / DT)
+        moving = [c for c in commands if c[2] != 0.0]
+        self.assertEqual(moving, [], "commands from 10 s old estimates: %s" % moving[:3])
+        self.assertStatus("avoidance_controller", "avoidance controller", "old stamps",
+                          DiagnosticStatus.ERROR, "estimate stamped 10.000 s")
+        self.assertMovesOnArrival("stamps fixed", after=LATENCY)
+        self.assertStatus("avoidance_controller", "avoidance controller", "stamps fixed",
+                          DiagnosticStatus.OK, "commanding")
+
+
+class Loop(TimeCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.start(1.0 + JUMP)
+        cls.phases["frames"] = cls.recorder.run(2.0, cls.frames())
+        cls.jump_from = cls.recorder.now
+        cls.recorder.now -= JUMP
+        cls.phases["looped"] = cls.recorder.run(2.0, cls.frames())
+        time.sleep(0.3)
+
+    def test_estimator_restarts_on_the_new_time_line(self):
+        self.assertStatus("pose_estimator", "pose estimation", "looped", DiagnosticStatus.WARN,
+                          "the tracker time jumped back 9.975 s")
+        begin, end = self.phases["looped"]
+        estimates = self.recorder.arrived_in(self.recorder.estimates, (begin, end))
+        self.assertGreater(len(estimates), 0.9 * 2.0 / DT)
+        self.assertLess(estimates[0][0], begin + 0.1, "no estimate within 0.1 s of the jump")
+        self.assertTrue(all(begin < s <= end + 1e-6 for _, s, _ in estimates))
+        self.assertStatus("pose_estimator", "pose estimation", "looped", DiagnosticStatus.OK,
+                          "segments estimated", within=2.0)
+
+    def test_controller_forgets_the_old_time_line(self):
+        begin, end = self.phases["looped"]
+        commands = self.recorder.arrived_in(self.recorder.arrivals, (begin, end))
+        old = [c for c in commands if c[1] > end + 1e-6]
+        self.assertEqual(old, [], "commands stamped in the old time line: %s" % old[:3])
+        self.assertMovesOnArrival("looped", after=LATENCY)
+        self.assertStatus("avoidance_controller", "avoidance controller", "looped",
+                          DiagnosticStatus.OK, "commanding")
+
+
+if __name__ == "__main__":
+    rospy.init_node("time_faults_test")
+    case = rospy.get_param("~case")
+    rostest.rosrun(PKG, "time_faults_" + case, {"stamp_jump": StampJump, "loop": Loop}[case],
+                   sys.argv)
