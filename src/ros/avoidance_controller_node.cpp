@@ -18,6 +18,8 @@ namespace {
 /// A target this far [m] from where its last message's velocity put it is a new task (the
 /// controller's modes restart); a streamed circle deviates by r w^2 dt^2 / 2, micrometres.
 constexpr double kTargetJump = 1e-3;
+/// How long a target in a frame without a transform yet is retried [s ROS time].
+constexpr double kTransformWait = 1.0;
 }  // namespace
 
 AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
@@ -162,44 +164,52 @@ void AvoidanceControllerNode::onMarkerFeedback(
   setTarget(toEigen(feedback->pose.position), Eigen::Vector3d::Zero(), ros::Time(), false);
 }
 
-bool AvoidanceControllerNode::worldFromFrame(const std::string& frame,
-                                             Eigen::Isometry3d* world_from_frame) {
-  std::string reason;
-  if (world_->lookup(frame, world_from_frame, &reason)) return true;
+void AvoidanceControllerNode::refuseTarget(const std::string& reason) {
   ++rejected_targets_;
   target_error_ = reason;
   target_refused_ = true;
   ROS_ERROR_THROTTLE(1.0, "avoidance controller: ignoring target (%ld so far): %s",
                      rejected_targets_, reason.c_str());
-  return false;
+}
+
+void AvoidanceControllerNode::receiveTarget(const PendingTarget& target) {
+  if (!target.position.allFinite() || !target.velocity.allFinite()) {
+    refuseTarget("non-finite target");
+    return;
+  }
+  pending_target_ = target;
+  have_pending_target_ = true;
+  retryPendingTarget(ros::Time::now());
+}
+
+void AvoidanceControllerNode::retryPendingTarget(const ros::Time& now) {
+  if (!have_pending_target_) return;
+  Eigen::Isometry3d world_from_frame;
+  std::string reason;
+  if (world_->lookup(pending_target_.frame, &world_from_frame, &reason)) {
+    have_pending_target_ = false;
+    setTarget(world_from_frame * pending_target_.position,
+              world_from_frame.linear() * pending_target_.velocity, pending_target_.stamp, true);
+    return;
+  }
+  // A target is often sent once: wait a little for a transform tf has not delivered yet (the
+  // listener starts with the first message in another frame), but never on a callback.
+  target_error_ = reason;
+  target_refused_ = true;
+  if ((now - pending_target_.arrival).toSec() > kTransformWait) {
+    have_pending_target_ = false;
+    refuseTarget(reason);
+  }
 }
 
 void AvoidanceControllerNode::onTarget(const geometry_msgs::PointStamped::ConstPtr& msg) {
-  const Eigen::Vector3d p = toEigen(msg->point);
-  if (!p.allFinite()) {
-    ++rejected_targets_;
-    target_error_ = "non-finite target";
-    target_refused_ = true;
-    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target");
-    return;
-  }
-  Eigen::Isometry3d world_from_frame;
-  if (!worldFromFrame(msg->header.frame_id, &world_from_frame)) return;
-  setTarget(world_from_frame * p, Eigen::Vector3d::Zero(), msg->header.stamp, true);
+  receiveTarget({toEigen(msg->point), Eigen::Vector3d::Zero(), msg->header.frame_id,
+                 msg->header.stamp, ros::Time::now()});
 }
 
 void AvoidanceControllerNode::onTargetState(const TargetState::ConstPtr& msg) {
-  const Eigen::Vector3d p = toEigen(msg->position), v = toEigen(msg->velocity);
-  if (!p.allFinite() || !v.allFinite()) {
-    ++rejected_targets_;
-    target_error_ = "non-finite target state";
-    target_refused_ = true;
-    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring non-finite target state");
-    return;
-  }
-  Eigen::Isometry3d world_from_frame;
-  if (!worldFromFrame(msg->header.frame_id, &world_from_frame)) return;
-  setTarget(world_from_frame * p, world_from_frame.linear() * v, msg->header.stamp, true);
+  receiveTarget({toEigen(msg->position), toEigen(msg->velocity), msg->header.frame_id,
+                 msg->header.stamp, ros::Time::now()});
 }
 
 void AvoidanceControllerNode::setTarget(const Eigen::Vector3d& position,
@@ -275,6 +285,7 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
     faults.estimate =
         faults.estimate_age > estimate_timeout_ ? Estimate::kMissing : Estimate::kWaiting;
   }
+  faults.target_refused = target_refused_;
   if (obstacles_rejected_) {
     faults.obstacles = Obstacles::kRejected;
   } else if (have_obstacles_ && obstacle_timeout_ > 0.0) {
@@ -306,6 +317,7 @@ void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
   if (time_went_back) restartAfterClockJump(now);
   watchdog_time_ = now;
   if (start_time_.isZero()) start_time_ = now;
+  retryPendingTarget(now);
   // Only without a fresh estimate: otherwise each estimate has its command (lock step), and an
   // obstacle fault turns that command into the hold (onEstimate).
   const InputFaults faults = inputFaults(now);

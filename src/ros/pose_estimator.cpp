@@ -316,7 +316,8 @@ void PoseEstimator::onDiagnosticTimer(const ros::TimerEvent&) {
   // The silence of a tracker is counted on the new time line from the jump on.
   if (time_went_back && !frame_time_.isZero()) frame_time_ = now;
   updateDiagnostics(updater_,
-                    std::make_tuple(trackerSilence(now), rateOff(), restartedRecently(now)),
+                    std::make_tuple(trackerSilence(now), rateOff(), restartedRecently(now),
+                                    frame_error_.empty()),
                     &reported_, time_went_back);
 }
 

@@ -54,9 +54,20 @@ class AvoidanceControllerNode {
   void onMarkerFeedback(const visualization_msgs::InteractiveMarkerFeedbackConstPtr& feedback);
   /// Holds (u = 0) while the estimate is missing or stale; diagnostics at once on a change.
   void onWatchdog(const ros::TimerEvent& event);
-  /// World pose of a target's frame (empty: the world), never waiting; false (counted, logged)
-  /// if tf has no transform.
-  bool worldFromFrame(const std::string& frame, Eigen::Isometry3d* world_from_frame);
+  /// A target as received, in its message's frame.
+  struct PendingTarget {
+    Eigen::Vector3d position;  // [m]
+    Eigen::Vector3d velocity;  // [m/s]
+    std::string frame;
+    ros::Time stamp;
+    ros::Time arrival;  // ROS time
+  };
+  /// Uses a target now if tf has its frame, else keeps it to retry (retryPendingTarget).
+  void receiveTarget(const PendingTarget& target);
+  /// Retries the kept target's transform without waiting; refuses it after kTransformWait.
+  void retryPendingTarget(const ros::Time& now);
+  /// Counts, logs (throttled) and reports a refused target; the previous one stays.
+  void refuseTarget(const std::string& reason);
   /// A new target p_d [m], moving at velocity [m/s] from stamp on.
   void setTarget(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
                  const ros::Time& stamp, bool move_marker);
@@ -77,6 +88,7 @@ class AvoidanceControllerNode {
     double estimate_age = 0.0;   // [s]
     double obstacle_age = 0.0;   // [s]
     double stamp_age = 0.0;      // [s] ROS time minus the last estimate's stamp
+    bool target_refused = false;  // the last target was refused (or waits for its transform)
     /// No estimate to command from: the watchdog publishes the hold.
     bool estimateLost() const {
       return estimate == Estimate::kMissing || estimate == Estimate::kStale;
@@ -87,7 +99,8 @@ class AvoidanceControllerNode {
              (hold_on_obstacles && obstacles != Obstacles::kFine);
     }
     bool operator==(const InputFaults& o) const {
-      return estimate == o.estimate && obstacles == o.obstacles;
+      return estimate == o.estimate && obstacles == o.obstacles &&
+             target_refused == o.target_refused;
     }
   };
   InputFaults inputFaults(const ros::Time& now) const;
@@ -138,6 +151,8 @@ class AvoidanceControllerNode {
   std::string obstacle_error_;       // why
   std::string target_error_;         // why the last refused target was refused
   bool target_refused_ = false;      // the last target message was refused
+  PendingTarget pending_target_;     // waits for a transform of its frame
+  bool have_pending_target_ = false;
   ros::Time obstacle_time_;          // ROS time the last accepted obstacle array arrived
   bool have_estimate_ = false;
   ros::Time estimate_time_;          // ROS time the last accepted estimate arrived

@@ -89,8 +89,9 @@ class PoseEstimator {
   diagnostic_updater::Updater updater_;
   ros::Timer diagnostic_timer_;
   ros::Time frame_time_;            // ROS time the last tracker frame arrived (zero: none yet)
-  /// trackerSilence(), rateOff(), restartedRecently() as of the last diagnostics.
-  std::tuple<int, bool, bool> reported_;
+  /// trackerSilence(), rateOff(), restartedRecently(), no frame refused, as of the last
+  /// diagnostics.
+  std::tuple<int, bool, bool, bool> reported_{0, false, false, true};
   double min_frequency_ = 0.0;
   double max_frequency_ = 0.0;
   std::unique_ptr<diagnostic_updater::HeaderlessTopicDiagnostic> input_diagnostic_;
