@@ -137,6 +137,13 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/multimachine.py --gtest_output=xml:${multimachine_xml}"
     DEPENDENCIES ${NODE_TARGETS} ${PROJECT_NAME}_generate_messages_py)
 
+  # The estimator killed and respawned: rostest does not respawn nodes, so the test runs
+  # roslaunch itself, with its own master.
+  set(respawn_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/roslaunch-respawn.xml)
+  catkin_run_tests_target(roslaunch respawn roslaunch-respawn.xml
+    COMMAND "${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/respawn.py --gtest_output=xml:${respawn_xml}"
+    DEPENDENCIES ${NODE_TARGETS} ${PROJECT_NAME}_generate_messages_py)
+
   # The rooms: the installed core alone builds a plain CMake project (test/downstream), and each
   # library includes only what its room allows.
   set(downstream_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/downstream.xml)

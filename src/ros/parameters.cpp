@@ -424,6 +424,10 @@ EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, doubl
   return loadFields<EstimatorParameters>(reader, segment_length);
 }
 
+FollowingCheckParameters loadFollowingCheckParameters(const ParameterReader& reader) {
+  return loadFields<FollowingCheckParameters>(reader);
+}
+
 AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader) {
   return loadFields<AvoidanceParameters>(reader);
 }

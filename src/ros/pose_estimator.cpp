@@ -13,6 +13,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <cstdio>
+
 namespace continuum_navigation {
 namespace ros_glue {
 namespace {
@@ -52,6 +54,7 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   const ManipulatorParameters manipulator = loadManipulatorParameters(reader);
   const EstimatorParameters parameters =
       loadEstimatorParameters(reader, manipulator.segment_length);
+  const FollowingCheckParameters following = loadFollowingCheckParameters(reader);
   std::string frame_prefix = "estimated";
   double expected_rate = 1.0 / parameters.dt;
   reader.get("world_frame", &world_frame_);
@@ -83,6 +86,9 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   kinematics_ = std::make_unique<Kinematics>(manipulator);
   estimator_ = std::make_unique<MultiStageEkf>(*kinematics_, parameters);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
+  following_check_ = std::make_unique<FollowingCheck>(manipulator.num_segments,
+                                                      parameters.measurement_noise, following);
+  check_chain_ = std::make_unique<ChainState>(*kinematics_);
   command_ = Eigen::VectorXd::Zero(kinematics_->stateSize());
 
   state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", queue_size);
@@ -201,6 +207,7 @@ void PoseEstimator::restartAfterTimeJump(const ros::Time& stamp, double back) {
            "estimate (%ld time jumps so far)",
            back, previous_stamp_.toSec(), stamp.toSec(), time_jumps_);
   estimator_->reset();
+  following_check_->reset();
   last_jump_ = back;
   jump_time_ = ros::Time::now();
   have_previous_ = false;
@@ -218,8 +225,11 @@ double PoseEstimator::predictionInterval(const ros::Time& stamp) {
   if (interval < 0.5 * nominal_interval_ || interval > 2.0 * nominal_interval_) {
     ++off_rate_frames_;
   }
-  mean_interval_ = mean_interval_ > 0.0 ? 0.9 * mean_interval_ + 0.1 * interval : interval;
-  if (interval <= max_frame_interval_) return interval;
+  if (interval <= max_frame_interval_) {
+    // A gap is counted below, not taken for the tracker's rate.
+    mean_interval_ = mean_interval_ > 0.0 ? 0.9 * mean_interval_ + 0.1 * interval : interval;
+    return interval;
+  }
   // The command over a gap is unknown (the controller held or stopped): bound the prediction.
   ++long_intervals_;
   ROS_WARN_THROTTLE(1.0,
@@ -234,12 +244,26 @@ void PoseEstimator::process(const TrackerFrame& frame, const ros::Time& stamp) {
   const bool fresh = have_command_ && (stamp - command_stamp_).toSec() <= command_timeout_;
   const Eigen::VectorXd u = fresh ? command_ : Eigen::VectorXd::Zero(command_.size());
   const double interval = predictionInterval(stamp);
+  // The tips' commanded displacement over the interval, J u dt at the estimate before the step.
+  check_chain_->update(estimator_->fullState());
+  const int active_before = estimator_->activeSegments();
+  const Eigen::VectorXd commanded = check_chain_->tipJacobian() * (interval * u);
   try {
     estimator_->step(u, frame, interval);
   } catch (const std::invalid_argument& e) {
     ++rejected_frames_;
     ROS_WARN_THROTTLE(1.0, "pose estimator: step rejected: %s", e.what());
     return;
+  }
+  // The tips of the estimated segments, without the readings the outlier gate dropped: the
+  // others have no gate, and no command moves the arm before every segment is estimated.
+  TrackerFrame checked = frame;
+  for (int i = 0; i < kinematics_->numSegments(); ++i) {
+    if (i >= active_before || estimator_->ekf().gatedInLastUpdate(i)) checked.valid[i] = false;
+  }
+  following_check_->add(commanded, checked);
+  if (following_check_->faultyTips() > 0) {
+    ROS_ERROR_THROTTLE(1.0, "pose estimator: %s", followingFault().c_str());
   }
   previous_stamp_ = stamp;
   have_previous_ = true;
@@ -290,6 +314,30 @@ void PoseEstimator::publish(const ros::Time& stamp) {
   if (want_markers) covariance_publisher_.publish(markers);
 }
 
+std::string PoseEstimator::followingFault() const {
+  std::string text;
+  char buffer[200];
+  for (int i = 0; i < kinematics_->numSegments(); ++i) {
+    switch (following_check_->verdict(i)) {
+      case FollowingCheck::Verdict::kFollows:
+        continue;
+      case FollowingCheck::Verdict::kFrozen:
+        std::snprintf(buffer, sizeof(buffer), "sensor %d frozen (the same reading %d times)", i,
+                      following_check_->repeatedReadings(i) + 1);
+        break;
+      case FollowingCheck::Verdict::kNotFollowing:
+        std::snprintf(buffer, sizeof(buffer), "tip %d moved %.1f mm where the commands move it "
+                      "%.1f mm", i, 1e3 * following_check_->measuredDisplacement(i),
+                      1e3 * following_check_->commandedDisplacement(i));
+        break;
+    }
+    text += (text.empty() ? "" : "; ") + std::string(buffer);
+  }
+  if (text.empty()) return text;
+  return "the tracker does not show the commanded motion (a stalled actuator, an arm moved by "
+         "something else, or a frozen sensor): " + text;
+}
+
 bool PoseEstimator::restartedRecently(const ros::Time& now) const {
   return last_jump_ > 0.0 &&
          (estimator_->activeSegments() < estimator_->numSegments() ||
@@ -317,7 +365,7 @@ void PoseEstimator::onDiagnosticTimer(const ros::TimerEvent&) {
   if (time_went_back && !frame_time_.isZero()) frame_time_ = now;
   updateDiagnostics(updater_,
                     std::make_tuple(trackerSilence(now), rateOff(), restartedRecently(now),
-                                    frame_error_.empty()),
+                                    frame_error_.empty(), following_check_->faultyTips()),
                     &reported_, time_went_back);
 }
 
@@ -337,6 +385,8 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
                     frame_error_.c_str());
   } else if (!have_previous_) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no tracker frame processed yet");
+  } else if (following_check_->faultyTips() > 0) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, followingFault());
   } else if (rateOff()) {
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN,
                     "tracker frames every %.1f ms, nominal %.1f ms (~expected_rate): predicting "
@@ -372,6 +422,7 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("outlier tips (gated)", estimator_->gatedMeasurements());
   status.add("tips re-acquired after the gate", estimator_->reacquisitions());
   status.add("rejected commands", rejected_commands_);
+  status.add("tips not following the commands", following_check_->faultyTips());
   status.add("frames processed without their command", late_commands_);
 }
 

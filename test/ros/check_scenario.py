@@ -12,6 +12,7 @@ Private parameters (each check runs only if its parameter is set):
                              dropped by its gate
   ~expect_status             list of "task|LEVEL|text": some /diagnostics status of that task
                              (OK, WARN or ERROR) whose message contains text, during the run
+  ~forbid_status             list of texts no /diagnostics status message may contain
   ~wall_timeout [s]          give up after this much wall time
 """
 import math
@@ -162,12 +163,18 @@ class ScenarioTest(unittest.TestCase):
             self.assertTrue(found, "no %s status of '%s' containing '%s'; seen: %s" % (
                 level, task, text, sorted(m for t, _, m in self.statuses if t == task)[:20]))
 
+    def test_forbidden_status(self):
+        for text in rospy.get_param("~forbid_status"):
+            found = sorted(set(m for _, _, m in self.statuses if text in m))
+            self.assertEqual(found, [], "status containing '%s'" % text)
+
 
 # Each check exists only when its parameter is set, so that no check passes by doing nothing.
 CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
           "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
           "test_outliers_gated": "~min_gated_outliers",
-          "test_expected_status": "~expect_status"}
+          "test_expected_status": "~expect_status",
+          "test_forbidden_status": "~forbid_status"}
 
 if __name__ == "__main__":
     rospy.init_node("check_scenario")

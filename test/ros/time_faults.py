@@ -95,7 +95,9 @@ class StampJump(TimeCase):
         # Estimates of the new time line at once: nothing dropped as "not newer".
         estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["old stamps"])
         self.assertGreater(len(estimates), 0.9 * 1.5 / DT)
-        self.assertTrue(all(abs(a - JUMP - s) < 1e-6 for a, s, _ in estimates[1:]))
+        # Stamped in the old time line (arrival lags the clock by up to a frame or two).
+        self.assertTrue(all(0.0 <= a - JUMP - s < 0.1 for a, s, _ in estimates[1:]),
+                        [(a, s) for a, s, _ in estimates[1:] if not 0.0 <= a - JUMP - s < 0.1])
         # The stamps jump forward 10 s: not a restart, the estimate goes on.
         estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["stamps fixed"])
         self.assertGreater(len(estimates), 0.9 * 1.5 / DT)

@@ -16,7 +16,10 @@
  * commands u = 0 while the obstacles are stale or their last array was rejected; it publishes
  * nothing while the estimates are fresh, so lock step keeps one command per estimate. After a
  * restart of either node the arm stays held until the estimate covers every segment again, since
- * AvoidanceController::step commands u = 0 while n < N.
+ * AvoidanceController::step commands u = 0 while n < N. An estimate stamped more than
+ * `~estimate_timeout` from the ROS time is not acted on (hold), and a ROS time that goes back
+ * (a looping bag) makes the node forget the inputs of the old time line. Obstacles and targets
+ * in other frames are transformed with tf without waiting (docs/fault_handling.md).
  */
 #pragma once
 

@@ -13,6 +13,7 @@
 
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
+#include "continuum_navigation/following_check.hpp"
 #include "continuum_navigation/manipulator_parameters.hpp"
 #include "continuum_navigation/simulation/plant.hpp"
 #include "continuum_navigation/potential_field.hpp"
@@ -115,6 +116,8 @@ TrackerParameters loadTrackerParameters(const ParameterReader& reader);
 /// Also checks estimator.init_state against segment_length [m].
 EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, double segment_length);
 AvoidanceParameters loadAvoidanceParameters(const ParameterReader& reader);
+/// The pose estimator's commanded-vs-observed check, `~following_check/<field>`.
+FollowingCheckParameters loadFollowingCheckParameters(const ParameterReader& reader);
 
 }  // namespace ros_glue
 }  // namespace continuum_navigation

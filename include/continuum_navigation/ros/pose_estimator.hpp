@@ -9,12 +9,19 @@
  * while a controller is connected, the frame is held for at most ~command_wait wall seconds, so
  * the result does not depend on which of the two messages the network delivers first.
  *
+ * The filter predicts over the interval between the frames' stamps (at most
+ * `~max_frame_interval`); a stamp further back than `~time_jump_tolerance` restarts the estimate.
+ * Frames in another frame than `~world_frame` are transformed with tf, never waiting. Beside the
+ * filter, a FollowingCheck compares the tips' commanded and measured motion (stalled actuator,
+ * frozen sensor). docs/fault_handling.md.
+ *
  * The diagnostics go out from a ROS timer at the tracker rate, not from the frames, so that a
  * silent tracker shows on /diagnostics: WARN after `~tracker_timeout` without a frame, ERROR
  * after ten times that.
  */
 #pragma once
 
+#include "continuum_navigation/following_check.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/ros/backbone_tf.hpp"
@@ -55,6 +62,8 @@ class PoseEstimator {
   /// The interval the filter predicts over for a frame at `stamp` [s]: since the previous
   /// frame, at most ~max_frame_interval; counts frames off the nominal rate.
   double predictionInterval(const ros::Time& stamp);
+  /// What the following check reports, naming the tips (empty: every tip follows).
+  std::string followingFault() const;
   /// Restarted by a time jump less than 1 s ago, or not fully active again since.
   bool restartedRecently(const ros::Time& now) const;
   /// The mean frame interval is off the nominal one (~expected_rate) by more than a factor 2.
@@ -68,6 +77,8 @@ class PoseEstimator {
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<MultiStageEkf> estimator_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
+  std::unique_ptr<FollowingCheck> following_check_;  // tracker motion vs commanded motion
+  std::unique_ptr<ChainState> check_chain_;          // the estimate before a step
   std::unique_ptr<WorldFrame> world_;  // tracker frames in another frame are moved into it
   std::string world_frame_ = "world";
   double command_timeout_ = 0.1;   // [s] ROS time: older commands count as zero
@@ -89,9 +100,9 @@ class PoseEstimator {
   diagnostic_updater::Updater updater_;
   ros::Timer diagnostic_timer_;
   ros::Time frame_time_;            // ROS time the last tracker frame arrived (zero: none yet)
-  /// trackerSilence(), rateOff(), restartedRecently(), no frame refused, as of the last
-  /// diagnostics.
-  std::tuple<int, bool, bool, bool> reported_{0, false, false, true};
+  /// trackerSilence(), rateOff(), restartedRecently(), no frame refused, faulty tips, as of the
+  /// last diagnostics.
+  std::tuple<int, bool, bool, bool, int> reported_{0, false, false, true, 0};
   double min_frequency_ = 0.0;
   double max_frequency_ = 0.0;
   std::unique_ptr<diagnostic_updater::HeaderlessTopicDiagnostic> input_diagnostic_;
