@@ -219,6 +219,9 @@ void MultiStageEkf::refreshOutputs(const Eigen::VectorXd& y, const std::vector<b
     }
     estimation_error_ += last_residual_norm_[i];
   }
+  // A finite reading can lie too far to square (beyond ~1e154 m), or the sum can overflow. Any
+  // epsilon above Omega closes the gate of Eq. 15: the largest finite value says as much.
+  estimation_error_ = std::min(estimation_error_, std::numeric_limits<double>::max());
 }
 
 Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
