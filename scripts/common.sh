@@ -14,7 +14,10 @@ DEBIAN_PACKAGES=(
   python3-numpy python3-matplotlib python3-yaml xvfb x11-apps imagemagick xauth
   python3-diagnostic-msgs python3-visualization-msgs iproute2 python3-pil xdotool x11-utils
   openssh-server openssh-client python3-paramiko
+  clang libclang-rt-14-dev
 )
+# clang (14 on Debian 12) builds the fuzz target (scripts/run_fuzz); its libFuzzer, ASan and UBSan
+# runtimes are in libclang-rt-14-dev, only recommended by clang.
 # openssh-server only provides the sshd binary for test/ros/multimachine.py, which runs its own
 # sshd inside a network namespace: the host's ssh service must not start (see install_dependencies).
 SSH_SERVER_PACKAGE=openssh-server
