@@ -55,7 +55,7 @@ class AvoidanceController {
    * @param diagnostics optional; filled on success.
    * @return u, 3 N tendon velocities [m/s], within the limits.
    * @throws std::invalid_argument on a wrong state size, a NaN/inf in the state, epsilon or
-   *         target, or an invalid obstacle.
+   *         target, a tendon deviation outside (-L, L), or an invalid obstacle.
    */
   Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, double epsilon,
                        const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles,

@@ -116,6 +116,17 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
                                 " entries, expected 3 n with 1 <= n <= " + std::to_string(big_n));
   }
   validation::requireFinite("estimated state", estimated_state);
+  // A tendon length L + l outside (0, 2 L) is no pose of the arm (the estimator keeps within
+  // 0.9 L): the kinematics has no segment for it, and FCL's GJK asserts on the giant body.
+  const double length = kinematics_->parameters().segment_length;
+  for (Eigen::Index j = 0; j < estimated_state.size(); ++j) {
+    if (!(std::abs(estimated_state[j]) < length)) {
+      throw std::invalid_argument("estimated state[" + std::to_string(j) + "] = " +
+                                  validation::formatValue(estimated_state[j]) +
+                                  " m is out of range: expected (-L, L), L = " +
+                                  validation::formatValue(length) + " m");
+    }
+  }
   if (!std::isfinite(epsilon) || epsilon < 0.0) {
     throw std::invalid_argument("estimation error epsilon = " + validation::formatValue(epsilon) +
                                 " is out of range: expected [0, inf)");
