@@ -30,6 +30,7 @@
 #include <continuum_navigation/TargetState.h>
 #include <geometry_msgs/PointStamped.h>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <array>
@@ -37,7 +38,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <memory>
 #include <new>
 #include <stdexcept>
@@ -113,12 +113,15 @@ bool read(ros::serialization::IStream* stream, MessageT<std::allocator<void>>* m
 }
 
 // ---------------------------------------------------------------------------------------------
-// The record history since the last reset: the input that replays a failure from a fresh process.
+// The records since the last reset, written to a file as they are read: whatever ends the process
+// (fail(), an abort inside FCL, an ASan report), running the fuzzer on that file replays the
+// failure from a fresh process. A run that ends normally removes it.
 
 struct History {
-  std::vector<std::uint8_t> records;  // the reset first, then every message read since
-  std::string artifact_prefix;        // libFuzzer's -artifact_prefix
-  std::uint64_t inputs = 0;           // inputs run in this process
+  std::string path;                  // <-artifact_prefix>sequence-<pid>
+  int fd = -1;                       // -1: not kept (the file could not be written)
+  std::vector<std::uint8_t> record;  // the record being written
+  std::uint64_t inputs = 0;          // inputs run in this process
 };
 History g_history;
 
@@ -126,27 +129,48 @@ History g_history;
 /// needs more history than this, and both starts are fuzzed.
 constexpr std::uint64_t kResetPeriod = 1000;
 
-void startHistory(RecordType reset) {
-  g_history.records.clear();
-  cn::fuzz::appendRecord(reset, &g_history.records);
+void writeHistory(const std::vector<std::uint8_t>& bytes) {
+  if (g_history.fd < 0) return;
+  if (write(g_history.fd, bytes.data(), bytes.size()) != static_cast<ssize_t>(bytes.size())) {
+    std::fprintf(stderr, "fuzz_message_handling: cannot write %s\n", g_history.path.c_str());
+    close(g_history.fd);
+    g_history.fd = -1;
+  }
 }
 
-/// Writes the history and names it: running the fuzzer on that file replays the failure.
-void writeReplay() {
-  const std::string path = g_history.artifact_prefix + "sequence-" + std::to_string(getpid()) +
-                           "-" + std::to_string(g_history.inputs);
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(g_history.records.data()),
-            static_cast<std::streamsize>(g_history.records.size()));
-  std::fprintf(stderr,
-               "fuzz_message_handling: every record since the last reset (a fresh process "
-               "replays the failure from it): %s\n",
-               out ? path.c_str() : "(could not be written)");
+void openHistory(const std::string& artifact_prefix) {
+  g_history.path = artifact_prefix + "sequence-" + std::to_string(getpid());
+  g_history.fd = open(g_history.path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND, 0644);
+  std::fprintf(stderr, "fuzz_message_handling: records since the last reset go to %s\n",
+               g_history.fd < 0 ? "(nowhere: cannot open it)" : g_history.path.c_str());
+}
+
+void removeHistory() {
+  if (g_history.fd < 0) return;
+  close(g_history.fd);
+  unlink(g_history.path.c_str());
+}
+
+void startHistory(RecordType reset) {
+  if (g_history.fd >= 0 && ftruncate(g_history.fd, 0) != 0) g_history.fd = -1;
+  g_history.record.clear();
+  cn::fuzz::appendRecord(reset, &g_history.record);
+  writeHistory(g_history.record);
+}
+
+template <typename Message>
+void recordMessage(RecordType type, const Message& message) {
+  g_history.record.clear();
+  cn::fuzz::appendRecord(type, message, &g_history.record);
+  writeHistory(g_history.record);
 }
 
 [[noreturn]] void fail(const std::string& what) {
   std::fprintf(stderr, "fuzz_message_handling: %s\n", what.c_str());
-  writeReplay();
+  std::fprintf(stderr,
+               "fuzz_message_handling: every record since the last reset (a fresh process "
+               "replays the failure from it): %s\n",
+               g_history.fd < 0 ? "(not kept)" : g_history.path.c_str());
   std::abort();
 }
 
@@ -445,9 +469,7 @@ bool handle(RecordType type, ros::serialization::IStream* stream) {
   const auto each = [](auto&& call) {
     for (auto& pipeline : g_pipelines) call(*pipeline);
   };
-  const auto record = [&](const auto& message) {
-    cn::fuzz::appendRecord(type, message, &g_history.records);
-  };
+  const auto record = [&](const auto& message) { recordMessage(type, message); };
   switch (type) {
     case RecordType::kTipPositions: {
       cn::TipPositions m;
@@ -508,10 +530,11 @@ void resetAll(RecordType reset) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
+  std::string artifact_prefix;
   for (int i = 1; i < *argc; ++i) {
     const char* flag = "-artifact_prefix=";
     if (std::strncmp((*argv)[i], flag, std::strlen(flag)) == 0) {
-      g_history.artifact_prefix = (*argv)[i] + std::strlen(flag);
+      artifact_prefix = (*argv)[i] + std::strlen(flag);
     }
   }
   if (const char* dir = std::getenv("FUZZ_WRITE_SEEDS")) {
@@ -521,8 +544,12 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
   }
   g_pipelines.push_back(std::make_unique<Pipeline>(3));
   g_pipelines.push_back(std::make_unique<Pipeline>(1));
+  openHistory(artifact_prefix);
   startHistory(RecordType::kResetCold);
-  std::atexit(printStats);
+  std::atexit([] {
+    printStats();
+    removeHistory();
+  });
   return 0;
 }
 
