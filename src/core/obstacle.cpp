@@ -145,8 +145,9 @@ std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
   // angle * bounding radius.
   const double bound = boundingRadius();
   const double motion = length + horizon * angular_velocity.norm() * bound;
-  const int intervals =
-      std::clamp(static_cast<int>(std::ceil(motion / std::max(bound, 1e-9))), 1, 8);
+  // Clamped before the conversion, which a fast obstacle's count would overflow (NaN: one).
+  const double wanted = std::ceil(motion / std::max(bound, 1e-9));
+  const int intervals = wanted >= 8.0 ? 8 : wanted >= 1.0 ? static_cast<int>(wanted) : 1;
   std::vector<Obstacle> copies;
   copies.reserve(intervals + 1);
   for (int k = 0; k <= intervals; ++k) {

@@ -23,7 +23,7 @@ void expectFiniteOutputs(const MultiStageEkf& est) {
 }
 }  // namespace
 
-TEST(MultiStageEkfExtremeReadings, EpsilonOfAReadingTooFarToSquareIsFinite) {
+TEST(MultiStageEkfExtremeInputs, EpsilonOfAReadingTooFarToSquareIsFinite) {
   // The fuzzer's frame: x = 6.9e274 m, whose square overflows. A new segment's first readings
   // are not gated, so the update uses it and epsilon (Eq. 15) sums its residual.
   const Kinematics kin = arm(1);
@@ -36,7 +36,7 @@ TEST(MultiStageEkfExtremeReadings, EpsilonOfAReadingTooFarToSquareIsFinite) {
   EXPECT_GT(est.estimationError(), 1e200);
 }
 
-TEST(MultiStageEkfExtremeReadings, EpsilonOfResidualsWhoseSumOverflowsIsFinite) {
+TEST(MultiStageEkfExtremeInputs, EpsilonOfResidualsWhoseSumOverflowsIsFinite) {
   // Each residual norm is finite (1e308 m), their sum over the three tips is not.
   const Kinematics kin = arm(3);
   MultiStageEkf est(kin, EstimatorParameters{});
