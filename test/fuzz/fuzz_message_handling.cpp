@@ -38,6 +38,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iostream>
 #include <memory>
 #include <new>
 #include <stdexcept>
@@ -437,6 +438,7 @@ class Pipeline {
 };
 
 std::vector<std::unique_ptr<Pipeline>> g_pipelines;
+bool g_print = false;  // FUZZ_PRINT set: every record read is printed (to look into an input)
 
 const char* const kRecordNames[cn::fuzz::kRecordTypes] = {
     "TipPositions", "TendonVelocity", "TendonState", "ObstacleArray",
@@ -469,7 +471,10 @@ bool handle(RecordType type, ros::serialization::IStream* stream) {
   const auto each = [](auto&& call) {
     for (auto& pipeline : g_pipelines) call(*pipeline);
   };
-  const auto record = [&](const auto& message) { recordMessage(type, message); };
+  const auto record = [&](const auto& message) {
+    recordMessage(type, message);
+    if (g_print) std::cerr << "--- " << kRecordNames[static_cast<int>(type)] << "\n" << message;
+  };
   switch (type) {
     case RecordType::kTipPositions: {
       cn::TipPositions m;
@@ -515,6 +520,7 @@ bool handle(RecordType type, ros::serialization::IStream* stream) {
     }
     case RecordType::kResetCold:
     case RecordType::kResetWarm:
+      if (g_print) std::cerr << "--- " << kRecordNames[static_cast<int>(type)] << "\n";
       startHistory(type);
       each([&](Pipeline& p) { p.reset(type); });
       return true;
@@ -537,6 +543,8 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
       artifact_prefix = (*argv)[i] + std::strlen(flag);
     }
   }
+  g_print = std::getenv("FUZZ_PRINT") != nullptr;
+  if (g_print) std::cerr.precision(17);  // every double as read
   if (const char* dir = std::getenv("FUZZ_WRITE_SEEDS")) {
     const int written = cn::fuzz::writeSeedCorpus(dir);
     std::fprintf(stderr, "fuzz_message_handling: %d seed inputs written to %s\n", written, dir);
