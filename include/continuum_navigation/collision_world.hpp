@@ -40,6 +40,9 @@ struct BodyDistance {
    */
   double distance = 0.0;
   bool overlapping = false;  ///< the body capsules and the obstacle intersect
+  /// The obstacle reaches the backbone polyline itself (the axis of the body capsules); then
+  /// distance <= -body_radius.
+  bool reaches_backbone = false;
   Eigen::Vector3d body_point =
       Eigen::Vector3d::Zero();  ///< nearest point on the body surface, world [m]
   Eigen::Vector3d obstacle_point =

@@ -282,6 +282,7 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
       // The obstacle reaches the backbone: push away from its core (the centre of a sphere, the
       // axis of a capsule, where the depth is exact, or the centre of the other shapes, for which
       // -body_radius is reported).
+      best.reaches_backbone = true;
       Eigen::Vector3d core_a = centre, core_b = centre;
       if (obstacle.shape == ObstacleShape::CAPSULE) {
         const Eigen::Vector3d half = 0.5 * obstacle.dimensions[1] * obstacle.pose.linear().col(2);

@@ -1,8 +1,15 @@
 // Body-obstacle distances with FCL: closed forms at a straight arm, gradient against finite
-// differences, overlap handling, several shapes and obstacles, bad inputs; segment-segment
-// distances (closestPoints / segmentDistance).
+// differences, overlap handling (what FCL itself returns there, obstacles that reach the backbone
+// or contain the arm), several shapes and obstacles, bad inputs; segment-segment distances
+// (closestPoints / segmentDistance).
 #include "continuum_navigation/collision_world.hpp"
 
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -172,6 +179,103 @@ TEST(CollisionWorld, CapsuleThroughTheBackbonePushesAwayFromItsAxis) {
   EXPECT_NEAR(d.distance, 0.004 - 0.01 - kBody, 1e-9);
   EXPECT_LT((d.normal - Eigen::Vector3d::UnitY()).norm(), 1e-9);
   EXPECT_NEAR(d.backbone_position.z(), 0.15, 1e-9);
+}
+
+namespace {
+/// FCL 0.7's own distance between a shape at the origin and one at `at` [m], and the nearest
+/// points it reports.
+double fclDistance(const std::shared_ptr<fcl::CollisionGeometryd>& a,
+                   const std::shared_ptr<fcl::CollisionGeometryd>& b, const Eigen::Vector3d& at,
+                   Eigen::Vector3d* on_a = nullptr) {
+  fcl::CollisionObjectd object_a(a), object_b(b);
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.translation() = at;
+  object_b.setTransform(t);
+  object_a.computeAABB();
+  object_b.computeAABB();
+  fcl::DistanceRequestd request(true);
+  fcl::DistanceResultd result;
+  fcl::distance(&object_a, &object_b, request, result);
+  if (on_a) *on_a = result.nearest_points[0];
+  return result.min_distance;
+}
+}  // namespace
+
+TEST(CollisionWorld, FclReportsMinusOneForOverlapsNotADepth) {
+  // What CollisionWorld works around: a body capsule (and a radius-0 axis capsule) against an
+  // obstacle that overlaps or contains it gives -1 with zero nearest points for sphere, box and
+  // cylinder, whatever the depth; capsule-capsule gives a signed distance. Separated: exact.
+  const auto body = std::make_shared<fcl::Capsuled>(kBody, 0.1);
+  const auto axis = std::make_shared<fcl::Capsuled>(0.0, 0.1);
+  const Eigen::Vector3d off(0.1, 0.2, 0.3);
+  Eigen::Vector3d point;
+  EXPECT_EQ(fclDistance(body, std::make_shared<fcl::Sphered>(10.0), off, &point), -1.0);
+  EXPECT_EQ(point, Eigen::Vector3d::Zero());
+  EXPECT_EQ(fclDistance(axis, std::make_shared<fcl::Sphered>(10.0), off), -1.0);
+  const auto small = std::make_shared<fcl::Sphered>(0.01);
+  EXPECT_EQ(fclDistance(body, small, {0.02, 0.0, 0.0}), -1.0);   // 5 mm deep
+  EXPECT_EQ(fclDistance(body, small, {0.002, 0.0, 0.0}), -1.0);  // inside the body
+  EXPECT_NEAR(fclDistance(body, small, {0.026, 0.0, 0.0}), 0.001, 1e-12);
+  EXPECT_EQ(fclDistance(body, std::make_shared<fcl::Boxd>(20.0, 20.0, 20.0), off), -1.0);
+  EXPECT_EQ(fclDistance(axis, std::make_shared<fcl::Boxd>(20.0, 20.0, 20.0), off), -1.0);
+  EXPECT_EQ(fclDistance(body, std::make_shared<fcl::Boxd>(0.02, 0.02, 0.02), {0.02, 0.0, 0.0}),
+            -1.0);
+  EXPECT_EQ(fclDistance(body, std::make_shared<fcl::Cylinderd>(10.0, 20.0), off), -1.0);
+  const double capsules = fclDistance(body, std::make_shared<fcl::Capsuled>(10.0, 20.0), off);
+  EXPECT_NEAR(capsules, std::hypot(0.1, 0.2) - 10.0 - kBody, 1e-9);
+}
+
+TEST(CollisionWorld, ObstaclesThatReachTheBackboneOrContainTheArm) {
+  Fixture f;
+  f.setState(bentState());
+  const std::vector<Eigen::Vector3d>& samples = f.world.samplePositions();
+  // A 10 m sphere containing the whole arm: the depth from the closest backbone point to its
+  // centre, exact for a sphere; a unit normal; reaches the backbone.
+  const Eigen::Vector3d centre(0.1, 0.2, 0.3);
+  double closest = INFINITY;
+  for (std::size_t k = 0; k + 1 < samples.size(); ++k) {
+    closest = std::min(closest, segmentDistance(samples[k], samples[k + 1], centre, centre));
+  }
+  f.world.setObstacles({Obstacle::sphere("huge", 10.0, centre)});
+  BodyDistance d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_TRUE(d.reaches_backbone);
+  EXPECT_NEAR(d.distance, closest - 10.0 - kBody, 1e-9);
+  EXPECT_NEAR(d.normal.norm(), 1.0, 1e-12);
+  EXPECT_TRUE(d.body_point.allFinite() && d.obstacle_point.allFinite());
+  // A 20 m box and a 10 m cylinder around it: -body_radius (no depth for these shapes).
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {20.0, 20.0, 20.0};
+  Obstacle cylinder = box;
+  cylinder.shape = ObstacleShape::CYLINDER;
+  cylinder.dimensions = {10.0, 20.0};
+  for (const Obstacle& o : {box, cylinder}) {
+    f.world.setObstacles({o});
+    d = f.world.distance(0);
+    EXPECT_TRUE(d.overlapping) << shapeName(o.shape);
+    EXPECT_TRUE(d.reaches_backbone) << shapeName(o.shape);
+    EXPECT_EQ(d.distance, -kBody) << shapeName(o.shape);
+    EXPECT_NEAR(d.normal.norm(), 1.0, 1e-12);
+  }
+  // A 5 mm sphere on the backbone, inside the body: reaches it, depth 5 mm + body radius.
+  const ChainState& chain = f.chain;
+  f.world.setObstacles({Obstacle::sphere("inner", 0.005, chain.position({1, 0.5}))});
+  d = f.world.distance(0);
+  EXPECT_TRUE(d.reaches_backbone);
+  EXPECT_NEAR(d.distance, -0.005 - kBody, 1e-5);
+  // Overlapping the body surface but not the backbone, and apart: it does not.
+  const Eigen::Vector3d side = chain.pose({1, 0.5}).linear().col(0);
+  f.world.setObstacles({Obstacle::sphere("shallow", 0.01, chain.position({1, 0.5}) + 0.02 * side),
+                        Obstacle::sphere("apart", 0.01, chain.position({1, 0.5}) + 0.03 * side)});
+  d = f.world.distance(0);
+  EXPECT_TRUE(d.overlapping);
+  EXPECT_FALSE(d.reaches_backbone);
+  EXPECT_NEAR(d.distance, 0.02 - 0.01 - kBody, 1e-5);  // to the sampled backbone polyline
+  d = f.world.distance(1);
+  EXPECT_FALSE(d.overlapping);
+  EXPECT_FALSE(d.reaches_backbone);
 }
 
 TEST(CollisionWorld, ObjectsAreMovedAndRebuiltOnlyWhenNeeded) {
