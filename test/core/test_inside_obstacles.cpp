@@ -1,0 +1,75 @@
+// Obstacles inside the estimated body: an obstacle that reaches the backbone as it is now, found
+// from the controller's distances without the look-ahead, and measured again as it is now when
+// only the volume it sweeps was measured.
+#include "continuum_navigation/inside_obstacles.hpp"
+
+#include "continuum_navigation/look_ahead.hpp"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+using namespace continuum_navigation;
+
+namespace {
+constexpr double kBody = 0.015;
+
+/// The straight arm (backbone on z from 0 to 0.36 m) and what the controller measures.
+struct Fixture {
+  Kinematics kinematics{ManipulatorParameters{}};
+  ChainState chain{kinematics, Eigen::VectorXd::Zero(9)};
+  CollisionWorld world{kinematics, kBody};
+  InsideObstacles inside{kinematics, kBody};
+
+  /// The flags with the controller's distances over look-ahead `horizon` [s].
+  std::vector<bool> find(const std::vector<Obstacle>& obstacles, double horizon) {
+    LookAhead look_ahead(horizon);
+    world.updateBody(chain);
+    look_ahead.setObstacles(obstacles, &world);
+    std::vector<BodyDistance> measured;
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      measured.push_back(look_ahead.distance(world, i));
+    }
+    return inside.find(chain, obstacles, measured, !(horizon > 0.0));
+  }
+};
+}  // namespace
+
+TEST(InsideObstacles, AnObstacleReachingTheBackboneIsInside) {
+  Fixture f;
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {20.0, 20.0, 20.0};
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("on the backbone", 0.01, {0.0, 0.0, 0.18}),
+      Obstacle::sphere("shallow", 0.01, {0.02, 0.0, 0.18}),  // 5 mm into the body
+      Obstacle::sphere("apart", 0.01, {0.05, 0.0, 0.18}),
+      Obstacle::sphere("containing the arm", 10.0, {0.1, 0.2, 0.3}),
+      box};
+  for (const double horizon : {0.0, 0.5}) {  // static obstacles: the same either way
+    EXPECT_EQ(f.find(obstacles, horizon), std::vector<bool>({true, false, false, true, true}))
+        << horizon;
+  }
+}
+
+TEST(InsideObstacles, WithTheLookAheadOnlyTheObstacleAsItIsNowCounts) {
+  Fixture f;
+  // Both swept capsules reach the backbone within 0.5 s; only the second sphere already does.
+  const std::vector<Obstacle> obstacles = {
+      Obstacle::sphere("arriving", 0.01, {0.04, 0.0, 0.18}, {-0.1, 0.0, 0.0}),
+      Obstacle::sphere("passing through", 0.01, {0.005, 0.0, 0.1}, {-0.1, 0.0, 0.0})};
+  EXPECT_EQ(f.find(obstacles, 0.5), std::vector<bool>({false, true}));
+  LookAhead look_ahead(0.5);
+  look_ahead.setObstacles(obstacles, &f.world);
+  EXPECT_TRUE(look_ahead.distance(f.world, 0).reaches_backbone);  // the swept volume does
+  EXPECT_EQ(f.find(obstacles, 0.0), std::vector<bool>({false, true}));
+  // No obstacles: nothing to find.
+  EXPECT_TRUE(f.find({}, 0.5).empty());
+}
+
+TEST(InsideObstacles, RejectsMismatchedDistances) {
+  Fixture f;
+  EXPECT_THROW(f.inside.find(f.chain, {Obstacle::sphere("s", 0.01, {0.0, 0.0, 0.1})}, {}, true),
+               std::invalid_argument);
+}
