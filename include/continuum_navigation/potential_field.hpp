@@ -43,10 +43,17 @@ Eigen::MatrixXd dampedPseudoInverse(const Eigen::Matrix3Xd& jacobian, double dam
 Eigen::VectorXd dampedInverseTimes(const Eigen::Matrix3Xd& jacobian, const Eigen::Vector3d& v,
                                    double damping);
 
+/// A tendon within this fraction of the tendon range of a length limit after a step is at it
+/// (the combinations stop tendons there up to rounding) [-].
+constexpr double kAtLengthLimit = 1e-9;
+
 /// What limitCommand() did.
 struct LimitReport {
   double velocity_scale = 1.0;  ///< factor applied to the whole command (<= 1)
-  int length_limited = 0;       ///< tendons whose command was cut at a length limit
+  /// Tendons at a length limit after the step (q_j + dt u_j within kAtLengthLimit of the range
+  /// of tendon_min or tendon_max, or beyond, and not moving back in): cut there by
+  /// limitCommand(), or stopped there by the combination, with every combination.
+  int length_limited = 0;
   int saturated = 0;            ///< tendons held at a length limit (controller; with `qp`:
                                 ///< tendons whose bound from a length limit is active)
   int velocity_limited = 0;     ///< `qp` only: tendons at their velocity bound
@@ -55,7 +62,8 @@ struct LimitReport {
 /**
  * @brief Limits a tendon command: first scales the whole vector (keeping its direction) so that
  *        every |u_j| <= tendon_velocity_max, then cuts each u_j so that q_j + dt u_j stays in
- *        [tendon_min, tendon_max] (a tendon already outside is only allowed to move back in).
+ *        [tendon_min, tendon_max] (a tendon already outside is only allowed to move back in),
+ *        and counts the tendons at a length limit after the step (LimitReport::length_limited).
  * @param q current (estimated) state [m]; @param u command [m/s], same size.
  */
 Eigen::VectorXd limitCommand(const Eigen::VectorXd& q, const Eigen::VectorXd& u,

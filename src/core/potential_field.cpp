@@ -56,18 +56,23 @@ Eigen::VectorXd limitCommand(const Eigen::VectorXd& q, const Eigen::VectorXd& u,
                                 .cwiseMin(parameters.tendon_velocity_max)
                                 .cwiseMax(-parameters.tendon_velocity_max);
   const double dt = parameters.dt;
+  const double lo = parameters.tendon_min;
+  const double hi = parameters.tendon_max;
+  // A tendon this close to a limit after the step is at it: the combinations stop tendons at
+  // their limits up to rounding (qp: its bounds, paper_sum / priority: the held tendons).
+  const double at_limit = kAtLengthLimit * (hi - lo);
   for (Eigen::Index j = 0; j < q.size(); ++j) {
     double& v = limited[j];
-    const double lo = parameters.tendon_min;
-    const double hi = parameters.tendon_max;
     if (v > 0.0 && q[j] + dt * v > hi) {
       v = std::max(0.0, (hi - q[j]) / dt);
       // Rounding may leave q + dt v one ulp above the limit.
       while (v > 0.0 && q[j] + dt * v > hi) v = std::nextafter(v, 0.0);
-      ++r.length_limited;
     } else if (v < 0.0 && q[j] + dt * v < lo) {
       v = std::min(0.0, (lo - q[j]) / dt);
       while (v < 0.0 && q[j] + dt * v < lo) v = std::nextafter(v, 0.0);
+    }
+    const double next = q[j] + dt * v;
+    if ((v >= 0.0 && next >= hi - at_limit) || (v <= 0.0 && next <= lo + at_limit)) {
       ++r.length_limited;
     }
   }

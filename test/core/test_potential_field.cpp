@@ -143,6 +143,30 @@ TEST(PotentialField, LimitsKeepDirectionAndNeverExceedBounds) {
   EXPECT_THROW(limitCommand(q, Eigen::VectorXd::Zero(6), p), std::invalid_argument);
 }
 
+TEST(PotentialField, LimitsCountTheTendonsAtALengthLimitAfterTheStep) {
+  const AvoidanceParameters p;  // limits +-30 mm, v_max 50 mm/s, dt 25 ms
+  Eigen::VectorXd q(6), u(6);
+  q << 0.0299, 0.03, 0.03, 0.031, -0.03, 0.0;
+  u << 0.01, 0.0, -0.01, 0.0, -0.02, 0.01;
+  // 0: cut at the limit; 1: at the limit, staying; 2: at the limit, moving back in; 3: beyond
+  // the limit, staying; 4: at the lower limit, pushed further; 5: mid-range.
+  LimitReport report;
+  const Eigen::VectorXd v = limitCommand(q, u, p, &report);
+  EXPECT_EQ(report.length_limited, 4);
+  EXPECT_NEAR(q[0] + p.dt * v[0], p.tendon_max, 1e-15);
+  EXPECT_EQ(v[2], -0.01);
+  // Every tendon exactly where a combination's bound leaves it (q + dt u at the limit, up to
+  // rounding): all counted.
+  Eigen::VectorXd at = Eigen::VectorXd::LinSpaced(6, -0.02, 0.02);
+  Eigen::VectorXd to_limit = (Eigen::VectorXd::Constant(6, p.tendon_max) - at) / p.dt;
+  to_limit = to_limit.cwiseMin(p.tendon_velocity_max);
+  at = Eigen::VectorXd::Constant(6, p.tendon_max) - p.dt * to_limit;
+  limitCommand(at, to_limit, p, &report);
+  EXPECT_EQ(report.length_limited, 6);
+  limitCommand(Eigen::VectorXd::Zero(6), Eigen::VectorXd::Zero(6), p, &report);
+  EXPECT_EQ(report.length_limited, 0);
+}
+
 namespace {
 void expectRejected(const std::string& field, double value, const std::string& fragment) {
   AvoidanceParameters p;
