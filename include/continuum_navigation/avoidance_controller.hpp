@@ -16,13 +16,18 @@
  * its column removed from every Jacobian, and the tasks are solved again with the remaining
  * tendons; then the whole command is scaled to the velocity limit. Around this, the unwinding out
  * of a constrained local minimum (unwinding.hpp) and the escape from a pinned pose
- * (escape_search.hpp). The controller never sees the true state.
+ * (escape_search.hpp). Inputs it cannot act on: an obstacle inside the estimated body
+ * (inside_obstacles.hpp) holds the arm (u = 0) while it is there; a target that unwinding
+ * cannot bring closer stalls the attraction, and the arm holds where the limits hold the tip
+ * (Unwinding::stalled). Both are flagged in the diagnostics. The controller never sees the true
+ * state.
  */
 #pragma once
 
 #include "continuum_navigation/avoidance_diagnostics.hpp"
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/escape_search.hpp"
+#include "continuum_navigation/inside_obstacles.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/look_ahead.hpp"
 #include "continuum_navigation/obstacle.hpp"
@@ -53,7 +58,8 @@ class AvoidanceController {
    * @param target p_d, world [m].
    * @param obstacles the obstacles at the current time (see Obstacle::at / obstaclesAt).
    * @param diagnostics optional; filled on success.
-   * @return u, 3 N tendon velocities [m/s], within the limits.
+   * @return u, 3 N tendon velocities [m/s], within the limits; 0 while an obstacle is inside the
+   *         estimated body (AvoidanceDiagnostics::obstacle_inside).
    * @throws std::invalid_argument on a wrong state size, a NaN/inf in the state, epsilon or
    *         target, or an invalid obstacle.
    */
@@ -74,8 +80,8 @@ class AvoidanceController {
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
   /// Forgets what step() carries from one step to the next (the count of steps with the
-  /// attraction blocked, the unwinding, an escape under way), e.g. on a new target: the next step
-  /// is that of a new controller.
+  /// attraction blocked, the unwinding, the best blocked pose and a stall, an escape under way),
+  /// e.g. on a new target: the next step is that of a new controller.
   void resetModes();
 
   const AvoidanceParameters& parameters() const { return parameters_; }
@@ -102,13 +108,16 @@ class AvoidanceController {
   /// Eq. 12 at the tip: J_e and w p_dot_pd, the first task of terms_.
   void attraction(const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity, double w,
                   std::size_t num_obstacles, AvoidanceDiagnostics* diag);
-  /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_.
+  /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_;
+  /// marks the obstacles inside the body.
   void repulsions(const std::vector<Obstacle>& obstacles, double w, AvoidanceDiagnostics* diag);
   /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).
   ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d, double w,
                               Eigen::Matrix3Xd* psp_jacobian) const;
   /// The centering velocity k w (l_mid - l) [m/s], zero with the gate closed or k = 0.
   Eigen::VectorXd centering(const Eigen::VectorXd& estimated_state, double w) const;
+  /// u = 0: while an obstacle is inside the body, or the attraction is stalled.
+  Eigen::VectorXd holdCommand(const Eigen::VectorXd& estimated_state, AvoidanceDiagnostics* diag);
   /// The unwinding command: the centering alone, within the limits.
   Eigen::VectorXd unwindCommand(const Eigen::VectorXd& estimated_state,
                                 const Eigen::VectorXd& centre, AvoidanceDiagnostics* diag);
@@ -120,9 +129,10 @@ class AvoidanceController {
   Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
                          const std::vector<Obstacle>& obstacles, bool any_active,
                          AvoidanceDiagnostics* diag);
-  /// Counts the step toward the unwinding if the length limits blocked its attraction.
-  void countBlocked(const Eigen::VectorXd& u, double w, bool any_active,
-                    const AvoidanceDiagnostics& diag);
+  /// Counts the step toward the unwinding if the length limits blocked its attraction; flags a
+  /// stalled attraction as an unreachable target and returns whether it is stalled.
+  bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,
+                    AvoidanceDiagnostics* diag);
 
   const Kinematics* kinematics_;
   AvoidanceParameters parameters_;
@@ -132,7 +142,10 @@ class AvoidanceController {
   std::unique_ptr<TaskCombination> combination_;  // parameters_.combination
   LookAhead look_ahead_;
   Unwinding unwinding_;
+  double reach_radius_;  // reachRadius() [m]
   EscapeSearch escape_search_;
+  InsideObstacles inside_obstacles_;
+  std::vector<BodyDistance> measured_;  // this step's distance to each obstacle (or its volume)
   bool escaping_ = false;  // the last step's command was an escape move
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
 };

@@ -19,7 +19,11 @@ namespace continuum_navigation {
 struct ObstacleInfluence {
   std::string id;            ///< obstacle id
   double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
-  bool overlapping = false;  ///< estimated body intersects the obstacle
+  bool overlapping = false;  ///< estimated body intersects the obstacle (its swept volume with
+                             ///< the look-ahead)
+  /// The obstacle as it is now reaches the backbone of the estimated body (inside_obstacles.hpp):
+  /// an input Eq. 13 cannot act on, so the step holds (u = 0).
+  bool inside = false;
   bool active = false;       ///< rho < rho0 and gate open: repulsion applied
   Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]
   Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();  ///< nearest obstacle point [m]
@@ -39,6 +43,7 @@ struct AvoidanceDiagnostics {
   int active_segments = 0;  ///< segments in the estimated state (gate closed while < N)
   Eigen::Vector3d tip_position = Eigen::Vector3d::Zero();  ///< estimated tip p(q_hat, chi_N) [m]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();        ///< p_d [m]
+  double target_distance = 0.0;  ///< |p_tip - p_d| of the estimated tip [m] (all N segments)
   /// w p_dot_pd of Eq. 12, plus w p_dot_d for a moving target [m/s]
   Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();
   std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
@@ -48,6 +53,12 @@ struct AvoidanceDiagnostics {
   bool unwinding = false;        ///< this step unwound the tendons toward mid-range (unwind_delay)
   bool escape_searched = false;  ///< the push was pinned: this step ran the escape search
   bool escaping = false;         ///< this step's command is an escape move (escape_horizon)
+  /// An obstacle is inside the body (ObstacleInfluence::inside): this step holds, u = 0.
+  bool obstacle_inside = false;
+  /// The target is out of reach (farther from the base than reachRadius()), or the limits block
+  /// the attraction and unwinding does not bring the tip closer (Unwinding::stalled()): the tip
+  /// stays at the closest point it reached, target_distance from the target.
+  bool target_unreachable = false;
 };
 
 }  // namespace continuum_navigation

@@ -41,7 +41,9 @@ AvoidanceController::AvoidanceController(const Kinematics& kinematics,
       combination_(makeTaskCombination(parameters_)),
       look_ahead_(parameters_.prediction_horizon),
       unwinding_(parameters_),
-      escape_search_(kinematics, parameters_) {}
+      reach_radius_(reachRadius(kinematics, parameters_)),
+      escape_search_(kinematics, parameters_),
+      inside_obstacles_(kinematics, parameters_.body_radius) {}
 
 Eigen::Vector3d AvoidanceController::lateralNormal(const Obstacle& obstacle, const BodyDistance& d,
                                                    double lateral) {
@@ -93,7 +95,16 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   const double w = potential_field::gate(epsilon, parameters_.omega);
   diag.gate = w;
   attraction(target, target_velocity, w, obstacles.size(), &diag);
+  // The base of segment 1 is the world origin.
+  const bool reachable = target.norm() <= reach_radius_;
+  diag.target_unreachable = !reachable;
   repulsions(obstacles, w, &diag);
+  if (diag.obstacle_inside) {
+    // Eq. 13 has no direction out of an obstacle that reaches the backbone (none at all out of
+    // one that contains the arm), and the true body cannot be inside a solid: hold until it is
+    // gone.
+    return finish(holdCommand(estimated_state, &diag), &diag, diagnostics);
+  }
   const Eigen::VectorXd centre = centering(estimated_state, w);
   const bool any_active = anyActive(diag);
   if (unwinding_.continues(estimated_state, any_active, w)) {
@@ -102,7 +113,9 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   Eigen::VectorXd u = combination_->command(estimated_state, w, terms_, centre, &diag);
   u = limits(estimated_state, u, &diag);
   u = escape(estimated_state, u, obstacles, any_active, &diag);
-  countBlocked(u, w, any_active, diag);
+  // A stalled attraction: the tip stays where the limits hold it (the combination's command
+  // there only chatters between the limits or circles the closest point).
+  if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(estimated_state, &diag);
   return finish(std::move(u), &diag, diagnostics);
 }
 
@@ -152,6 +165,7 @@ void AvoidanceController::attraction(const Eigen::Vector3d& target,
   Eigen::Vector3d tip;
   chain_.positionAndJacobian(tipOf(kinematics_->numSegments() - 1), &tip, &terms_.jacobians[0]);
   diag->tip_position = tip;
+  diag->target_distance = (tip - target).norm();
   diag->attractive_velocity = potential_field::attractiveVelocity(tip, target, parameters_.c, w);
   // A moving target: its velocity as a feed-forward (skipped for a static one, whose task is
   // Eq. 12 exactly).
@@ -164,14 +178,22 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles, dou
   world_.updateBody(chain_);
   look_ahead_.setObstacles(obstacles, &world_);
   diag->obstacles.reserve(obstacles.size());
+  measured_.resize(obstacles.size());
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    BodyDistance d = look_ahead_.distance(world_, i);
+    BodyDistance& d = measured_[i];
+    d = look_ahead_.distance(world_, i);
     if (parameters_.lateral_escape > 0.0) {
       d.normal = lateral_escape::lateralNormal(obstacles[i], d, parameters_.lateral_escape);
     }
     ObstacleInfluence inf = influence(obstacles[i], d, w, &terms_.jacobians[1 + i]);
     terms_.velocities[1 + i] = inf.repulsive_velocity;
     diag->obstacles.push_back(std::move(inf));
+  }
+  const std::vector<bool>& inside =
+      inside_obstacles_.find(chain_, obstacles, measured_, !(look_ahead_.horizon() > 0.0));
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    diag->obstacles[i].inside = inside[i];
+    if (inside[i]) diag->obstacle_inside = true;
   }
 }
 
@@ -207,6 +229,18 @@ Eigen::VectorXd AvoidanceController::centering(const Eigen::VectorXd& estimated_
   const Eigen::Index m = estimated_state.size();
   if (!(p.centering_gain > 0.0 && w > 0.0)) return Eigen::VectorXd::Zero(m);
   return w * p.centering_gain * (tendonMidRange(p, m) - estimated_state);
+}
+
+Eigen::VectorXd AvoidanceController::holdCommand(const Eigen::VectorXd& estimated_state,
+                                                 AvoidanceDiagnostics* diag) {
+  escaping_ = false;
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(estimated_state.size());
+  for (ObstacleInfluence& inf : diag->obstacles) inf.tendon_velocity = u;
+  diag->unlimited_command = u;
+  const int saturated = diag->limits.saturated;
+  potential_field::limitCommand(estimated_state, u, parameters_, &diag->limits);
+  diag->limits.saturated = saturated;
+  return u;
 }
 
 Eigen::VectorXd AvoidanceController::unwindCommand(const Eigen::VectorXd& estimated_state,
@@ -249,10 +283,16 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
   return command;
 }
 
-void AvoidanceController::countBlocked(const Eigen::VectorXd& u, double w, bool any_active,
-                                       const AvoidanceDiagnostics& diag) {
+bool AvoidanceController::countBlocked(const Eigen::VectorXd& u, double w, bool any_active,
+                                       bool reachable, AvoidanceDiagnostics* diag) {
+  // A pose a dodge left, or one under a closed gate, is not where the attraction alone led.
+  if (any_active || w <= 0.0) unwinding_.forgetBlockedPoses();
   const double realised = attractionRealised(terms_.jacobians[0], terms_.velocities[0], u);
-  unwinding_.countStep(attractionBlocked(w, any_active, diag.limits.saturated, realised));
+  const bool blocked =
+      attractionBlocked(w, any_active, diag->limits.saturated, realised, diag->target_distance);
+  unwinding_.countStep(blocked, diag->target_distance, reachable);
+  if (unwinding_.stalled()) diag->target_unreachable = true;
+  return unwinding_.stalled();
 }
 
 }  // namespace continuum_navigation

@@ -172,19 +172,25 @@ TEST(AvoidanceController, OverlapPushesOutWithoutNaN) {
   const Eigen::VectorXd q = state();
   const ChainState chain(kinematics, q);
   const Eigen::Vector3d b = chain.position({1, 0.5});
-  for (double offset : {0.018, 0.0}) {  // surfaces overlap; sphere on the backbone itself
-    const Obstacle o = Obstacle::sphere("s", 0.01, b + Eigen::Vector3d(0.0, offset, 0.0));
-    AvoidanceDiagnostics diag;
-    const Eigen::VectorXd u = controller.step(q, 0.0, chain.position(tipOf(2)), {o}, &diag);
-    ASSERT_TRUE(u.allFinite());
-    EXPECT_TRUE(diag.obstacles[0].overlapping);
-    EXPECT_LE(diag.obstacles[0].rho, 0.0);
-    EXPECT_NEAR(u.cwiseAbs().maxCoeff(), controller.parameters().tendon_velocity_max, 1e-12);
-    CollisionWorld world(kinematics, controller.parameters().body_radius);
-    world.setObstacles({o});
-    world.updateBody(ChainState(kinematics, q + 0.025 * u));
-    EXPECT_GT(world.distance(0).distance, diag.obstacles[0].rho);
-  }
+  // The surfaces overlap, the backbone is not reached: pushed out at the velocity limit.
+  const Obstacle o = Obstacle::sphere("s", 0.01, b + Eigen::Vector3d(0.0, 0.018, 0.0));
+  AvoidanceDiagnostics diag;
+  Eigen::VectorXd u = controller.step(q, 0.0, chain.position(tipOf(2)), {o}, &diag);
+  ASSERT_TRUE(u.allFinite());
+  EXPECT_TRUE(diag.obstacles[0].overlapping);
+  EXPECT_FALSE(diag.obstacles[0].inside);
+  EXPECT_LE(diag.obstacles[0].rho, 0.0);
+  EXPECT_NEAR(u.cwiseAbs().maxCoeff(), controller.parameters().tendon_velocity_max, 1e-12);
+  CollisionWorld world(kinematics, controller.parameters().body_radius);
+  world.setObstacles({o});
+  world.updateBody(ChainState(kinematics, q + 0.025 * u));
+  EXPECT_GT(world.distance(0).distance, diag.obstacles[0].rho);
+  // A sphere on the backbone itself is inside the body: held (test_impossible_inputs).
+  const Obstacle on = Obstacle::sphere("s", 0.01, b);
+  u = controller.step(q, 0.0, chain.position(tipOf(2)), {on}, &diag);
+  EXPECT_EQ(u, Eigen::VectorXd::Zero(9));
+  EXPECT_TRUE(diag.obstacles[0].inside);
+  EXPECT_LE(diag.obstacles[0].rho, -controller.parameters().body_radius);
 }
 
 TEST(AvoidanceController, ClosedLoopNeverExceedsLimits) {

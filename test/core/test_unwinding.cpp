@@ -1,15 +1,19 @@
 // Unwinding out of a constrained local minimum: the blocked-step count, the trigger after
-// unwind_delay / dt blocked steps, the exit within a quarter of the range of the middle, and the
-// blocked test itself.
+// unwind_delay / dt blocked steps, the exit within a quarter of the range of the middle, the
+// blocked test itself, and the stall where unwinding cannot help (a target out of reach, or the
+// same blocked distance again after an unwinding).
 #include "continuum_navigation/unwinding.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 using namespace continuum_navigation;
 
 namespace {
+constexpr double kFar = 0.1;  // a blocked tip's distance to its target [m]
+
 /// unwind_delay in control steps.
 int delaySteps(const AvoidanceParameters& p) {
   return static_cast<int>(std::lround(p.unwind_delay / p.dt));
@@ -18,7 +22,7 @@ int delaySteps(const AvoidanceParameters& p) {
 /// An Unwinding that has just started (delaySteps blocked steps).
 Unwinding started(const AvoidanceParameters& p) {
   Unwinding unwinding(p);
-  for (int k = 0; k < delaySteps(p); ++k) unwinding.countStep(true);
+  for (int k = 0; k < delaySteps(p); ++k) unwinding.countStep(true, kFar, true);
   return unwinding;
 }
 }  // namespace
@@ -28,11 +32,11 @@ TEST(Unwinding, StartsAfterUnwindDelayOfBlockedSteps) {
   ASSERT_EQ(delaySteps(p), 40);
   Unwinding unwinding(p);
   for (int k = 1; k < delaySteps(p); ++k) {
-    unwinding.countStep(true);
+    unwinding.countStep(true, kFar, true);
     EXPECT_FALSE(unwinding.active()) << k;
     EXPECT_EQ(unwinding.blockedSteps(), k);
   }
-  unwinding.countStep(true);
+  unwinding.countStep(true, kFar, true);
   EXPECT_TRUE(unwinding.active());
   EXPECT_EQ(unwinding.blockedSteps(), 0);  // the count starts again
 }
@@ -40,12 +44,12 @@ TEST(Unwinding, StartsAfterUnwindDelayOfBlockedSteps) {
 TEST(Unwinding, AFreeStepRestartsTheCount) {
   const AvoidanceParameters p;
   Unwinding unwinding(p);
-  for (int k = 1; k < delaySteps(p); ++k) unwinding.countStep(true);
-  unwinding.countStep(false);
+  for (int k = 1; k < delaySteps(p); ++k) unwinding.countStep(true, kFar, true);
+  unwinding.countStep(false, kFar, true);
   EXPECT_EQ(unwinding.blockedSteps(), 0);
-  for (int k = 1; k < delaySteps(p); ++k) unwinding.countStep(true);
+  for (int k = 1; k < delaySteps(p); ++k) unwinding.countStep(true, kFar, true);
   EXPECT_FALSE(unwinding.active());
-  unwinding.countStep(true);
+  unwinding.countStep(true, kFar, true);
   EXPECT_TRUE(unwinding.active());
 }
 
@@ -56,7 +60,7 @@ TEST(Unwinding, NeverStartsWithoutDelayOrCentering) {
   no_centering.centering_gain = 0.0;
   for (const AvoidanceParameters& p : {no_delay, no_centering}) {
     Unwinding unwinding(p);
-    for (int k = 0; k < 1000; ++k) unwinding.countStep(true);
+    for (int k = 0; k < 1000; ++k) unwinding.countStep(true, kFar, true);
     EXPECT_FALSE(unwinding.active());
   }
 }
@@ -94,7 +98,7 @@ TEST(Unwinding, EndsWhenAnObstacleIsActiveOrTheGateCloses) {
 TEST(Unwinding, ResetForgetsTheCountAndTheUnwinding) {
   const AvoidanceParameters p;
   Unwinding unwinding = started(p);
-  unwinding.countStep(true);
+  unwinding.countStep(true, kFar, true);
   unwinding.reset();
   EXPECT_FALSE(unwinding.active());
   EXPECT_EQ(unwinding.blockedSteps(), 0);
@@ -119,11 +123,116 @@ TEST(Unwinding, AttractionRealisedIsTheShareOfTheWantedTipVelocity) {
   EXPECT_EQ(attractionRealised(j_e, Eigen::Vector3d::Zero(), u), 1.0);  // nothing wanted
 }
 
-TEST(Unwinding, BlockedNeedsAnOpenGateNoObstacleHeldTendonsAndLittleProgress) {
+TEST(Unwinding, BlockedNeedsAnOpenGateNoObstacleHeldTendonsLittleProgressAndAFarTip) {
   const double little = kBlockedAttractionFraction - 0.01;
-  EXPECT_TRUE(attractionBlocked(1.0, false, 1, little));
-  EXPECT_FALSE(attractionBlocked(0.0, false, 1, little));
-  EXPECT_FALSE(attractionBlocked(1.0, true, 1, little));
-  EXPECT_FALSE(attractionBlocked(1.0, false, 0, little));
-  EXPECT_FALSE(attractionBlocked(1.0, false, 1, kBlockedAttractionFraction));
+  EXPECT_TRUE(attractionBlocked(1.0, false, 1, little, kFar));
+  EXPECT_FALSE(attractionBlocked(0.0, false, 1, little, kFar));
+  EXPECT_FALSE(attractionBlocked(1.0, true, 1, little, kFar));
+  EXPECT_FALSE(attractionBlocked(1.0, false, 0, little, kFar));
+  EXPECT_FALSE(attractionBlocked(1.0, false, 1, kBlockedAttractionFraction, kFar));
+  // A tip at the target: the centering outweighs the small attraction there; nothing to unwind.
+  EXPECT_FALSE(attractionBlocked(1.0, false, 1, little, kTargetReachedDistance));
+  EXPECT_TRUE(attractionBlocked(1.0, false, 1, little, 1.01 * kTargetReachedDistance));
+}
+
+namespace {
+/// Ends an unwinding under way: the tendons are back near the middle.
+void endUnwinding(const AvoidanceParameters& p, Unwinding* unwinding) {
+  ASSERT_TRUE(unwinding->active());
+  EXPECT_FALSE(unwinding->continues(tendonMidRange(p, 9), false, 1.0));
+  ASSERT_FALSE(unwinding->active());
+}
+
+/// Counts unwind_delay of blocked steps with the tip `distance` [m] from the target.
+void blockFor(const AvoidanceParameters& p, double distance, bool reachable,
+              Unwinding* unwinding) {
+  for (int k = 0; k < delaySteps(p); ++k) unwinding->countStep(true, distance, reachable);
+}
+}  // namespace
+
+TEST(Unwinding, UnwindsAgainOnlyWhenTheLastUnwindingGotTheTipCloser) {
+  const AvoidanceParameters p;
+  Unwinding unwinding = started(p);  // blocked kFar from the target
+  EXPECT_EQ(unwinding.bestBlockedDistance(), kFar);
+  EXPECT_FALSE(unwinding.stalled());
+  endUnwinding(p, &unwinding);
+  // Blocked again, less than kUnwindImprovement closer: the same minimum, no second unwinding.
+  blockFor(p, kFar - 0.9 * kUnwindImprovement, true, &unwinding);
+  EXPECT_FALSE(unwinding.active());
+  EXPECT_TRUE(unwinding.stalled());
+  for (int k = 0; k < 10 * delaySteps(p); ++k) unwinding.countStep(true, kFar, true);
+  EXPECT_FALSE(unwinding.active());
+  EXPECT_TRUE(unwinding.stalled());
+  EXPECT_EQ(unwinding.blockedSteps(), 0);  // no count while stalled
+  // The attraction moves the tip again (e.g. the target moved): the stall is over.
+  unwinding.countStep(false, kFar, true);
+  EXPECT_FALSE(unwinding.stalled());
+  // Blocked more than kUnwindImprovement closer than the best blocked pose: unwinding helped.
+  const double closer = unwinding.bestBlockedDistance() - 1.1 * kUnwindImprovement;
+  blockFor(p, closer, true, &unwinding);
+  EXPECT_TRUE(unwinding.active());
+  EXPECT_FALSE(unwinding.stalled());
+  EXPECT_EQ(unwinding.bestBlockedDistance(), closer);
+}
+
+TEST(Unwinding, ATargetOutOfReachStallsWithoutUnwinding) {
+  const AvoidanceParameters p;
+  Unwinding unwinding(p);
+  for (int k = 1; k < delaySteps(p); ++k) unwinding.countStep(true, 0.6, false);
+  EXPECT_FALSE(unwinding.stalled());  // only after unwind_delay
+  unwinding.countStep(true, 0.6, false);
+  EXPECT_FALSE(unwinding.active());
+  EXPECT_TRUE(unwinding.stalled());
+  EXPECT_EQ(unwinding.bestBlockedDistance(), 0.6);
+}
+
+TEST(Unwinding, ForgettingTheBlockedPosesAllowsAnotherUnwinding) {
+  // After an obstacle acted the blocked pose is a dodge's, not the attraction's.
+  const AvoidanceParameters p;
+  Unwinding unwinding = started(p);
+  endUnwinding(p, &unwinding);
+  blockFor(p, kFar, true, &unwinding);
+  ASSERT_TRUE(unwinding.stalled());
+  unwinding.forgetBlockedPoses();
+  EXPECT_FALSE(unwinding.stalled());
+  EXPECT_TRUE(std::isinf(unwinding.bestBlockedDistance()));
+  blockFor(p, kFar, true, &unwinding);
+  EXPECT_TRUE(unwinding.active());
+  // reset() forgets them too.
+  unwinding.reset();
+  EXPECT_TRUE(std::isinf(unwinding.bestBlockedDistance()));
+  EXPECT_FALSE(unwinding.stalled());
+}
+
+TEST(Unwinding, NeverStallsWithoutDelayOrCentering) {
+  AvoidanceParameters no_delay;
+  no_delay.unwind_delay = 0.0;
+  AvoidanceParameters no_centering;
+  no_centering.centering_gain = 0.0;
+  for (const AvoidanceParameters& p : {no_delay, no_centering}) {
+    Unwinding unwinding(p);
+    for (int k = 0; k < 1000; ++k) unwinding.countStep(true, kFar, false);
+    EXPECT_FALSE(unwinding.stalled());
+    EXPECT_FALSE(unwinding.active());
+  }
+}
+
+TEST(Unwinding, ReachRadiusHoldsEveryBackbonePoint) {
+  // N (L + tendon_max): the straight arm with every tendon at its upper limit reaches it.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const AvoidanceParameters p;
+  const double reach = reachRadius(kinematics, p);
+  EXPECT_NEAR(reach, 3 * (0.12 + 0.03), 1e-15);
+  const ChainState longest(kinematics, Eigen::VectorXd::Constant(9, p.tendon_max));
+  EXPECT_NEAR(longest.position(tipOf(2)).norm(), reach, 1e-12);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> tendon(p.tendon_min, p.tendon_max);
+  for (int trial = 0; trial < 500; ++trial) {
+    Eigen::VectorXd q(9);
+    for (Eigen::Index j = 0; j < 9; ++j) q[j] = tendon(rng);
+    const ChainState chain(kinematics, q);
+    for (const BackbonePoint& b : kinematics.backboneSamples()) {
+      ASSERT_LE(chain.position(b).norm(), reach * (1.0 + 1e-12));
+    }
+  }
 }
