@@ -42,6 +42,7 @@
        rviz tests fail naming the missing tool); iproute2, openssh-server/-client and
        python3-paramiko for the two-machine test (which also needs root or sudo). -->
   <test_depend>rostest</test_depend>
+  <test_depend>rosnode</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>xvfb</test_depend>

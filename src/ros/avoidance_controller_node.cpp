@@ -282,7 +282,10 @@ void AvoidanceControllerNode::publishHold(const ros::Time& stamp) {
 }
 
 void AvoidanceControllerNode::updateDiagnostics(const InputFaults& faults) {
-  ros_glue::updateDiagnostics(updater_, std::make_pair(faults, holding_), &reported_);
+  ros_glue::updateDiagnostics(updater_,
+                              std::make_tuple(faults, holding_, diagnostics_.obstacle_inside,
+                                              diagnostics_.target_unreachable),
+                              &reported_);
 }
 
 void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
@@ -444,6 +447,17 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else if (!have_target_) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    "no target: commanding u = 0 until one arrives on target or target_state");
+  } else if (diagnostics_.obstacle_inside) {
+    std::string ids;
+    for (const ObstacleInfluence& o : diagnostics_.obstacles) {
+      if (o.inside) ids += (ids.empty() ? " '" : ", '") + o.id + "'";
+    }
+    status.summaryf(Status::ERROR, "obstacle inside the body%s: holding (u = 0)", ids.c_str());
+  } else if (diagnostics_.target_unreachable) {
+    status.summaryf(Status::WARN,
+                    "target unreachable: %.3f m left (the tip stays at the closest point it "
+                    "reaches)",
+                    diagnostics_.target_distance);
   } else if (diagnostics_.gate <= 0.0) {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    "gate closed: waiting for the estimate to converge (Eq. 15)");
@@ -466,6 +480,9 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
   status.add("tendons at a length limit", diagnostics_.limits.length_limited);
   status.add("unwinding", diagnostics_.unwinding);
+  status.add("obstacle inside the body", diagnostics_.obstacle_inside);
+  status.add("target unreachable", diagnostics_.target_unreachable);
+  status.add("target distance [m]", diagnostics_.target_distance);
   status.add("escape search steps", escape_search_steps_);
   status.add("escape steps", escape_steps_);
   status.add("commands", commands_);

@@ -37,6 +37,7 @@
 #include <visualization_msgs/InteractiveMarkerFeedback.h>
 
 #include <memory>
+#include <tuple>
 #include <utility>
 
 namespace continuum_navigation {
@@ -90,8 +91,9 @@ class AvoidanceControllerNode {
   InputFaults inputFaults(const ros::Time& now) const;
   /// Publishes u = 0 with the gate closed, stamped `stamp`.
   void publishHold(const ros::Time& stamp);
-  /// Diagnostics at once when the faults or the kind of command (hold or not) changed, else
-  /// when they are due: the first command after a fault clears shows without a period's delay.
+  /// Diagnostics at once when the faults, the kind of command (hold or not) or the controller's
+  /// own faults (an obstacle inside the body, an unreachable target) changed, else when they are
+  /// due: the first command after a fault clears shows without a period's delay.
   void updateDiagnostics(const InputFaults& faults);
 
   ros::NodeHandle node_handle_;
@@ -135,7 +137,9 @@ class AvoidanceControllerNode {
   ros::Time estimate_time_;          // ROS time the last accepted estimate arrived
   ros::Time start_time_;             // first non-zero ROS time the node saw
   bool holding_ = false;             // the last command was a hold (u = 0 for a fault)
-  std::pair<InputFaults, bool> reported_;  // faults and holding_ as of the last diagnostics
+  // Faults, holding_ and the controller's obstacle_inside and target_unreachable as of the last
+  // diagnostics.
+  std::tuple<InputFaults, bool, bool, bool> reported_;
   long hold_commands_ = 0;           // u = 0 published for a missing or stale input
   AvoidanceDiagnostics diagnostics_;
   long commands_ = 0;
