@@ -67,6 +67,7 @@ int AvoidanceController::closestPsp(const BackbonePoint& point) const {
 
 void AvoidanceController::resetModes() {
   unwinding_.reset();
+  inside_obstacles_.reset();
   escaping_ = false;
 }
 
@@ -144,6 +145,7 @@ Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& 
   const Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * kinematics_->numSegments());
   diag->gate = 0.0;
   escaping_ = false;
+  inside_obstacles_.reset();  // no body to follow the obstacles' overlaps on
   chain_.update(estimated_state);
   diag->tip_position = chain_.position(tipOf(diag->active_segments - 1));
   for (const Obstacle& o : obstacles) {

@@ -15,20 +15,29 @@ const std::vector<bool>& InsideObstacles::find(const ChainState& chain,
                           static_cast<Eigen::Index>(measured.size()),
                           static_cast<Eigen::Index>(obstacles.size()));
   inside_.assign(obstacles.size(), false);
+  next_overlapping_.clear();
   bool world_set = false;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    if (!measured[i].reaches_backbone) continue;  // neither does the obstacle inside its volume
-    if (measured_now) {
+    if (!measured[i].overlapping) continue;  // neither does the obstacle inside its volume
+    BodyDistance now = measured[i];
+    if (!measured_now) {
+      if (!world_set) {
+        world_.updateBody(chain);
+        world_.setObstacles(obstacles);
+        world_set = true;
+      }
+      now = world_.distance(i);
+      if (!now.overlapping) continue;
+    }
+    const std::string key = obstacles[i].id.empty() ? "#" + std::to_string(i) : obstacles[i].id;
+    // From an overlap of the body to its backbone: moved through the surface, pushed out.
+    if (now.reaches_backbone && overlapping_.count(key) == 0) {
       inside_[i] = true;
-      continue;
+    } else {
+      next_overlapping_.insert(key);
     }
-    if (!world_set) {
-      world_.updateBody(chain);
-      world_.setObstacles(obstacles);
-      world_set = true;
-    }
-    inside_[i] = world_.distance(i).reaches_backbone;
   }
+  overlapping_.swap(next_overlapping_);
   return inside_;
 }
 

@@ -185,8 +185,9 @@ TEST(AvoidanceController, OverlapPushesOutWithoutNaN) {
   world.setObstacles({o});
   world.updateBody(ChainState(kinematics, q + 0.025 * u));
   EXPECT_GT(world.distance(0).distance, diag.obstacles[0].rho);
-  // A sphere on the backbone itself is inside the body: held (test_impossible_inputs).
-  const Obstacle on = Obstacle::sphere("s", 0.01, b);
+  // A sphere first seen on the backbone itself is inside the body: held
+  // (test_impossible_inputs).
+  const Obstacle on = Obstacle::sphere("on the backbone", 0.01, b);
   u = controller.step(q, 0.0, chain.position(tipOf(2)), {on}, &diag);
   EXPECT_EQ(u, Eigen::VectorXd::Zero(9));
   EXPECT_TRUE(diag.obstacles[0].inside);

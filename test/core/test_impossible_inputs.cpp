@@ -1,9 +1,10 @@
 // The avoidance controller on inputs it cannot act on, closed loop on the exact model (the
 // estimate is the state): an obstacle inside the estimated body or containing the arm holds it
-// (u = 0, flagged) and the arm recovers once the obstacle is gone; a shallow overlap backs off
-// within the velocity limit; an unreachable target leaves the tip at the closest point it reached,
-// still and flagged with the remaining distance, where a reachable one is still reached; the
-// length-limit count with every combination.
+// (u = 0, flagged) and the arm recovers once the obstacle is gone; a shallow overlap, and a
+// sphere that came in through it, are pushed out within the velocity limit; an unreachable
+// target leaves the tip at the closest point it reached, still and flagged with the remaining
+// distance, where a reachable one is still reached; the length-limit count with every
+// combination.
 #include "continuum_navigation/avoidance_controller.hpp"
 
 #include <gtest/gtest.h>
@@ -168,6 +169,32 @@ TEST(ImpossibleInputs, AShallowOverlapBacksOffWithinTheVelocityLimit) {
     }
     EXPECT_LE(overlapping_steps * p.dt, 0.25) << nameOf(combination);
     EXPECT_GT(loop.diag.obstacles[0].rho, 0.0) << nameOf(combination);
+  }
+}
+
+TEST(ImpossibleInputs, ASphereThatComesInThroughTheSurfaceIsPushedNotHeld) {
+  // A collision under way (the sphere moved through the body's surface to its backbone, step by
+  // step) is pushed out at the velocity limit; the same sphere first seen there is held.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const ChainState chain(kinematics, bentState());
+  const Eigen::Vector3d side = chain.pose({1, 0.5}).linear().col(0);
+  const Eigen::Vector3d target = chain.position(tipOf(2));
+  for (const Combination combination : kCombinations) {
+    const AvoidanceParameters p = withCombination(combination);
+    AvoidanceController controller(kinematics, p);
+    AvoidanceDiagnostics diag;
+    Eigen::VectorXd u;
+    for (const double offset : {0.03, 0.02, 0.01, 0.0}) {
+      const Obstacle o = Obstacle::sphere("s", 0.01, chain.position({1, 0.5}) + offset * side);
+      u = controller.step(bentState(), 0.0, target, {o}, &diag);
+      EXPECT_FALSE(diag.obstacle_inside) << nameOf(combination) << " " << offset;
+      EXPECT_NEAR(u.cwiseAbs().maxCoeff(), p.tendon_velocity_max, 1e-12) << offset;
+    }
+    EXPECT_LE(diag.obstacles[0].rho, -p.body_radius);  // it reaches the backbone
+    AvoidanceController fresh(kinematics, p);
+    const Obstacle o = Obstacle::sphere("s", 0.01, chain.position({1, 0.5}));
+    EXPECT_EQ(fresh.step(bentState(), 0.0, target, {o}, &diag), Eigen::VectorXd::Zero(9));
+    EXPECT_TRUE(diag.obstacle_inside);
   }
 }
 

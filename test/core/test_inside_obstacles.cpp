@@ -1,6 +1,7 @@
 // Obstacles inside the estimated body: an obstacle that reaches the backbone as it is now, found
 // from the controller's distances without the look-ahead, and measured again as it is now when
-// only the volume it sweeps was measured.
+// only the volume it sweeps was measured; one that came there through an overlap of the body is
+// a collision under way, not inside.
 #include "continuum_navigation/inside_obstacles.hpp"
 
 #include "continuum_navigation/look_ahead.hpp"
@@ -21,7 +22,7 @@ struct Fixture {
   CollisionWorld world{kinematics, kBody};
   InsideObstacles inside{kinematics, kBody};
 
-  /// The flags with the controller's distances over look-ahead `horizon` [s].
+  /// One step's flags with the controller's distances over look-ahead `horizon` [s].
   std::vector<bool> find(const std::vector<Obstacle>& obstacles, double horizon) {
     LookAhead look_ahead(horizon);
     world.updateBody(chain);
@@ -48,14 +49,51 @@ TEST(InsideObstacles, AnObstacleReachingTheBackboneIsInside) {
       Obstacle::sphere("containing the arm", 10.0, {0.1, 0.2, 0.3}),
       box};
   for (const double horizon : {0.0, 0.5}) {  // static obstacles: the same either way
-    EXPECT_EQ(f.find(obstacles, horizon), std::vector<bool>({true, false, false, true, true}))
-        << horizon;
+    f.inside.reset();
+    for (int step = 0; step < 3; ++step) {  // and in every step while they stay
+      EXPECT_EQ(f.find(obstacles, horizon), std::vector<bool>({true, false, false, true, true}))
+          << horizon << " " << step;
+    }
   }
+}
+
+TEST(InsideObstacles, AnObstacleMovingInThroughTheSurfaceIsACollisionUnderWay) {
+  // A sphere approaching the straight arm along -x, its centre at x: apart (0.04), 5 mm into the
+  // body (0.02), through the backbone (0.005). Step by step it is pushed out, not held.
+  Fixture f;
+  const auto at = [](double x) { return Obstacle::sphere("s", 0.01, {x, 0.0, 0.18}); };
+  for (const double horizon : {0.0, 0.5}) {
+    f.inside.reset();
+    EXPECT_EQ(f.find({at(0.04)}, horizon), std::vector<bool>({false}));
+    EXPECT_EQ(f.find({at(0.02)}, horizon), std::vector<bool>({false}));
+    EXPECT_EQ(f.find({at(0.005)}, horizon), std::vector<bool>({false}));
+    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({false}));
+    // Out again, then at the backbone in one step: inside.
+    EXPECT_EQ(f.find({at(0.05)}, horizon), std::vector<bool>({false}));
+    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({true}));
+    // Only the same obstacle's overlap counts: another id, or a reset, is first seen inside.
+    f.inside.reset();
+    EXPECT_EQ(f.find({at(0.02)}, horizon), std::vector<bool>({false}));
+    Obstacle other = at(0.0);
+    other.id = "other";
+    EXPECT_EQ(f.find({other}, horizon), std::vector<bool>({true}));
+    f.inside.reset();
+    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({true}));
+  }
+  // Without ids the obstacles are followed by index.
+  Obstacle unnamed = at(0.02);
+  unnamed.id.clear();
+  f.inside.reset();
+  EXPECT_EQ(f.find({unnamed}, 0.0), std::vector<bool>({false}));
+  unnamed.pose.translation().x() = 0.0;
+  EXPECT_EQ(f.find({unnamed}, 0.0), std::vector<bool>({false}));
+  EXPECT_EQ(f.find({at(0.5), unnamed}, 0.0), std::vector<bool>({false, true}));
 }
 
 TEST(InsideObstacles, WithTheLookAheadOnlyTheObstacleAsItIsNowCounts) {
   Fixture f;
-  // Both swept capsules reach the backbone within 0.5 s; only the second sphere already does.
+  // Both swept capsules reach the backbone within 0.5 s; only the second sphere already does
+  // (first seen there).
   const std::vector<Obstacle> obstacles = {
       Obstacle::sphere("arriving", 0.01, {0.04, 0.0, 0.18}, {-0.1, 0.0, 0.0}),
       Obstacle::sphere("passing through", 0.01, {0.005, 0.0, 0.1}, {-0.1, 0.0, 0.0})};
@@ -63,6 +101,7 @@ TEST(InsideObstacles, WithTheLookAheadOnlyTheObstacleAsItIsNowCounts) {
   LookAhead look_ahead(0.5);
   look_ahead.setObstacles(obstacles, &f.world);
   EXPECT_TRUE(look_ahead.distance(f.world, 0).reaches_backbone);  // the swept volume does
+  f.inside.reset();
   EXPECT_EQ(f.find(obstacles, 0.0), std::vector<bool>({false, true}));
   // No obstacles: nothing to find.
   EXPECT_TRUE(f.find({}, 0.5).empty());
