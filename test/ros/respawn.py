@@ -69,7 +69,7 @@ class Respawn(unittest.TestCase):
                          lambda m: cls.true_states.append(rospy.get_time()), queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=100)
         deadline = time.time() + 60.0
-        while (not any(n == 3 for _, n in cls.estimates) and time.time() < deadline and
+        while (not any(e[1] == 3 for e in cls.estimates) and time.time() < deadline and
                not rospy.is_shutdown()):
             time.sleep(0.05)
         time.sleep(KILL_AFTER)
@@ -97,11 +97,12 @@ class Respawn(unittest.TestCase):
 
     @classmethod
     def on_command(cls, msg):
-        cls.commands.append((rospy.get_time(), max(abs(v) for v in msg.velocities)))
+        cls.commands.append((rospy.get_time(), max(abs(v) for v in msg.velocities),
+                             msg.header.stamp.to_sec()))
 
     @classmethod
     def on_estimate(cls, msg):
-        cls.estimates.append((rospy.get_time(), msg.active_segments))
+        cls.estimates.append((rospy.get_time(), msg.active_segments, msg.header.stamp.to_sec()))
 
     @classmethod
     def on_diagnostics(cls, msg):
@@ -119,12 +120,15 @@ class Respawn(unittest.TestCase):
         # respawn_delay is 1 s: any estimate 0.5 s after the kill is the new process's.
         after = [e for e in self.estimates if e[0] > self.kill + 0.5]
         self.assertTrue(after, "no estimate after the kill")
-        full = [t for t, n in after if n == 3]
+        full = [t for t, n, _ in after if n == 3]
         self.assertTrue(full, "the new estimate never covered every segment")
         held = [c for c in self.commands if self.kill + 0.5 <= c[0] < after[0][0]]
         self.assertGreater(len(held), 10, "no hold commands during the outage")
         self.assertEqual([c for c in held if c[1] != 0.0], [], "moved without an estimate")
-        partial = [c for c in self.commands if after[0][0] <= c[0] < full[0]]
+        # The command of an estimate carries its stamp (it may arrive here before the estimate).
+        partial_stamps = set(e[2] for e in after if e[1] < 3)
+        self.assertTrue(partial_stamps, "the new estimate was never partial")
+        partial = [c for c in self.commands if c[2] in partial_stamps]
         self.assertEqual([c for c in partial if c[1] != 0.0], [],
                          "moved on a partial estimate")
         self.assertTrue([c for c in self.commands if c[0] > full[0] and c[1] > 1e-6],
