@@ -81,7 +81,7 @@ class AvoidanceController {
 
   /// Forgets what step() carries from one step to the next (the count of steps with the
   /// attraction blocked, the unwinding, the best blocked pose and a stall, an escape under way,
-  /// the obstacles that overlapped the body), e.g. on a new target: the next step is that of a
+  /// the obstacles that were near the body), e.g. on a new target: the next step is that of a
   /// new controller.
   void resetModes();
 

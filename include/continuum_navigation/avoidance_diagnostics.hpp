@@ -21,9 +21,9 @@ struct ObstacleInfluence {
   double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
   bool overlapping = false;  ///< estimated body intersects the obstacle (its swept volume with
                              ///< the look-ahead)
-  /// The obstacle as it is now reaches the backbone of the estimated body, and did not come
-  /// there through an overlap of the body (inside_obstacles.hpp): an input Eq. 13 cannot act on,
-  /// so the step holds (u = 0).
+  /// The obstacle as it is now reaches the backbone of the estimated body, first seen there or
+  /// from beyond rho0 within one step (inside_obstacles.hpp): an input Eq. 13 cannot act on, so
+  /// the step holds (u = 0).
   bool inside = false;
   bool active = false;       ///< rho < rho0 and gate open: repulsion applied
   Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]

@@ -2,17 +2,18 @@
  * @file inside_obstacles.hpp
  * @brief Obstacles inside the estimated body, an input the potential field cannot act on: an
  *        obstacle that, as it is now, reaches the backbone of the estimated body (a sphere
- *        centred in the body, or a 10 m sphere that contains the whole arm) without having come
- *        there through the body's surface. The true body cannot be there unless the estimate is
- *        off by more than the body radius, and Eq. 13 has no direction out of it (none at all for
- *        an obstacle that contains the arm), so the controller holds (u = 0) while one is there.
+ *        centred in the body, or a 10 m sphere that contains the whole arm) when it is first
+ *        seen, or from beyond rho0 within one step. The true body cannot be there unless the
+ *        estimate is off by more than the body radius, and Eq. 13 has no direction out of it
+ *        (none at all for an obstacle that contains the arm), so the controller holds (u = 0)
+ *        while one is there.
  *
  * A shallower overlap (the obstacle reaches into the body capsules but not the backbone) is what
  * an estimate a few millimetres off beside a close obstacle looks like; Eq. 13 pushes it out along
- * d rho / d p as usual (CollisionWorld measures the depth exactly there). An obstacle that goes on
- * from such an overlap to the backbone (one that moves through the body: a collision under way)
- * is pushed out as well; it is inside only if it reaches the backbone from outside the body in
- * one step, or is there when first seen.
+ * d rho / d p as usual (CollisionWorld measures the depth exactly there). So is an obstacle that
+ * reaches the backbone while the controller was already repelling it (within rho0 in the step
+ * before): a collision under way (in simulation obstacles pass through the body), where holding
+ * would only let it in deeper.
  */
 #pragma once
 
@@ -28,19 +29,22 @@ namespace continuum_navigation {
 
 class InsideObstacles {
  public:
-  /// @param kinematics geometry; must outlive this object. @param body_radius [m], > 0.
-  InsideObstacles(const Kinematics& kinematics, double body_radius);
+  /**
+   * @param kinematics geometry; must outlive this object.
+   * @param body_radius [m], > 0. @param rho0 range of influence of Eq. 13 [m], > 0.
+   */
+  InsideObstacles(const Kinematics& kinematics, double body_radius, double rho0);
 
   /**
    * @brief Which obstacles are inside the body this step: as they are now they reach its
-   *        backbone (BodyDistance::reaches_backbone), and they did not overlap the body without
-   *        being inside in the step before. Obstacles are followed from step to step by id (by
+   *        backbone (BodyDistance::reaches_backbone), and in the step before they were not
+   *        within rho0 of it (or were inside). Obstacles are followed from step to step by id (by
    *        index when the id is empty).
    * @param chain the estimated body, all N segments.
    * @param obstacles the obstacles as they are now.
    * @param measured the controller's distance to each obstacle: to the obstacle itself, or with
    *        the look-ahead to the volume it sweeps, which contains it; only an obstacle whose
-   *        measured volume overlaps the body is measured again as it is now.
+   *        measured volume reaches the backbone is measured again as it is now.
    * @param measured_now whether `measured` is to the obstacles as they are now (no look-ahead).
    * @return one flag per obstacle, in input order.
    * @throws std::invalid_argument if the sizes differ.
@@ -48,14 +52,15 @@ class InsideObstacles {
   const std::vector<bool>& find(const ChainState& chain, const std::vector<Obstacle>& obstacles,
                                 const std::vector<BodyDistance>& measured, bool measured_now);
 
-  /// Forgets which obstacles overlapped the body (e.g. after a gap in the estimates).
-  void reset() { overlapping_.clear(); }
+  /// Forgets which obstacles were near the body (e.g. after a gap in the estimates).
+  void reset() { near_.clear(); }
 
  private:
+  double rho0_;
   CollisionWorld world_;  // the body and the obstacles as they are now, set only when needed
   std::vector<bool> inside_;
-  // Obstacles (id, or "#index") that overlapped the body in the last step without being inside.
-  std::set<std::string> overlapping_, next_overlapping_;
+  // Obstacles (id, or "#index") within rho0 of the body in the last step, and not inside.
+  std::set<std::string> near_, next_near_;
 };
 
 }  // namespace continuum_navigation

@@ -43,7 +43,7 @@ AvoidanceController::AvoidanceController(const Kinematics& kinematics,
       unwinding_(parameters_),
       reach_radius_(reachRadius(kinematics, parameters_)),
       escape_search_(kinematics, parameters_),
-      inside_obstacles_(kinematics, parameters_.body_radius) {}
+      inside_obstacles_(kinematics, parameters_.body_radius, parameters_.rho0) {}
 
 Eigen::Vector3d AvoidanceController::lateralNormal(const Obstacle& obstacle, const BodyDistance& d,
                                                    double lateral) {
@@ -145,7 +145,7 @@ Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& 
   const Eigen::VectorXd u = Eigen::VectorXd::Zero(3 * kinematics_->numSegments());
   diag->gate = 0.0;
   escaping_ = false;
-  inside_obstacles_.reset();  // no body to follow the obstacles' overlaps on
+  inside_obstacles_.reset();  // no body to measure the obstacles' distances to
   chain_.update(estimated_state);
   diag->tip_position = chain_.position(tipOf(diag->active_segments - 1));
   for (const Obstacle& o : obstacles) {

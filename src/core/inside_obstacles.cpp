@@ -4,8 +4,10 @@
 
 namespace continuum_navigation {
 
-InsideObstacles::InsideObstacles(const Kinematics& kinematics, double body_radius)
-    : world_(kinematics, body_radius) {}
+InsideObstacles::InsideObstacles(const Kinematics& kinematics, double body_radius, double rho0)
+    : rho0_(rho0), world_(kinematics, body_radius) {
+  validation::requirePositive("avoidance.rho0", rho0);
+}
 
 const std::vector<bool>& InsideObstacles::find(const ChainState& chain,
                                                const std::vector<Obstacle>& obstacles,
@@ -15,29 +17,27 @@ const std::vector<bool>& InsideObstacles::find(const ChainState& chain,
                           static_cast<Eigen::Index>(measured.size()),
                           static_cast<Eigen::Index>(obstacles.size()));
   inside_.assign(obstacles.size(), false);
-  next_overlapping_.clear();
+  next_near_.clear();
   bool world_set = false;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    if (!measured[i].overlapping) continue;  // neither does the obstacle inside its volume
-    BodyDistance now = measured[i];
-    if (!measured_now) {
-      if (!world_set) {
-        world_.updateBody(chain);
-        world_.setObstacles(obstacles);
-        world_set = true;
-      }
-      now = world_.distance(i);
-      if (!now.overlapping) continue;
-    }
     const std::string key = obstacles[i].id.empty() ? "#" + std::to_string(i) : obstacles[i].id;
-    // From an overlap of the body to its backbone: moved through the surface, pushed out.
-    if (now.reaches_backbone && overlapping_.count(key) == 0) {
-      inside_[i] = true;
-    } else {
-      next_overlapping_.insert(key);
+    // An obstacle the controller was repelling that reaches the backbone: a collision under way.
+    // Neither does the obstacle inside a volume that does not reach it.
+    if (measured[i].reaches_backbone && near_.count(key) == 0) {
+      if (measured_now) {
+        inside_[i] = true;
+      } else {
+        if (!world_set) {
+          world_.updateBody(chain);
+          world_.setObstacles(obstacles);
+          world_set = true;
+        }
+        inside_[i] = world_.distance(i).reaches_backbone;
+      }
     }
+    if (!inside_[i] && measured[i].distance < rho0_) next_near_.insert(key);
   }
-  overlapping_.swap(next_overlapping_);
+  near_.swap(next_near_);
   return inside_;
 }
 

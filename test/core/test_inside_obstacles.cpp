@@ -1,7 +1,7 @@
 // Obstacles inside the estimated body: an obstacle that reaches the backbone as it is now, found
 // from the controller's distances without the look-ahead, and measured again as it is now when
-// only the volume it sweeps was measured; one that came there through an overlap of the body is
-// a collision under way, not inside.
+// only the volume it sweeps was measured; one that got there while it was within rho0 is a
+// collision under way, not inside.
 #include "continuum_navigation/inside_obstacles.hpp"
 
 #include "continuum_navigation/look_ahead.hpp"
@@ -14,13 +14,14 @@ using namespace continuum_navigation;
 
 namespace {
 constexpr double kBody = 0.015;
+constexpr double kRho0 = 0.07;
 
 /// The straight arm (backbone on z from 0 to 0.36 m) and what the controller measures.
 struct Fixture {
   Kinematics kinematics{ManipulatorParameters{}};
   ChainState chain{kinematics, Eigen::VectorXd::Zero(9)};
   CollisionWorld world{kinematics, kBody};
-  InsideObstacles inside{kinematics, kBody};
+  InsideObstacles inside{kinematics, kBody, kRho0};
 
   /// One step's flags with the controller's distances over look-ahead `horizon` [s].
   std::vector<bool> find(const std::vector<Obstacle>& obstacles, double horizon) {
@@ -57,36 +58,40 @@ TEST(InsideObstacles, AnObstacleReachingTheBackboneIsInside) {
   }
 }
 
-TEST(InsideObstacles, AnObstacleMovingInThroughTheSurfaceIsACollisionUnderWay) {
-  // A sphere approaching the straight arm along -x, its centre at x: apart (0.04), 5 mm into the
-  // body (0.02), through the backbone (0.005). Step by step it is pushed out, not held.
+TEST(InsideObstacles, AnObstacleReachingTheBackboneWhileRepelledIsACollisionUnderWay) {
+  // A sphere approaching the straight arm along -x, its centre at x: within rho0 (0.08, 55 mm
+  // clearance), 5 mm into the body (0.02), through the backbone (0.005, 0). Step by step it is
+  // pushed out, not held.
   Fixture f;
   const auto at = [](double x) { return Obstacle::sphere("s", 0.01, {x, 0.0, 0.18}); };
+  const std::vector<bool> in = {true}, out = {false};
   for (const double horizon : {0.0, 0.5}) {
     f.inside.reset();
-    EXPECT_EQ(f.find({at(0.04)}, horizon), std::vector<bool>({false}));
-    EXPECT_EQ(f.find({at(0.02)}, horizon), std::vector<bool>({false}));
-    EXPECT_EQ(f.find({at(0.005)}, horizon), std::vector<bool>({false}));
-    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({false}));
-    // Out again, then at the backbone in one step: inside.
-    EXPECT_EQ(f.find({at(0.05)}, horizon), std::vector<bool>({false}));
-    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({true}));
-    // Only the same obstacle's overlap counts: another id, or a reset, is first seen inside.
-    f.inside.reset();
-    EXPECT_EQ(f.find({at(0.02)}, horizon), std::vector<bool>({false}));
+    EXPECT_EQ(f.find({at(0.08)}, horizon), out);
+    EXPECT_EQ(f.find({at(0.02)}, horizon), out);
+    EXPECT_EQ(f.find({at(0.005)}, horizon), out);
+    EXPECT_EQ(f.find({at(0.0)}, horizon), out);
+    // Beyond rho0 (175 mm), then at the backbone in one step: inside, while it stays there.
+    EXPECT_EQ(f.find({at(0.2)}, horizon), out);
+    EXPECT_EQ(f.find({at(0.0)}, horizon), in);
+    EXPECT_EQ(f.find({at(0.0)}, horizon), in);
+    // Partly out (the backbone clear, within rho0): back in from there is a collision under way.
+    EXPECT_EQ(f.find({at(0.02)}, horizon), out);
+    EXPECT_EQ(f.find({at(0.0)}, horizon), out);
+    // Another id, or after a reset: first seen there, inside.
     Obstacle other = at(0.0);
     other.id = "other";
-    EXPECT_EQ(f.find({other}, horizon), std::vector<bool>({true}));
+    EXPECT_EQ(f.find({other}, horizon), in);
     f.inside.reset();
-    EXPECT_EQ(f.find({at(0.0)}, horizon), std::vector<bool>({true}));
+    EXPECT_EQ(f.find({at(0.0)}, horizon), in);
   }
   // Without ids the obstacles are followed by index.
   Obstacle unnamed = at(0.02);
   unnamed.id.clear();
   f.inside.reset();
-  EXPECT_EQ(f.find({unnamed}, 0.0), std::vector<bool>({false}));
+  EXPECT_EQ(f.find({unnamed}, 0.0), out);
   unnamed.pose.translation().x() = 0.0;
-  EXPECT_EQ(f.find({unnamed}, 0.0), std::vector<bool>({false}));
+  EXPECT_EQ(f.find({unnamed}, 0.0), out);
   EXPECT_EQ(f.find({at(0.5), unnamed}, 0.0), std::vector<bool>({false, true}));
 }
 
