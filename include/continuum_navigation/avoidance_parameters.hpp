@@ -66,6 +66,8 @@ struct AvoidanceParameters {
   /// attraction realised) for this long with no obstacle within rho0, the arm unwinds, u =
   /// centering_gain (l_mid - l), until every tendon is within a quarter of its range of the
   /// middle or an obstacle comes within rho0; then Eq. 14 resumes. Needs centering_gain > 0.
+  /// Not for a target out of reach, nor again for a target that the last unwinding did not bring
+  /// closer: the arm then holds where the limits hold the tip (unwinding.hpp).
   double unwind_delay = 1.0;
   /// Weight of a repulsion inequality relative to the tip task in the `qp` combination [-], in
   /// [1e-6, 1e9] (both are squared velocities): large enough that a repulsion the limits allow

@@ -32,7 +32,7 @@ constexpr double kUnwoundRangeFraction = 0.25;
 
 /// An unwinding has helped when the attraction, blocked again after it, holds the tip at least
 /// this much closer to the target than the best blocked pose before it [m]: less is the same
-/// minimum again (the estimate's noise moves it by about a millimetre), and unwinding once more
+/// minimum again, within the estimated tip's error (about a millimetre), and unwinding once more
 /// would only repeat the swing between the limits and mid-range.
 constexpr double kUnwindImprovement = 5e-3;
 
