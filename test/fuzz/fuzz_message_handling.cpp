@@ -563,8 +563,7 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (g_history.inputs > 0 && g_history.inputs % kResetPeriod == 0) {
-    resetAll(g_history.inputs / kResetPeriod % 2 ? RecordType::kResetWarm
-                                                 : RecordType::kResetCold);
+    resetAll(g_history.inputs / kResetPeriod % 2 ? RecordType::kResetWarm : RecordType::kResetCold);
   }
   ++g_history.inputs;
   if (size > 0xffffffffu) return 0;

@@ -18,14 +18,14 @@ namespace continuum_navigation {
 namespace fuzz {
 
 enum class RecordType : std::uint8_t {
-  kTipPositions = 0,   ///< continuum_navigation/TipPositions: the estimator's tracker input
-  kTendonVelocity,     ///< continuum_navigation/TendonVelocity: the estimator's command input
-  kTendonState,        ///< continuum_navigation/TendonState: the controller's estimate input
-  kObstacleArray,      ///< continuum_navigation/ObstacleArray: the controller's obstacles
-  kTargetState,        ///< continuum_navigation/TargetState: a moving target
-  kPointStamped,       ///< geometry_msgs/PointStamped: a static target
-  kResetCold,          ///< no message: fresh estimator and controller
-  kResetWarm,          ///< no message: all segments estimated at the straight pose, a target
+  kTipPositions = 0,  ///< continuum_navigation/TipPositions: the estimator's tracker input
+  kTendonVelocity,    ///< continuum_navigation/TendonVelocity: the estimator's command input
+  kTendonState,       ///< continuum_navigation/TendonState: the controller's estimate input
+  kObstacleArray,     ///< continuum_navigation/ObstacleArray: the controller's obstacles
+  kTargetState,       ///< continuum_navigation/TargetState: a moving target
+  kPointStamped,      ///< geometry_msgs/PointStamped: a static target
+  kResetCold,         ///< no message: fresh estimator and controller
+  kResetWarm,         ///< no message: all segments estimated at the straight pose, a target
 };
 constexpr int kRecordTypes = 8;
 

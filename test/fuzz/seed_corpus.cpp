@@ -104,8 +104,7 @@ MovingObstacle obstacle(const std::string& id, std::uint8_t shape, std::vector<d
 ObstacleArray obstacleArray(double t) {
   ObstacleArray m;
   m.header = header(t);
-  m.obstacles.push_back(
-      obstacle("sphere", MovingObstacle::SPHERE, {0.02}, point(0.06, 0.0, 0.2)));
+  m.obstacles.push_back(obstacle("sphere", MovingObstacle::SPHERE, {0.02}, point(0.06, 0.0, 0.2)));
   m.obstacles.back().velocity.linear.x = -0.05;
   m.obstacles.push_back(
       obstacle("box", MovingObstacle::BOX, {0.03, 0.03, 0.03}, point(0.06, 0.06, 0.3)));
@@ -122,8 +121,7 @@ ObstacleArray obstacleArray(double t) {
 ObstacleArray sphereAtMiddle(double t) {
   ObstacleArray m;
   m.header = header(t);
-  m.obstacles.push_back(
-      obstacle("sphere", MovingObstacle::SPHERE, {0.02}, point(0.08, 0.0, 0.18)));
+  m.obstacles.push_back(obstacle("sphere", MovingObstacle::SPHERE, {0.02}, point(0.08, 0.0, 0.18)));
   m.obstacles.back().velocity.linear.x = -0.04;
   return m;
 }
