@@ -196,7 +196,7 @@ void AvoidanceControllerNode::retryPendingTarget(const ros::Time& now) {
   // listener starts with the first message in another frame), but never on a callback.
   target_error_ = reason;
   target_refused_ = true;
-  if ((now - pending_target_.arrival).toSec() > kTransformWait) {
+  if (secondsBetween(now, pending_target_.arrival) > kTransformWait) {
     have_pending_target_ = false;
     refuseTarget(reason);
   }
@@ -218,7 +218,7 @@ void AvoidanceControllerNode::setTarget(const Eigen::Vector3d& position,
   // A constrained local minimum (or a blocked attraction being counted) was one for the old
   // target; a target that moves on as announced is the same task.
   const Eigen::Vector3d expected =
-      target_position_ + target_velocity_ * (stamp - target_stamp_).toSec();
+      target_position_ + target_velocity_ * secondsBetween(stamp, target_stamp_);
   const bool jumped = !have_target_ || (position - expected).norm() > kTargetJump;
   if (jumped) controller_->resetModes();
   target_refused_ = false;
@@ -272,8 +272,8 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
   using Obstacles = InputFaults::Obstacles;
   InputFaults faults;
   if (have_estimate_) {
-    faults.estimate_age = (now - estimate_time_).toSec();
-    faults.stamp_age = (now - estimate_stamp_).toSec();
+    faults.estimate_age = secondsBetween(now, estimate_time_);
+    faults.stamp_age = secondsBetween(now, estimate_stamp_);
     if (faults.estimate_age > estimate_timeout_) {
       faults.estimate = Estimate::kStale;
     } else if (std::abs(faults.stamp_age) > estimate_timeout_) {
@@ -281,7 +281,7 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
     }
   } else {
     // Waiting is normal at start; "after the start" counts from the first valid ROS time.
-    faults.estimate_age = start_time_.isZero() ? 0.0 : (now - start_time_).toSec();
+    faults.estimate_age = start_time_.isZero() ? 0.0 : secondsBetween(now, start_time_);
     faults.estimate =
         faults.estimate_age > estimate_timeout_ ? Estimate::kMissing : Estimate::kWaiting;
   }
@@ -289,7 +289,7 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
   if (obstacles_rejected_) {
     faults.obstacles = Obstacles::kRejected;
   } else if (have_obstacles_ && obstacle_timeout_ > 0.0) {
-    faults.obstacle_age = (now - obstacle_time_).toSec();
+    faults.obstacle_age = secondsBetween(now, obstacle_time_);
     if (faults.obstacle_age > obstacle_timeout_) faults.obstacles = Obstacles::kStale;
   }
   return faults;
@@ -336,7 +336,7 @@ void AvoidanceControllerNode::restartAfterClockJump(const ros::Time& now) {
   ++clock_jumps_;
   ROS_WARN("avoidance controller: ROS time jumped back %.3f s (%.3f s -> %.3f s): forgetting "
            "the estimate and the obstacles of the old time line",
-           (watchdog_time_ - now).toSec(), watchdog_time_.toSec(), now.toSec());
+           secondsBetween(watchdog_time_, now), watchdog_time_.toSec(), now.toSec());
   have_estimate_ = false;
   have_obstacles_ = false;
   obstacles_.clear();
@@ -355,7 +355,8 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   if (zero_mode_ || !have_target_) return Eigen::VectorXd::Zero(kinematics_->stateSize());
   // The target and the obstacles where they are at the estimate's stamp.
   const double t = msg.header.stamp.toSec();
-  *desired = target_position_ + target_velocity_ * (msg.header.stamp - target_stamp_).toSec();
+  *desired =
+      target_position_ + target_velocity_ * secondsBetween(msg.header.stamp, target_stamp_);
   const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
   const Eigen::VectorXd u =
       controller_->step(state, epsilon, *desired, target_velocity_, obstacles, &diagnostics_);

@@ -135,11 +135,12 @@ void PlantSimulator::onTimer(const ros::TimerEvent&) {
     publishStep(now);
     return;
   }
-  const bool fresh = !command_stamp_.isZero() && (now - command_stamp_).toSec() <= command_timeout_;
+  const bool fresh =
+      !command_stamp_.isZero() && secondsBetween(now, command_stamp_) <= command_timeout_;
   if (!fresh && !command_stamp_.isZero()) {
     ++missed_commands_;
     ROS_WARN_THROTTLE(1.0, "plant simulator: last command is %.3f s old (> %g s): holding still",
-                      (now - command_stamp_).toSec(), command_timeout_);
+                      secondsBetween(now, command_stamp_), command_timeout_);
   }
   advance(fresh ? command_ : Eigen::VectorXd::Zero(command_.size()));
   ++step_;

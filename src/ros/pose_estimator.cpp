@@ -145,7 +145,7 @@ void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
   transformFrame(world_from_frame, &frame);
   if (pending_) processPending();  // a newer frame: stop waiting for the older one's command
   if (have_previous_ && msg->header.stamp <= previous_stamp_) {
-    const double back = (previous_stamp_ - msg->header.stamp).toSec();
+    const double back = secondsBetween(previous_stamp_, msg->header.stamp);
     if (back <= time_jump_tolerance_) {
       ++stale_frames_;
       ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame at %.3f s, not after %.3f s",
@@ -220,7 +220,7 @@ void PoseEstimator::restartAfterTimeJump(const ros::Time& stamp, double back) {
 
 double PoseEstimator::predictionInterval(const ros::Time& stamp) {
   if (!have_previous_) return nominal_interval_;  // the first frame: nothing to measure yet
-  const double interval = (stamp - previous_stamp_).toSec();
+  const double interval = secondsBetween(stamp, previous_stamp_);
   // Frames off the nominal rate are counted; the filter still predicts over their interval.
   if (interval < 0.5 * nominal_interval_ || interval > 2.0 * nominal_interval_) {
     ++off_rate_frames_;
@@ -241,7 +241,7 @@ double PoseEstimator::predictionInterval(const ros::Time& stamp) {
 
 void PoseEstimator::process(const TrackerFrame& frame, const ros::Time& stamp) {
   // u_k applies from its stamp until the next frame; an old one means the controller stopped.
-  const bool fresh = have_command_ && (stamp - command_stamp_).toSec() <= command_timeout_;
+  const bool fresh = have_command_ && secondsBetween(stamp, command_stamp_) <= command_timeout_;
   const Eigen::VectorXd u = fresh ? command_ : Eigen::VectorXd::Zero(command_.size());
   const double interval = predictionInterval(stamp);
   // The tips' commanded displacement over the interval, J u dt at the estimate before the step.
@@ -341,7 +341,7 @@ std::string PoseEstimator::followingFault() const {
 bool PoseEstimator::restartedRecently(const ros::Time& now) const {
   return last_jump_ > 0.0 &&
          (estimator_->activeSegments() < estimator_->numSegments() ||
-          (now - jump_time_).toSec() < 1.0);
+          secondsBetween(now, jump_time_) < 1.0);
 }
 
 bool PoseEstimator::rateOff() const {
@@ -352,7 +352,7 @@ bool PoseEstimator::rateOff() const {
 int PoseEstimator::trackerSilence(const ros::Time& now) const {
   if (frame_time_.isZero()) return 0;  // "no tracker frame yet" is its own status
   // Negative when the ROS clock went back (a looping bag): a fresh frame will follow.
-  const double age = (now - frame_time_).toSec();
+  const double age = secondsBetween(now, frame_time_);
   return age > 10.0 * tracker_timeout_ ? 2 : age > tracker_timeout_ ? 1 : 0;
 }
 
@@ -379,7 +379,7 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   } else if (silence > 0) {
     status.summaryf(silence > 1 ? diagnostic_msgs::DiagnosticStatus::ERROR
                                 : diagnostic_msgs::DiagnosticStatus::WARN,
-                    "no tracker frame for %.3f s", (now - frame_time_).toSec());
+                    "no tracker frame for %.3f s", secondsBetween(now, frame_time_));
   } else if (!frame_error_.empty()) {
     status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "tracker frames refused: %s",
                     frame_error_.c_str());
@@ -406,7 +406,7 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("active segments", n);
   status.add("segments", total);
   status.add("last tracker frame age [s]",
-             frame_time_.isZero() ? -1.0 : (now - frame_time_).toSec());
+             frame_time_.isZero() ? -1.0 : secondsBetween(now, frame_time_));
   status.add("epsilon [m]", estimator_->estimationError());
   status.add("activation", toString(estimator_->parameters().activation));
   status.add("steps", estimator_->steps());

@@ -17,6 +17,7 @@
 
 #include <geometry_msgs/Point.h>
 #include <geometry_msgs/Vector3.h>
+#include <ros/time.h>
 #include <std_msgs/Header.h>
 #include <Eigen/Core>
 
@@ -25,6 +26,12 @@
 
 namespace continuum_navigation {
 namespace ros_glue {
+
+/// later - earlier [s]. Not through ros::Duration, which throws for stamps more than 2^31 s
+/// apart: a stamp from a message must not end a node.
+inline double secondsBetween(const ros::Time& later, const ros::Time& earlier) {
+  return later.toSec() - earlier.toSec();
+}
 
 geometry_msgs::Point toPoint(const Eigen::Vector3d& p);
 geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v);
