@@ -31,6 +31,7 @@ DT = 0.025          # tracker and control period [s]
 CLOCK_STEP = 0.005  # /clock resolution [s]
 START = 1.0         # first simulated time [s]
 LATENCY = 0.5       # a fault must show within this [s]
+ANSWER_TIMEOUT = 2.0  # wall time the clock waits for the command answering an input [s]
 SEGMENT = 0.12      # manipulator/segment_length [m]
 STRAIGHT_TIPS = [Point(0.0, 0.0, SEGMENT * (i + 1)) for i in range(3)]
 
@@ -97,8 +98,10 @@ class Recorder(object):
         time.sleep(0.5)  # the other subscriptions of the nodes
 
     def run(self, duration, tick):
-        """Advances the clock by duration [s]; tick(stamp) at every multiple of DT. Returns
-        the phase's (begin, end) in simulated seconds."""
+        """Advances the clock by duration [s]; tick(stamp) at every multiple of DT. A tick
+        returns the namespaces that answer it with a command stamped `stamp`; the clock waits
+        for those (up to ANSWER_TIMEOUT of wall time), so that a loaded machine neither drops
+        an input nor sees it age. Returns the phase's (begin, end) in simulated seconds."""
         begin = self.now
         steps = int(round(duration / CLOCK_STEP))
         per_tick = int(round(DT / CLOCK_STEP))
@@ -106,9 +109,18 @@ class Recorder(object):
             self.now = round(self.now + CLOCK_STEP, 6)
             self.publish_clock()
             if (i + 1) % per_tick == 0:
-                tick(self.now)
+                self.wait_for_answers(tick(self.now) or [], self.now)
             time.sleep(CLOCK_STEP)
         return begin, self.now
+
+    def wait_for_answers(self, namespaces, stamp):
+        deadline = time.time() + ANSWER_TIMEOUT
+        while time.time() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                if all(any(abs(c[0] - stamp) < 1e-6 for c in self.commands[ns][-5:])
+                       for ns in namespaces):
+                    return
+            time.sleep(0.001)
 
     def commands_in(self, ns, begin, end):
         with self.lock:
@@ -219,6 +231,7 @@ class ControllerInputs(WatchdogCase):
                         arrays[ns].publish(obstacles(stamp, obstacle == "valid"))
                     if segments:
                         estimates[ns].publish(estimate(stamp, segments))
+                return cls.NAMESPACES if segments else []
             return tick
 
         cls.phases = {}
