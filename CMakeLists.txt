@@ -168,7 +168,7 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # Scripts the launch files start; the development scripts (tables, plots, benchmarks) stay in
 # the source tree.
-catkin_install_python(PROGRAMS scripts/scenario_monitor.py scripts/play_bag.py
+catkin_install_python(PROGRAMS scripts/scenario_monitor.py scripts/play_bag.py scripts/tracker_standin.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # CMake packages for consumers without catkin, one per library:

@@ -207,7 +207,8 @@ void ParameterReader::refuseUnknown() const {
   }
   if (!unknown.empty()) {
     throw ParameterError("unknown parameter(s) " + unknown +
-                         ": this node does not read them (docs/ros.md lists its parameters)");
+                         ": this node does not read them (docs/ros.md and docs/hardware.md list "
+                         "the parameters of each node)");
   }
 }
 

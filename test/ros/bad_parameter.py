@@ -10,6 +10,7 @@ import rostest
 from catkin.find_in_workspaces import find_in_workspaces
 
 PKG = "continuum_navigation"
+SENSORS = [{"source": "s%d" % i, "segment": i + 1} for i in range(3)]  # a valid bridge's
 
 
 # (executable, parameters, texts the fatal line must contain), by test name.
@@ -84,6 +85,50 @@ CASES = {
         ["obstacle_fault", "'panic'", "hold, warn"]),
     "estimator_tracker_timeout_out_of_range": (
         "pose_estimator", {"tracker_timeout": -0.1}, ["tracker_timeout", "= -0.1 ", "(0, inf)"]),
+    # The hardware bridges and the calibration.
+    "bridge_without_sensors": (
+        "tracker_bridge", {}, ["sensors", "must be a list", "tracker_bridge_aurora.yaml"]),
+    "bridge_unknown_input": (
+        "tracker_bridge", {"input": "serial", "sensors": SENSORS},
+        ["input", "'serial'", "'pose_array'"]),
+    "bridge_unknown_units": (
+        "tracker_bridge", {"units": "inch", "sensors": SENSORS}, ["units", "'inch'", "'mm'"]),
+    "bridge_segment_out_of_range": (
+        "tracker_bridge", {"sensors": [{"source": "s", "segment": 4}]},
+        ["sensors[0]/segment", "= 4 ", "[1, 3]"]),
+    "bridge_two_sensors_on_a_segment": (
+        "tracker_bridge", {"sensors": SENSORS + [{"source": "s3", "segment": 2}]},
+        ["sensors[3]/segment", "another sensor"]),
+    "bridge_index_as_tf_frame": (
+        "tracker_bridge", {"sensors": [{"source": 0, "segment": 1}]},
+        ["sensors[0]/source", "tf frame"]),
+    "bridge_unknown_sensor_key": (
+        "tracker_bridge", {"sensors": [{"source": "s", "segment": 1, "ofset": [0, 0, 1]}]},
+        ["sensors[0]/ofset", "unknown"]),
+    "bridge_registration_not_a_rotation": (
+        "tracker_bridge", {"sensors": SENSORS, "registration": {
+            "parent_frame": "world", "translation": [0, 0, 0], "rotation": [0, 0, 0, 2]}},
+        ["registration", "unit quaternion"]),
+    "bridge_registration_of_another_frame": (
+        "tracker_bridge", {"sensors": SENSORS, "tracker_frame": "aurora", "registration": {
+            "parent_frame": "world", "child_frame": "camera", "translation": [0, 0, 0],
+            "rotation": [0, 0, 0, 1]}},
+        ["registration/child_frame", "'camera'", "'aurora'"]),
+    "bridge_rate_out_of_range": (
+        "tracker_bridge", {"sensors": SENSORS, "rate": 0.0}, ["rate", "= 0 ", "[0.1, 10000]"]),
+    "calibration_bend_beyond_limits": (
+        "calibrate_registration", {"bend": 0.05}, ["bend", "= 0.05 ", "[0.0001, 0.03]"]),
+    "calibration_configuration_wrong_size": (
+        "calibrate_registration", {"configurations": [[0.0, 0.0], [0.0, 0.0]]},
+        ["configurations[0]", "9 tendon deviations"]),
+    "calibration_configuration_beyond_limits": (
+        "calibrate_registration", {"configurations": [[0.0] * 9, [0.1] + [0.0] * 8]},
+        ["configurations[1][0]", "= 0.1 ", "tendon limits"]),
+    "calibration_configurations_on_a_line": (
+        "calibrate_registration", {"configurations": [[0.0] * 9, [0.01] * 9]},
+        ["configurations", "on a line", "another direction"]),
+    "calibration_no_frames": (
+        "calibrate_registration", {"frames": 0}, ["frames", "= 0 ", "[1, 100000]"]),
 }
 
 
@@ -113,7 +158,8 @@ class BadParameterTest(unittest.TestCase):
                 process.kill()
                 output, _ = process.communicate()
             cls.results[case] = (process.returncode, output.decode(errors="replace"))
-            rospy.delete_param("/bad_" + case)
+            if rospy.has_param("/bad_" + case):
+                rospy.delete_param("/bad_" + case)
 
     def check(self, case):
         executable, parameters, expected = CASES[case]
