@@ -22,6 +22,7 @@
   <arg name="estimator" default="true"/>
   <arg name="controller" default="true"/>
   <arg name="node_prefix" default=""/>
+  <arg name="estimator_input" default="command"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
     <arg name="scenario" value="circle"/>
   </include>

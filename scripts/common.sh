@@ -13,7 +13,7 @@ DEBIAN_PACKAGES=(
   libbenchmark-dev libdiagnostic-updater-dev libinteractive-markers-dev libyaml-cpp-dev
   python3-numpy python3-matplotlib python3-yaml xvfb x11-apps imagemagick xauth
   python3-diagnostic-msgs python3-visualization-msgs iproute2 python3-pil xdotool x11-utils
-  openssh-server openssh-client python3-paramiko
+  openssh-server openssh-client python3-paramiko libsensor-msgs-dev python3-sensor-msgs
   clang libclang-rt-14-dev
 )
 # clang (14 on Debian 12) builds the fuzz target (scripts/run_fuzz); its libFuzzer, ASan and UBSan

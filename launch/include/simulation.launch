@@ -45,6 +45,8 @@
   <arg name="controller" default="true" doc="start avoidance_controller here"/>
   <arg name="node_prefix" default=""
        doc="launch-prefix of the three nodes, e.g. 'chrt -f 50' for real-time priority (root or CAP_SYS_NICE)"/>
+  <arg name="estimator_input" default="command"
+       doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's true_state stands in for the motors' encoders)"/>
 
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <include if="$(eval machines != '')" file="$(arg machines)"/>
@@ -77,6 +79,8 @@
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
+    <param name="input" value="$(arg estimator_input)"/>
+    <remap from="measured_state" to="true_state"/>
   </node>
 
   <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"

@@ -326,6 +326,17 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
          reader.resolve(match[1].str() + "/" + field) + match.suffix().str();
 }
 
+std::string listEntryMessage(const ParameterReader& reader, const std::string& list,
+                             const std::string& core_message) {
+  const std::regex key("'?" + list + "\\[([0-9]+)\\]\\.([a-z_]+)'?");
+  std::smatch match;
+  if (!std::regex_search(core_message, match, key)) return core_message;
+  const std::string prefix = match.prefix().str();
+  return (prefix.find("parameter") == std::string::npos ? "parameter " : "") + prefix +
+         reader.resolve(list) + "[" + match[1].str() + "]/" + match[2].str() +
+         match.suffix().str();
+}
+
 void validateParameters(const ParameterReader& reader, const std::function<void()>& validate) {
   try {
     validate();

@@ -67,6 +67,13 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   reader.get("tracker_timeout", &tracker_timeout_);
   reader.get("max_frame_interval", &max_frame_interval_);
   reader.get("time_jump_tolerance", &time_jump_tolerance_);
+  std::string input = "command";
+  reader.get("input", &input);
+  if (input != "command" && input != "measured_state") {
+    throw ParameterError("parameter " + reader.resolve("input") + " = '" + input +
+                         "' is not one of 'command', 'measured_state'");
+  }
+  measured_input_ = input == "measured_state";
   validateParameters(reader, [&] {
     using namespace validation;
     requirePositive(reader.resolve("command_timeout"), command_timeout_);
@@ -102,6 +109,11 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   command_subscriber_ =
       node_handle_.subscribe("tendon_velocity", queue_size, &PoseEstimator::onCommand, this,
                              ros::TransportHints().tcpNoDelay());
+  if (measured_input_) {
+    measured_subscriber_ =
+        node_handle_.subscribe("measured_state", queue_size, &PoseEstimator::onMeasuredState,
+                               this, ros::TransportHints().tcpNoDelay());
+  }
 
   // Diagnostics: the estimator's own state, the tracker input rate, the output rate.
   min_frequency_ = 0.9 * expected_rate;
@@ -154,7 +166,7 @@ void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
     }
     restartAfterTimeJump(msg->header.stamp, back);
   }
-  if (commandMissing()) {
+  if (inputMissing(msg->header.stamp)) {
     pending_ = true;
     pending_frame_ = frame;
     pending_stamp_ = msg->header.stamp;
@@ -177,20 +189,77 @@ void PoseEstimator::onCommand(const TendonVelocity::ConstPtr& msg) {
   command_ = u;
   command_stamp_ = msg->header.stamp;
   have_command_ = true;
-  if (pending_ && !commandMissing()) processPending();
+  if (pending_ && !inputMissing(pending_stamp_)) processPending();
+}
+
+void PoseEstimator::onMeasuredState(const TendonState::ConstPtr& msg) {
+  TendonStateData data;
+  std::string reason;
+  if (!fromMsg(*msg, kinematics_->numSegments(), &data, &reason) ||
+      data.active_segments != kinematics_->numSegments()) {
+    ++rejected_states_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring measured state (%ld so far): %s",
+                      rejected_states_, reason.empty() ? "not every segment" : reason.c_str());
+    return;
+  }
+  const double stamp = msg->header.stamp.toSec();
+  if (!measured_.empty() && stamp < measured_.back().first - time_jump_tolerance_) {
+    measured_.clear();  // a new time line, as for the tracker's stamps
+  }
+  if (!measured_.empty() && stamp <= measured_.back().first) return;
+  measured_.emplace_back(stamp, data.deviations);
+  // Two seconds of history cover any frame the estimator still waits for.
+  while (measured_.size() > 2 && measured_.front().first < stamp - 2.0) measured_.pop_front();
+  if (pending_ && !inputMissing(pending_stamp_)) processPending();
+}
+
+bool PoseEstimator::measuredAt(double t, Eigen::VectorXd* deviations) const {
+  if (measured_.empty() || t < measured_.front().first) return false;
+  if (t >= measured_.back().first) {
+    *deviations = measured_.back().second;
+    return true;
+  }
+  // Linear between the two states around t.
+  std::size_t k = 1;
+  while (measured_[k].first < t) ++k;
+  const auto& [t0, l0] = measured_[k - 1];
+  const auto& [t1, l1] = measured_[k];
+  const double share = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0;
+  *deviations = l0 + share * (l1 - l0);
+  return true;
+}
+
+Eigen::VectorXd PoseEstimator::measuredInput(const ros::Time& stamp, double interval) {
+  Eigen::VectorXd now;
+  Eigen::VectorXd before;
+  if (!have_previous_) return Eigen::VectorXd::Zero(command_.size());
+  if (!measuredAt(stamp.toSec(), &now) || !measuredAt(previous_stamp_.toSec(), &before)) {
+    ++uncovered_intervals_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: no measured state around t = %.3f s: predicting with "
+                      "u = 0 (%ld such frames)", stamp.toSec(), uncovered_intervals_);
+    return Eigen::VectorXd::Zero(command_.size());
+  }
+  // The measured displacement over the interval the filter predicts over.
+  return (now - before) / interval;
 }
 
 void PoseEstimator::onCommandWait(const ros::WallTimerEvent&) {
   if (!pending_) return;
   ++late_commands_;
   ROS_WARN_THROTTLE(1.0,
-                    "pose estimator: no command for t = %.3f s after %g s (wall); using the "
+                    "pose estimator: no %s for t = %.3f s after %g s (wall); using the "
                     "latest one (%ld so far)",
-                    previous_stamp_.toSec(), command_wait_, late_commands_);
+                    measured_input_ ? "measured state" : "command",
+                    (measured_input_ ? pending_stamp_ : previous_stamp_).toSec(), command_wait_,
+                    late_commands_);
   processPending();
 }
 
-bool PoseEstimator::commandMissing() const {
+bool PoseEstimator::inputMissing(const ros::Time& stamp) const {
+  if (measured_input_) {
+    return have_previous_ && measured_subscriber_.getNumPublishers() > 0 &&
+           (measured_.empty() || measured_.back().first < stamp.toSec());
+  }
   return have_previous_ && command_subscriber_.getNumPublishers() > 0 &&
          (!have_command_ || command_stamp_ < previous_stamp_);
 }
@@ -211,8 +280,9 @@ void PoseEstimator::restartAfterTimeJump(const ros::Time& stamp, double back) {
   last_jump_ = back;
   jump_time_ = ros::Time::now();
   have_previous_ = false;
-  // Commands and the interval statistics belong to the old time line.
+  // Commands, measured states and the interval statistics belong to the old time line.
   have_command_ = false;
+  measured_.clear();
   pending_ = false;
   wait_timer_.stop();
   mean_interval_ = 0.0;
@@ -240,10 +310,12 @@ double PoseEstimator::predictionInterval(const ros::Time& stamp) {
 }
 
 void PoseEstimator::process(const TrackerFrame& frame, const ros::Time& stamp) {
+  const double interval = predictionInterval(stamp);
   // u_k applies from its stamp until the next frame; an old one means the controller stopped.
   const bool fresh = have_command_ && secondsBetween(stamp, command_stamp_) <= command_timeout_;
-  const Eigen::VectorXd u = fresh ? command_ : Eigen::VectorXd::Zero(command_.size());
-  const double interval = predictionInterval(stamp);
+  const Eigen::VectorXd u = measured_input_ ? measuredInput(stamp, interval)
+                            : fresh         ? command_
+                                            : Eigen::VectorXd::Zero(command_.size());
   // The tips' commanded displacement over the interval, J u dt at the estimate before the step.
   check_chain_->update(estimator_->fullState());
   const int active_before = estimator_->activeSegments();
@@ -424,6 +496,11 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("rejected commands", rejected_commands_);
   status.add("tips not following the commands", following_check_->faultyTips());
   status.add("frames processed without their command", late_commands_);
+  if (measured_input_) {
+    status.add("input", "measured_state");
+    status.add("rejected measured states", rejected_states_);
+    status.add("frames without measured states around them", uncovered_intervals_);
+  }
 }
 
 }  // namespace ros_glue

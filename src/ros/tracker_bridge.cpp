@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <regex>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -46,17 +45,6 @@ Eigen::Vector3d vector3(XmlRpc::XmlRpcValue& v, const std::string& name) {
                          " is not a list of three numbers");
   }
   return Eigen::Vector3d(number(v[0], name), number(v[1], name), number(v[2], name));
-}
-
-/// The core's sensor names ('sensors[1].segment') as ROS parameters (/bridge/sensors[1]/segment).
-std::string sensorMessage(const ParameterReader& reader, const std::string& core_message) {
-  static const std::regex key("'?sensors\\[([0-9]+)\\]\\.([a-z_]+)'?");
-  std::smatch match;
-  if (!std::regex_search(core_message, match, key)) return core_message;
-  const std::string prefix = match.prefix().str();
-  return (prefix.find("parameter") == std::string::npos ? "parameter " : "") + prefix +
-         reader.resolve("sensors") + "[" + match[1].str() + "]/" + match[2].str() +
-         match.suffix().str();
 }
 
 SensorReading readingOf(const geometry_msgs::Pose& pose, const ros::Time& stamp) {
@@ -188,7 +176,7 @@ void TrackerBridge::loadSensors(const ParameterReader& reader,
   try {
     assembly_ = std::make_unique<SensorAssembly>(sensors, num_segments_, parameters);
   } catch (const std::invalid_argument& e) {
-    throw ParameterError(sensorMessage(reader, e.what()));
+    throw ParameterError(listEntryMessage(reader, "sensors", e.what()));
   }
 }
 

@@ -10,6 +10,7 @@ import rostest
 from catkin.find_in_workspaces import find_in_workspaces
 
 PKG = "continuum_navigation"
+TENDONS = [{"joint": "j%d" % i} for i in range(9)]  # a valid actuator bridge's
 SENSORS = [{"source": "s%d" % i, "segment": i + 1} for i in range(3)]  # a valid bridge's
 
 
@@ -116,6 +117,20 @@ CASES = {
         ["registration/child_frame", "'camera'", "'aurora'"]),
     "bridge_rate_out_of_range": (
         "tracker_bridge", {"sensors": SENSORS, "rate": 0.0}, ["rate", "= 0 ", "[0.1, 10000]"]),
+    "actuator_bridge_tendon_count": (
+        "actuator_bridge", {"tendons": TENDONS[:8]}, ["tendons", "must list the 9 tendons"]),
+    "actuator_bridge_sign": (
+        "actuator_bridge", {"tendons": TENDONS[:4] + [{"joint": "j4", "sign": 2}] + TENDONS[5:]},
+        ["tendons[4]/sign", "= 2 ", "not 1 or -1"]),
+    "actuator_bridge_pulley_radius": (
+        "actuator_bridge", {"tendons": TENDONS, "pulley_radius": 0.0},
+        ["tendons[0]/pulley_radius", "= 0 ", "(0, inf)"]),
+    "actuator_bridge_unknown_output": (
+        "actuator_bridge", {"tendons": TENDONS, "output": "serial"},
+        ["output", "'serial'", "'per_joint'"]),
+    "actuator_bridge_unknown_tendon_key": (
+        "actuator_bridge", {"tendons": [{"joint": "j0", "radius": 0.01}] + TENDONS[1:]},
+        ["tendons[0]/radius", "unknown"]),
     "calibration_bend_beyond_limits": (
         "calibrate_registration", {"bend": 0.05}, ["bend", "= 0.05 ", "[0.0001, 0.03]"]),
     "calibration_configuration_wrong_size": (

@@ -91,6 +91,11 @@ void validateParameters(const ParameterReader& reader, const std::function<void(
 /// message into the resolved ROS name, keeping value and range; exposed for tests.
 std::string rosParameterMessage(const ParameterReader& reader, const std::string& core_message);
 
+/// Rewrites a core message naming an entry of a list parameter (`'list[i].field'`, quoted or
+/// not) into the resolved ROS name (`/node/list[i]/field`), keeping the rest.
+std::string listEntryMessage(const ParameterReader& reader, const std::string& list,
+                             const std::string& core_message);
+
 /// A parameter value as a user would write it in YAML (strings quoted), for messages.
 std::string valueText(const XmlRpc::XmlRpcValue& value);
 /// A parameter value as exact YAML flow text (doubles to 17 digits), for the YAML parsers.

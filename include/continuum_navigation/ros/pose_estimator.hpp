@@ -27,6 +27,7 @@
 #include "continuum_navigation/ros/backbone_tf.hpp"
 #include "continuum_navigation/ros/world_frame.hpp"
 
+#include <continuum_navigation/TendonState.h>
 #include <continuum_navigation/TendonVelocity.h>
 #include <continuum_navigation/TipPositions.h>
 
@@ -34,8 +35,10 @@
 #include <diagnostic_updater/publisher.h>
 #include <ros/ros.h>
 
+#include <deque>
 #include <memory>
 #include <tuple>
+#include <utility>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -48,13 +51,22 @@ class PoseEstimator {
  private:
   void onTipPositions(const TipPositions::ConstPtr& msg);
   void onCommand(const TendonVelocity::ConstPtr& msg);
+  /// `~input: measured_state`: the arm's measured tendon deviations (the actuator bridge's).
+  void onMeasuredState(const TendonState::ConstPtr& msg);
+  /// The measured deviations at t [s], linear between the states around it (the newest one
+  /// after it); false if the history does not reach back to t.
+  bool measuredAt(double t, Eigen::VectorXd* deviations) const;
+  /// u over the frame interval from the measured deviations at both of its ends [m/s].
+  Eigen::VectorXd measuredInput(const ros::Time& stamp, double interval);
   void onCommandWait(const ros::WallTimerEvent& event);
   /// Diagnostics at the tracker rate; at once when the tracker's silence changes its level.
   void onDiagnosticTimer(const ros::TimerEvent& event);
   /// 0 fresh, 1 WARN (older than tracker_timeout_), 2 ERROR (older than 10 x), at ROS time now.
   int trackerSilence(const ros::Time& now) const;
-  /// True if a controller is connected and its command for the previous frame is missing.
-  bool commandMissing() const;
+  /// True if the input for the frame at `stamp` is yet to come: a controller is connected and
+  /// its command for the previous frame is missing, or (`~input: measured_state`) no measured
+  /// state has reached the frame's stamp yet.
+  bool inputMissing(const ros::Time& stamp) const;
   void processPending();
   /// A frame stamped more than ~time_jump_tolerance before the previous one (a looping bag, a
   /// restarted driver): back to the start of Algorithm 1 on the new time line.
@@ -95,6 +107,11 @@ class PoseEstimator {
   bool sample_covariance_ = true;  // ~sample_covariance: fill TendonState.sample_covariance
   ros::Subscriber tracker_subscriber_;
   ros::Subscriber command_subscriber_;
+  ros::Subscriber measured_subscriber_;
+  bool measured_input_ = false;  // ~input: measured_state instead of the commands
+  std::deque<std::pair<double, Eigen::VectorXd>> measured_;  // (stamp [s], deviations [m])
+  long rejected_states_ = 0;
+  long uncovered_intervals_ = 0;  // frames without measured states around both ends
   ros::WallTimer wait_timer_;
 
   diagnostic_updater::Updater updater_;
