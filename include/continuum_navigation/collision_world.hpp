@@ -90,6 +90,9 @@ class CollisionWorld {
   std::size_t numObstacles() const;
   int numCapsules() const;
   double bodyRadius() const { return body_radius_; }
+  /// Capsules not checked against an obstacle that touches the base (Obstacle::touches_base):
+  /// those that start within one body radius of the base, by nominal arc length.
+  int baseCapsules() const { return base_capsules_; }
 
   /**
    * @brief Distance from the body (as of the last updateBody) to obstacle i, with nearest points,
@@ -120,6 +123,7 @@ class CollisionWorld {
   std::vector<BackbonePoint> sample_points_;
   std::vector<Eigen::Vector3d> samples_;
   bool body_set_ = false;
+  int base_capsules_ = 0;
   std::unique_ptr<Impl> impl_;
 };
 

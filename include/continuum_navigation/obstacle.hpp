@@ -47,6 +47,10 @@ struct Obstacle {
   Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();   ///< of the origin, world [m/s]
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  ///< world frame [rad/s]
   double reference_time = 0.0;                                 ///< time at which pose holds [s]
+  /// The obstacle holds the arm's base (a mounting plate, a floor): the body capsules that start
+  /// within one body radius of the base (by arc length), which touch it in every configuration,
+  /// are not checked against it.
+  bool touches_base = false;
 
   /**
    * @brief Checks shape, dimension count, dimensions (finite, > 0; cylinder/capsule length may

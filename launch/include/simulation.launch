@@ -45,6 +45,9 @@
   <arg name="controller" default="true" doc="start avoidance_controller here"/>
   <arg name="node_prefix" default=""
        doc="launch-prefix of the three nodes, e.g. 'chrt -f 50' for real-time priority (root or CAP_SYS_NICE)"/>
+  <arg name="workspace" default="false"
+       doc="the static workspace of workspace_config (a mounting plate at z = 0): avoided by the controller, counted in the plant's clearance"/>
+  <arg name="workspace_config" default="$(arg config_dir)/workspace.yaml"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's true_state stands in for the motors' encoders)"/>
 
@@ -64,6 +67,7 @@
     <param name="speed" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>
     <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
+    <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
     <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
          true_state, give it a moment for the rest. -->
     <param if="$(eval record != '')" name="startup_delay" value="1.5"/>
@@ -90,6 +94,7 @@
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <!-- No scenario here: the target streams from plant_simulator on target_state. -->
     <param name="mode" value="$(arg controller_mode)"/>
+    <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
     <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>

@@ -128,7 +128,10 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, double body_radius)
   sample_points_ = kinematics.backboneSamples();
   samples_.assign(sample_points_.size(), Eigen::Vector3d::Zero());
   const int capsules = static_cast<int>(sample_points_.size()) - 1;
+  const double length = kinematics.parameters().segment_length;
   for (int k = 0; k < capsules; ++k) {
+    const BackbonePoint& start = sample_points_[k];
+    if ((start.segment + start.fraction) * length < body_radius) base_capsules_ = k + 1;
     impl_->body_shapes.push_back(std::make_shared<fcl::Capsuled>(body_radius, 1e-3));
     impl_->axis_shapes.push_back(std::make_shared<fcl::Capsuled>(0.0, 1e-3));
     impl_->body.push_back(std::make_unique<fcl::CollisionObjectd>(impl_->body_shapes.back()));
@@ -200,21 +203,24 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
   const Eigen::Vector3d centre = obstacle.pose.translation();
   const double bound = obstacle.boundingRadius();
   const int capsules = numCapsules();
+  // A plate under the base is not checked against the capsules that always touch it.
+  const int first = obstacle.touches_base ? std::min(base_capsules_, capsules - 1) : 0;
 
   // Lower bounds from the obstacle's bounding sphere order the FCL queries and prune them: the
   // capsule closest to the centre is exact for a sphere, so one FCL call usually suffices.
-  std::vector<double> lower(capsules);
-  for (int k = 0; k < capsules; ++k) {
+  std::vector<double> lower(capsules, std::numeric_limits<double>::infinity());
+  for (int k = first; k < capsules; ++k) {
     const double t = closestParameter(samples_[k], samples_[k + 1], centre);
     lower[k] =
         (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm() - bound - body_radius_;
   }
-  std::vector<int> order(capsules);
-  std::iota(order.begin(), order.end(), 0);
+  std::vector<int> order(capsules - first);
+  std::iota(order.begin(), order.end(), first);
   std::sort(order.begin(), order.end(), [&](int a, int b) { return lower[a] < lower[b]; });
 
   BodyDistance best;
   best.distance = std::numeric_limits<double>::infinity();
+  best.capsule_index = first;
   bool overlap = false;
   for (int k : order) {
     if (lower[k] >= best.distance) break;
@@ -289,10 +295,10 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
         core_a = centre - half;
         core_b = centre + half;
       }
-      int kc = 0;
+      int kc = first;
       double kc_gap = std::numeric_limits<double>::infinity();
       Eigen::Vector3d kc_core = centre;
-      for (int k = 0; k < capsules; ++k) {
+      for (int k = first; k < capsules; ++k) {
         Eigen::Vector3d on_axis, on_core;
         closestPoints(samples_[k], samples_[k + 1], core_a, core_b, &on_axis, &on_core);
         const double gap = (on_axis - on_core).norm();

@@ -4,6 +4,7 @@
 #include "continuum_navigation/ros/diagnostics.hpp"
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
+#include "continuum_navigation/ros/scenario.hpp"
 #include "continuum_navigation/ros/world_frame.hpp"
 #include "continuum_navigation/validation.hpp"
 
@@ -67,6 +68,7 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   hold_on_obstacle_fault_ = obstacle_fault == "hold";
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("diagnostic_period");  // read by diagnostic_updater
+  workspace_ = loadWorkspace(reader);
   reader.refuseUnknown();
 
   world_ = std::make_unique<WorldFrame>(world_frame_);
@@ -357,7 +359,9 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   const double t = msg.header.stamp.toSec();
   *desired =
       target_position_ + target_velocity_ * secondsBetween(msg.header.stamp, target_stamp_);
-  const std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
+  // The static workspace is avoided like the moving obstacles.
+  std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
+  obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   const Eigen::VectorXd u =
       controller_->step(state, epsilon, *desired, target_velocity_, obstacles, &diagnostics_);
   if (diagnostics_.escape_searched) ++escape_search_steps_;
@@ -463,6 +467,10 @@ void AvoidanceControllerNode::publishMarkers(const std_msgs::Header& header,
     markers.markers.push_back(pointsMarker(header, "target", 0, {desired}, 0.01, colors::target()));
   }
   for (const auto& m : obstacleMarkers(toMsg(obstacles, header), "obstacles", colors::obstacle())) {
+    markers.markers.push_back(m);
+  }
+  for (const auto& m :
+       obstacleMarkers(toMsg(workspace_, header), "workspace", colors::workspace())) {
     markers.markers.push_back(m);
   }
   marker_publisher_.publish(markers);

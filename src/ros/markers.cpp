@@ -21,6 +21,7 @@ std_msgs::ColorRGBA rgba(float r, float g, float b, float a = 1.0f) {
 std_msgs::ColorRGBA trueBody() { return rgba(0.85f, 0.12f, 0.10f, 0.45f); }
 std_msgs::ColorRGBA estimatedBody() { return rgba(0.10f, 0.35f, 0.95f, 1.0f); }
 std_msgs::ColorRGBA obstacle() { return rgba(0.05f, 0.05f, 0.05f, 1.0f); }
+std_msgs::ColorRGBA workspace() { return rgba(0.6f, 0.55f, 0.45f, 0.5f); }
 std_msgs::ColorRGBA psp() { return rgba(1.0f, 0.85f, 0.0f, 1.0f); }
 std_msgs::ColorRGBA repulsion() { return rgba(0.9f, 0.0f, 0.9f, 1.0f); }
 std_msgs::ColorRGBA target() { return rgba(0.1f, 0.8f, 0.1f, 1.0f); }

@@ -18,6 +18,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   plant_parameters_ = loadPlantParameters(reader, manipulator_parameters_.segment_length);
   const TrackerParameters tracker_parameters = loadTrackerParameters(reader);
   scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
+  workspace_ = loadWorkspace(reader);
   std::string frame_prefix = "true";
   reader.get("world_frame", &world_frame_);
   reader.get("frame_prefix", &frame_prefix);
@@ -228,8 +229,11 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   header.frame_id = world_frame_;
 
   chain_->update(plant_->state());
-  const std::vector<Obstacle> obstacles = obstaclesAt(scenario_.obstacles, tau);
+  std::vector<Obstacle> obstacles = obstaclesAt(scenario_.obstacles, tau);
   obstacle_publisher_.publish(toMsg(obstacles, header));
+  // The true clearance counts the static workspace too (the controller has it from its own
+  // configuration, not from this topic).
+  obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
     collision_world_->updateBody(*chain_);
     collision_world_->setObstacles(obstacles);

@@ -38,5 +38,27 @@ FixedScenario loadScenario(const ParameterReader& reader, int num_segments) {
   return s;
 }
 
+std::vector<Obstacle> loadWorkspace(const ParameterReader& reader) {
+  XmlRpc::XmlRpcValue group;
+  if (!reader.getRaw("workspace", &group)) return {};
+  const std::string base = reader.resolve("workspace");
+  const ScenarioKeyNamer name = [&base](const std::string& key) {
+    return base + (key.empty() ? "" : "/" + rosParameterPath(key));
+  };
+  std::vector<Obstacle> obstacles;
+  try {
+    obstacles = parseWorkspace(yamlText(group), name, /*group_only=*/true);
+  } catch (const std::invalid_argument& e) {
+    throw ParameterError(e.what());
+  }
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const Obstacle& o = obstacles[i];
+    ROS_INFO_STREAM("parameter " << base << "/obstacles[" << i << "] = static " << shapeName(o.shape)
+                                 << " '" << o.id << "' at [" << o.pose.translation().transpose()
+                                 << "] m" << (o.touches_base ? ", touching the base" : ""));
+  }
+  return obstacles;
+}
+
 }  // namespace ros_glue
 }  // namespace continuum_navigation

@@ -65,6 +65,26 @@ class ScenarioParser {
   ScenarioParser(const ScenarioKeyNamer& name, int num_segments)
       : name_(name), num_segments_(num_segments) {}
 
+  /// The `workspace:` group: static obstacles only.
+  std::vector<Obstacle> parseWorkspace(const YAML::Node& group) {
+    requireMap(group, "");
+    requireKnown(group, "", {"obstacles"});
+    std::vector<Obstacle> obstacles;
+    if (group["obstacles"]) {
+      const YAML::Node list = group["obstacles"];
+      if (!list.IsSequence()) fail("obstacles", "is not a list of obstacles");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        obstacles.push_back(obstacle(list[i], "obstacles[" + std::to_string(i) + "]", false));
+      }
+    }
+    try {
+      validateObstacles(obstacles);
+    } catch (const std::invalid_argument& e) {
+      fail("obstacles", std::string(": ") + e.what());
+    }
+    return obstacles;
+  }
+
   FixedScenario parse(const YAML::Node& group) {
     requireMap(group, "");
     requireKnown(group, "",
@@ -131,6 +151,13 @@ class ScenarioParser {
     if (!node.IsScalar()) fail(key, "is not a string");
     return node.as<std::string>();
   }
+  bool boolean(const YAML::Node& node, const std::string& key) const {
+    try {
+      if (node.IsScalar()) return node.as<bool>();
+    } catch (const YAML::Exception&) {
+    }
+    fail(key, "is not true or false");
+  }
   double number(const YAML::Node& node, const std::string& key) const {
     try {
       if (node.IsScalar()) return node.as<double>();
@@ -163,10 +190,17 @@ class ScenarioParser {
     if (node["period"]) c.period = number(node["period"], child(key, "period"));
     return c;
   }
-  /// {id, shape, dimensions, position, velocity, start_time}.
-  Obstacle obstacle(const YAML::Node& node, const std::string& key) const {
+  /// {id, shape, dimensions, position, orientation, velocity, start_time, touches_base}; a
+  /// static one (the workspace) without velocity and start_time.
+  Obstacle obstacle(const YAML::Node& node, const std::string& key, bool moving = true) const {
     requireMap(node, key);
-    requireKnown(node, key, {"id", "shape", "dimensions", "position", "velocity", "start_time"});
+    if (moving) {
+      requireKnown(node, key, {"id", "shape", "dimensions", "position", "orientation", "velocity",
+                               "start_time", "touches_base"});
+    } else {
+      requireKnown(node, key,
+                   {"id", "shape", "dimensions", "position", "orientation", "touches_base"});
+    }
     Obstacle o;
     o.id = node["id"] ? text(node["id"], child(key, "id")) : key;
     if (node["shape"]) {
@@ -178,6 +212,17 @@ class ScenarioParser {
     }
     if (node["dimensions"]) o.dimensions = numbers(node["dimensions"], child(key, "dimensions"));
     if (node["position"]) o.pose.translation() = vector3(node["position"], child(key, "position"));
+    if (node["orientation"]) {
+      // Roll, pitch, yaw about the world's x, y, z axes [rad].
+      const Eigen::Vector3d rpy = vector3(node["orientation"], child(key, "orientation"));
+      o.pose.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+    }
+    if (node["touches_base"]) {
+      o.touches_base = boolean(node["touches_base"], child(key, "touches_base"));
+    }
     if (node["velocity"]) o.linear_velocity = vector3(node["velocity"], child(key, "velocity"));
     if (node["start_time"]) o.reference_time = number(node["start_time"], child(key, "start_time"));
     try {
@@ -228,6 +273,37 @@ FixedScenario parseFixedScenario(const std::string& yaml, int num_segments,
     throw std::invalid_argument("scenario: expected a group 'scenario:'");
   }
   return parser.parse(root["scenario"]);
+}
+
+std::vector<Obstacle> parseWorkspace(const std::string& yaml, const ScenarioKeyNamer& name,
+                                     bool group_only) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(std::string("workspace: cannot parse YAML: ") + e.what());
+  }
+  const ScenarioKeyNamer namer = name ? name : [](const std::string& key) {
+    return "'workspace" + (key.empty() ? std::string() : "." + key) + "'";
+  };
+  ScenarioParser parser(namer, 0);
+  if (group_only) return parser.parseWorkspace(root);
+  if (!root.IsMap() || !root["workspace"]) {
+    throw std::invalid_argument("workspace: expected a group 'workspace:'");
+  }
+  return parser.parseWorkspace(root["workspace"]);
+}
+
+std::vector<Obstacle> readWorkspace(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot read workspace file '" + path + "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    return parseWorkspace(text.str());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
 }
 
 FixedScenario readFixedScenario(const std::string& path, int num_segments) {

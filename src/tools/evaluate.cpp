@@ -20,6 +20,8 @@ const char* kUsage =
     "  --scenario NAME      scenario (default zero_input); --list shows all\n"
     "  --scenario-file FILE a fixed scenario, e.g. config/scenarios/obstacle_middle.yaml (the\n"
     "                       plant simulator's): every trial runs it, with other tracker noise\n"
+    "  --workspace FILE     with --scenario-file: also the static obstacles of a workspace file,\n"
+    "                       e.g. config/workspace.yaml (a mounting plate), avoided and counted\n"
     "  --estimator NAME     normalised_innovation (scale-free chi-square test, the default of\n"
     "                       estimator.activation) | staged (filtered-residual activation) |\n"
     "                       paper (Algorithm 1's single-sample test) | standard (all segments\n"
@@ -72,7 +74,7 @@ void writeFile(const std::string& path, const std::function<void(std::ostream&)>
 
 int main(int argc, char** argv) {
   std::string scenario_name = "zero_input";
-  std::string scenario_file, estimator, json, csv, timeseries;
+  std::string scenario_file, workspace_file, estimator, json, csv, timeseries;
   std::vector<std::string> configs, sets;
   EvaluationOptions options;
   options.timeseries_trial = 0;
@@ -91,6 +93,8 @@ int main(int argc, char** argv) {
       scenario_name = value();
     } else if (arg == "--scenario-file") {
       scenario_file = value();
+    } else if (arg == "--workspace") {
+      workspace_file = value();
     } else if (arg == "--estimator") {
       estimator = value();
     } else if (arg == "--trials") {
@@ -141,8 +145,15 @@ int main(int argc, char** argv) {
     }
     // A fixed scenario's size checks wait for manipulator.num_segments (Scenario::validate).
     FixedScenario fixed;
+    if (!workspace_file.empty() && scenario_file.empty()) {
+      usageError("--workspace needs --scenario-file");
+    }
     if (!scenario_file.empty()) {
       fixed = readFixedScenario(scenario_file, 0);
+      if (!workspace_file.empty()) {
+        const std::vector<Obstacle> workspace = readWorkspace(workspace_file);
+        fixed.obstacles.insert(fixed.obstacles.end(), workspace.begin(), workspace.end());
+      }
       if (have_duration) fixed.duration = duration;
       scenario_name = "file:" + fixed.name;
     }

@@ -349,3 +349,30 @@ TEST(SegmentDistance, MatchesClosedForms) {
     EXPECT_GE(exact, sampled - 1e-2);  // the sampling is 1/400 of segments up to 3.5 long
   }
 }
+
+// A plate that holds the base (Obstacle::touches_base): the capsules within one body radius of
+// the base, which touch it in any configuration, are not checked; the rest of the body is.
+TEST(CollisionWorld, APlateUnderTheBaseIgnoresTheCapsulesAtTheBase) {
+  const Kinematics kin{ManipulatorParameters{}};
+  CollisionWorld world(kin, 0.015);
+  // Samples every 12 mm: those at 0 and 12 mm start capsules within 15 mm of the base.
+  EXPECT_EQ(world.baseCapsules(), 2);
+  Obstacle plate;
+  plate.id = "plate";
+  plate.shape = ObstacleShape::BOX;
+  plate.dimensions = {0.6, 0.6, 0.02};
+  plate.pose.translation() = Eigen::Vector3d(0.0, 0.0, -0.01);  // top face at z = 0
+  world.updateBody(kin.evaluate(Eigen::VectorXd::Zero(9)));
+  world.setObstacles({plate});
+  EXPECT_LE(world.clearance(0), 0.0);  // the base capsule's cap reaches below z = 0
+  plate.touches_base = true;
+  world.setObstacles({plate});
+  // The straight arm: the lowest capsule checked starts at 24 mm, its cap reaches 9 mm down.
+  EXPECT_NEAR(world.clearance(0), 0.024 - 0.015, 5e-4);  // FCL's box-capsule GJK: ~0.2 mm
+  // The arm bent over until its middle reaches below the plate's top: a collision again.
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  for (int i = 0; i < 3; ++i) q.segment<3>(3 * i) = Eigen::Vector3d(-0.03, 0.015, 0.015);
+  world.updateBody(kin.evaluate(q));
+  EXPECT_LT(world.clearance(0), 0.0);
+  EXPECT_TRUE(std::isfinite(world.distance(0).distance));
+}

@@ -144,3 +144,38 @@ TEST(FixedScenario, TheCircleIsFollowedWithItsVelocity) {
   }
   EXPECT_LT(worst, 5e-3);
 }
+
+TEST(FixedScenario, ReadsTheWorkspace) {
+  const std::vector<Obstacle> w = readWorkspace("config/workspace.yaml");
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].id, "plate");
+  EXPECT_TRUE(w[0].touches_base);
+  EXPECT_EQ(w[0].linear_velocity, Eigen::Vector3d::Zero());
+  const std::vector<Obstacle> turned = parseWorkspace(
+      "workspace: {obstacles: [{id: bar, shape: cylinder, dimensions: [0.01, 0.2],"
+      " position: [0.1, 0, 0.1], orientation: [1.5707963267948966, 0, 0]}]}");
+  ASSERT_EQ(turned.size(), 1u);
+  EXPECT_FALSE(turned[0].touches_base);
+  // Rolled 90 deg about x: the cylinder's axis lies along -y.
+  EXPECT_TRUE(turned[0].pose.linear().col(2).isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
+}
+
+TEST(FixedScenario, TheWorkspaceHoldsStaticObstaclesOnly) {
+  const auto error = [](const std::string& yaml) {
+    try {
+      parseWorkspace(yaml);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("workspace: {obstacles: [{id: a, velocity: [0.1, 0, 0]}]}")
+                .find("'workspace.obstacles[0].velocity' is unknown"),
+            std::string::npos);
+  EXPECT_NE(error("workspace: {obstacles: [{id: a, touches_base: maybe}]}")
+                .find("'workspace.obstacles[0].touches_base' is not true or false"),
+            std::string::npos);
+  EXPECT_NE(error("workspace: {walls: []}").find("'workspace.walls' is unknown"),
+            std::string::npos);
+  EXPECT_NE(error("obstacles: []").find("expected a group 'workspace:'"), std::string::npos);
+}

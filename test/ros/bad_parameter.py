@@ -131,6 +131,10 @@ CASES = {
     "actuator_bridge_unknown_tendon_key": (
         "actuator_bridge", {"tendons": [{"joint": "j0", "radius": 0.01}] + TENDONS[1:]},
         ["tendons[0]/radius", "unknown"]),
+    "controller_workspace_obstacle_moving": (
+        "avoidance_controller",
+        {"workspace": {"obstacles": [{"id": "a", "velocity": [0.1, 0, 0]}]}},
+        ["workspace/obstacles[0]/velocity", "unknown"]),
     "calibration_bend_beyond_limits": (
         "calibrate_registration", {"bend": 0.05}, ["bend", "= 0.05 ", "[0.0001, 0.03]"]),
     "calibration_configuration_wrong_size": (

@@ -6,6 +6,8 @@ Private parameters (each check runs only if its parameter is set):
   ~max_tip_error [m]         every estimated tip within this of the true tip over the last
                              ~error_window seconds, with all segments active
   ~min_clearance [m]         true body never closer than this to an obstacle (0 = no contact)
+  ~clearance_below [m]       ... and at some time closer than this (an obstacle that must count,
+                             such as the workspace's plate near the base)
   ~max_target_error [m]      true tip within this of the target at ~until
   ~check_frames (bool)       every backbone sample frame of both trees resolvable from `world`
   ~min_gated_outliers        the estimator's diagnostics count at least this many outlier tips
@@ -138,6 +140,12 @@ class ScenarioTest(unittest.TestCase):
                                                               self.summary["min_clearance_time_s"]))
         self.assertEqual(self.summary["collision_steps"], 0)
 
+    def test_clearance_reaches_below(self):
+        limit = rospy.get_param("~clearance_below")
+        self.assertIsNotNone(self.summary["min_clearance_m"], "no clearance received")
+        self.assertLess(self.summary["min_clearance_m"], limit,
+                        "clearance never below %.2f mm" % (1e3 * limit))
+
     def test_target_reached(self):
         limit = rospy.get_param("~max_target_error")
         error = self.summary["target_error_final_m"]
@@ -171,6 +179,7 @@ class ScenarioTest(unittest.TestCase):
 
 # Each check exists only when its parameter is set, so that no check passes by doing nothing.
 CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
+          "test_clearance_reaches_below": "~clearance_below",
           "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
           "test_outliers_gated": "~min_gated_outliers",
           "test_expected_status": "~expect_status",

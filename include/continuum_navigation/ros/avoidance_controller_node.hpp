@@ -151,6 +151,7 @@ class AvoidanceControllerNode {
   Eigen::Vector3d target_velocity_ = Eigen::Vector3d::Zero();
   ros::Time target_stamp_;
   std::vector<Obstacle> obstacles_;  // reference_time = stamp of their message [s]
+  std::vector<Obstacle> workspace_;  // static obstacles (~workspace), world frame
   bool have_obstacles_ = false;
   bool obstacles_rejected_ = false;  // the last obstacle array was refused entirely
   std::string obstacle_error_;       // why

@@ -28,6 +28,7 @@ namespace colors {
 std_msgs::ColorRGBA trueBody();
 std_msgs::ColorRGBA estimatedBody();
 std_msgs::ColorRGBA obstacle();
+std_msgs::ColorRGBA workspace();  ///< the static workspace (a plate), see-through
 std_msgs::ColorRGBA psp();
 std_msgs::ColorRGBA repulsion();
 std_msgs::ColorRGBA target();

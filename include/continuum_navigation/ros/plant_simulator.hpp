@@ -58,6 +58,7 @@ class PlantSimulator {
   ManipulatorParameters manipulator_parameters_;
   PlantParameters plant_parameters_;
   FixedScenario scenario_;
+  std::vector<Obstacle> workspace_;  // static obstacles (~workspace), in the clearance
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<EmTracker> tracker_;

@@ -12,6 +12,7 @@
 #include "continuum_navigation/simulation/fixed_scenario.hpp"
 
 #include <string>
+#include <vector>
 
 namespace continuum_navigation {
 namespace ros_glue {
@@ -23,6 +24,13 @@ namespace ros_glue {
  * @throws ParameterError naming the parameter.
  */
 FixedScenario loadScenario(const ParameterReader& reader, int num_segments);
+
+/**
+ * @brief Reads `~workspace` (config/workspace.yaml: `workspace: {obstacles: [...]}`), the static
+ *        obstacles around the arm, in the world frame; absent: none.
+ * @throws ParameterError naming the parameter.
+ */
+std::vector<Obstacle> loadWorkspace(const ParameterReader& reader);
 
 }  // namespace ros_glue
 }  // namespace continuum_navigation

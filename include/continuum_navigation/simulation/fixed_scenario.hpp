@@ -74,4 +74,17 @@ FixedScenario parseFixedScenario(const std::string& yaml, int num_segments,
 /// parseFixedScenario() of a file. @throws std::invalid_argument if it cannot be read.
 FixedScenario readFixedScenario(const std::string& path, int num_segments);
 
+/**
+ * @brief Parses the `workspace:` group (config/workspace.yaml): the static obstacles of the
+ *        arm's surroundings, a mounting plate, a table, boxes, cylinders, as scenario obstacles
+ *        without velocity and start time. The controller avoids them like the moving ones; the
+ *        simulator and the evaluator count collisions with them.
+ * @throws std::invalid_argument naming the key, as parseFixedScenario.
+ */
+std::vector<Obstacle> parseWorkspace(const std::string& yaml, const ScenarioKeyNamer& name = {},
+                                     bool group_only = false);
+
+/// parseWorkspace() of a file. @throws std::invalid_argument if it cannot be read.
+std::vector<Obstacle> readWorkspace(const std::string& path);
+
 }  // namespace continuum_navigation
