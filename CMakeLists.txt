@@ -145,6 +145,13 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/respawn.py --gtest_output=xml:${respawn_xml}"
     DEPENDENCIES ${NODE_TARGETS} ${PROJECT_NAME}_generate_messages_py)
 
+  # A real arm's pipeline without the arm: calibrate, then run, two launches with their own
+  # masters (as on a robot), so not a rostest.
+  set(hardware_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/roslaunch-hardware_standin.xml)
+  catkin_run_tests_target(roslaunch hardware_standin roslaunch-hardware_standin.xml
+    COMMAND "${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/hardware_standin.py --gtest_output=xml:${hardware_xml}"
+    DEPENDENCIES ${NODE_TARGETS} ${PROJECT_NAME}_generate_messages_py)
+
   # The rooms: the installed core alone builds a plain CMake project (test/downstream), and each
   # library includes only what its room allows.
   set(downstream_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/downstream.xml)
@@ -170,6 +177,7 @@ install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINAT
 # Scripts the launch files start; the development scripts (tables, plots, benchmarks) stay in
 # the source tree.
 catkin_install_python(PROGRAMS scripts/scenario_monitor.py scripts/play_bag.py scripts/tracker_standin.py
+  scripts/motor_standin.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # CMake packages for consumers without catkin, one per library:
