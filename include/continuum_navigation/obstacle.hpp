@@ -14,6 +14,13 @@
 
 namespace continuum_navigation {
 
+/// The physical range of an obstacle that validate() accepts: dimensions [m], distance of its
+/// origin from the world origin [m], linear [m/s] and angular [rad/s] speed.
+constexpr double kMinObstacleSize = 1e-6;
+constexpr double kMaxObstacleSize = 1e3;
+constexpr double kMaxObstacleDistance = 1e4;
+constexpr double kMaxObstacleSpeed = 1e3;
+
 /// Shape codes, equal to the constants of msg/Obstacle.msg.
 enum class ObstacleShape : std::uint8_t { SPHERE = 0, BOX = 1, CYLINDER = 2, CAPSULE = 3 };
 
@@ -53,8 +60,9 @@ struct Obstacle {
   bool touches_base = false;
 
   /**
-   * @brief Checks shape, dimension count, dimensions (finite, > 0; cylinder/capsule length may
-   *        be 0 only for a capsule), pose and velocities (finite, rotation orthonormal).
+   * @brief Checks shape, dimension count, dimensions (in [kMinObstacleSize, kMaxObstacleSize];
+   *        a capsule's length may be 0), pose (within kMaxObstacleDistance of the origin, rotation
+   *        orthonormal) and velocities (at most kMaxObstacleSpeed).
    * @throws std::invalid_argument naming the obstacle id, the field, its value and the range.
    */
   void validate() const;

@@ -64,16 +64,24 @@ void Obstacle::validate() const {
                                 std::to_string(dimensions.size()) + " dimensions, expected " +
                                 std::to_string(dimensionCount(shape)));
   }
+  // Beyond the physical range below, FCL's GJK (Debian's build keeps its assertions) can abort
+  // the process instead of answering: a box of 1e248 x 1e214 x 1e-65 m did.
   for (std::size_t k = 0; k < dimensions.size(); ++k) {
     const std::string field = name + ".dimensions[" + std::to_string(k) + "]";
     // A capsule's cylindrical part may vanish (it is then a sphere); everything else is solid.
     if (shape == ObstacleShape::CAPSULE && k == 1) {
-      requireNonNegative(field, dimensions[k]);
+      requireInRange(field, dimensions[k], 0.0, kMaxObstacleSize);
     } else {
-      requirePositive(field, dimensions[k]);
+      requireInRange(field, dimensions[k], kMinObstacleSize, kMaxObstacleSize);
     }
   }
   requireFinite(name + ".pose.translation", pose.translation());
+  if (!(pose.translation().norm() <= kMaxObstacleDistance)) {
+    throw std::invalid_argument(name + ".pose.translation is " +
+                                formatValue(pose.translation().norm()) +
+                                " m from the origin, beyond " + formatValue(kMaxObstacleDistance) +
+                                " m");
+  }
   requireFinite(name + ".pose.rotation", Eigen::Matrix3d(pose.linear()));
   const double orthogonality =
       (pose.linear() * pose.linear().transpose() - Eigen::Matrix3d::Identity()).norm();
@@ -83,6 +91,12 @@ void Obstacle::validate() const {
   }
   requireFinite(name + ".linear_velocity", linear_velocity);
   requireFinite(name + ".angular_velocity", angular_velocity);
+  if (!(linear_velocity.norm() <= kMaxObstacleSpeed) ||
+      !(angular_velocity.norm() <= kMaxObstacleSpeed)) {
+    throw std::invalid_argument(name + " moves at " + formatValue(linear_velocity.norm()) +
+                                " m/s, " + formatValue(angular_velocity.norm()) +
+                                " rad/s: beyond " + formatValue(kMaxObstacleSpeed));
+  }
   if (!std::isfinite(reference_time)) {
     throw std::invalid_argument(name + ".reference_time = " + formatValue(reference_time) +
                                 " is not finite");
