@@ -6,6 +6,8 @@
 #   BOX:      [size_x, size_y, size_z]
 #   CYLINDER: [radius, length]   (axis on local z, centred on its origin)
 #   CAPSULE:  [radius, length]   (length of the cylindrical part, axis on local z)
+# Accepted: every dimension in [1e-6, 1e3] m (a capsule's length from 0), the origin within
+# 1e4 m of the frame's, speeds up to 1e3 m/s and 1e3 rad/s; an array with any other is refused.
 uint8 SPHERE=0
 uint8 BOX=1
 uint8 CYLINDER=2

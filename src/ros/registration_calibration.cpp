@@ -140,6 +140,10 @@ void RegistrationCalibration::onFrame(const TipPositions::ConstPtr& msg) {
   if (exit_status_ >= 0) return;
   const ros::Time now = ros::Time::now();
   if (phase_start_.isZero()) phase_start_ = now;
+  if (!have_state_) {
+    ROS_WARN_THROTTLE(2.0, "calibrate registration: tracker frames arrive, but no measured_state "
+                      "yet: holding the arm");
+  }
   const Eigen::VectorXd u =
       have_state_ ? step(*msg, now) : Eigen::VectorXd::Zero(kinematics_->stateSize());
   std_msgs::Header header;
