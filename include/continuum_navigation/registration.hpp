@@ -6,6 +6,8 @@
  */
 #pragma once
 
+#include "continuum_navigation/kinematics.hpp"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -42,5 +44,10 @@ Registration registerPoints(const Eigen::Matrix3Xd& tracker_points,
  * @return four states of 3 N tendon deviations [m].
  */
 std::vector<Eigen::VectorXd> calibrationConfigurations(int num_segments, double deviation);
+
+/// Every segment tip of every state [m], 3 x (N x states), state-major: the base-frame points
+/// of a calibration.
+Eigen::Matrix3Xd configurationTips(const Kinematics& kinematics,
+                                   const std::vector<Eigen::VectorXd>& configurations);
 
 }  // namespace continuum_navigation

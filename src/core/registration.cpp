@@ -74,4 +74,15 @@ std::vector<Eigen::VectorXd> calibrationConfigurations(int num_segments, double 
   return configurations;
 }
 
+Eigen::Matrix3Xd configurationTips(const Kinematics& kinematics,
+                                   const std::vector<Eigen::VectorXd>& configurations) {
+  const int n = kinematics.numSegments();
+  Eigen::Matrix3Xd tips(3, n * static_cast<int>(configurations.size()));
+  for (std::size_t c = 0; c < configurations.size(); ++c) {
+    const Eigen::VectorXd p = kinematics.evaluate(configurations[c]).tipPositions();
+    for (int i = 0; i < n; ++i) tips.col(n * c + i) = p.segment<3>(3 * i);
+  }
+  return tips;
+}
+
 }  // namespace continuum_navigation

@@ -23,12 +23,7 @@ namespace {
 /// A number field of a tendon entry, or the node-wide default.
 double field(XmlRpc::XmlRpcValue& entry, const char* key, double fallback,
              const std::string& name) {
-  if (!entry.hasMember(key)) return fallback;
-  XmlRpc::XmlRpcValue& v = entry[key];
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
-  throw ParameterError("parameter " + name + "/" + key + " = " + valueText(v) +
-                       " is not a number");
+  return entry.hasMember(key) ? numberValue(entry[key], name + "/" + key) : fallback;
 }
 
 }  // namespace

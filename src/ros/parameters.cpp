@@ -151,6 +151,13 @@ std::string listText(const std::vector<double>& values) {
 
 }  // namespace
 
+double numberValue(XmlRpc::XmlRpcValue& value, const std::string& name) {
+  if (!isNumber(value)) {
+    throw ParameterError("parameter " + name + " = " + valueText(value) + " is not a number");
+  }
+  return toDouble(value);
+}
+
 ParameterReader::ParameterReader(const ros::NodeHandle& node_handle) : node_handle_(node_handle) {}
 
 std::string ParameterReader::resolve(const std::string& name) const {

@@ -39,12 +39,7 @@ std::vector<Eigen::VectorXd> loadConfigurations(const ParameterReader& reader,
     }
     Eigen::VectorXd q(size);
     for (int k = 0; k < size; ++k) {
-      const auto type = list[k].getType();
-      if (type != XmlRpc::XmlRpcValue::TypeInt && type != XmlRpc::XmlRpcValue::TypeDouble) {
-        throw ParameterError("parameter " + entry + " = " + valueText(list) + " is not numbers");
-      }
-      q[k] = type == XmlRpc::XmlRpcValue::TypeInt ? static_cast<int>(list[k])
-                                                   : static_cast<double>(list[k]);
+      q[k] = numberValue(list[k], entry + "[" + std::to_string(k) + "]");
       if (!(q[k] >= manipulator.tendon_min && q[k] <= manipulator.tendon_max)) {
         throw ParameterError("parameter " + entry + "[" + std::to_string(k) + "] = " +
                              validation::formatValue(q[k]) + " is outside the tendon limits [" +
@@ -110,12 +105,7 @@ RegistrationCalibration::RegistrationCalibration(ros::NodeHandle node_handle,
 void RegistrationCalibration::refuseDegenerate(const ParameterReader& reader) const {
   // The tips the configurations give, registered onto themselves: what registerPoints would
   // refuse at the end (all on one line) is refused now, before the arm moves.
-  const int n = kinematics_->numSegments();
-  Eigen::Matrix3Xd tips(3, n * static_cast<int>(configurations_.size()));
-  for (std::size_t c = 0; c < configurations_.size(); ++c) {
-    const Eigen::VectorXd p = kinematics_->evaluate(configurations_[c]).tipPositions();
-    for (int i = 0; i < n; ++i) tips.col(n * c + i) = p.segment<3>(3 * i);
-  }
+  const Eigen::Matrix3Xd tips = configurationTips(*kinematics_, configurations_);
   try {
     registerPoints(tips, tips, min_spread_);
   } catch (const std::invalid_argument& e) {

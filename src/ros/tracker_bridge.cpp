@@ -32,19 +32,14 @@ double parseUnits(const ParameterReader& reader, const std::string& text) {
                        "' is not one of 'm', 'mm'");
 }
 
-double number(XmlRpc::XmlRpcValue& v, const std::string& name) {
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
-  throw ParameterError("parameter " + name + " = " + valueText(v) + " is not a number");
-}
-
 /// A list of three numbers.
 Eigen::Vector3d vector3(XmlRpc::XmlRpcValue& v, const std::string& name) {
   if (v.getType() != XmlRpc::XmlRpcValue::TypeArray || v.size() != 3) {
     throw ParameterError("parameter " + name + " = " + valueText(v) +
                          " is not a list of three numbers");
   }
-  return Eigen::Vector3d(number(v[0], name), number(v[1], name), number(v[2], name));
+  return Eigen::Vector3d(numberValue(v[0], name), numberValue(v[1], name),
+                         numberValue(v[2], name));
 }
 
 SensorReading readingOf(const geometry_msgs::Pose& pose, const ros::Time& stamp) {
@@ -196,8 +191,8 @@ void TrackerBridge::loadRegistration(const ParameterReader& reader) {
     throw ParameterError("parameter " + name + "/rotation = " + valueText(rotation) +
                          " is not a quaternion [x, y, z, w]");
   }
-  Eigen::Quaterniond q(number(rotation[3], name), number(rotation[0], name),
-                       number(rotation[1], name), number(rotation[2], name));
+  Eigen::Quaterniond q(numberValue(rotation[3], name), numberValue(rotation[0], name),
+                       numberValue(rotation[1], name), numberValue(rotation[2], name));
   if (!translation.allFinite() || !q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-3) {
     throw ParameterError("parameter " + name + " = " + valueText(raw) +
                          ": translation must be finite and rotation a unit quaternion");

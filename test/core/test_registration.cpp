@@ -26,15 +26,8 @@ Eigen::Isometry3d trackerFromBase() {
 
 /// The tips of the default calibration configurations in the base frame [m], 3 x 4 N.
 Eigen::Matrix3Xd calibrationTips(const Kinematics& kinematics, double deviation) {
-  const std::vector<Eigen::VectorXd> configurations =
-      calibrationConfigurations(kinematics.numSegments(), deviation);
-  const int n = kinematics.numSegments();
-  Eigen::Matrix3Xd tips(3, n * static_cast<int>(configurations.size()));
-  for (std::size_t c = 0; c < configurations.size(); ++c) {
-    const Eigen::VectorXd p = kinematics.evaluate(configurations[c]).tipPositions();
-    for (int i = 0; i < n; ++i) tips.col(n * c + i) = p.segment<3>(3 * i);
-  }
-  return tips;
+  return configurationTips(kinematics,
+                           calibrationConfigurations(kinematics.numSegments(), deviation));
 }
 
 double rotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {

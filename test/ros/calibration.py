@@ -27,14 +27,26 @@ def rotate(q, v):
     return [sum(matrix[r][c] * v[c] for c in range(3)) for r in range(3)]
 
 
-def apply(transform, v):
-    return [a + b for a, b in zip(rotate(transform["rotation"], v), transform["translation"])]
+# Readings at the base, the straight tip and a bent tip: where an error of the registration shows.
+WORKSPACE_POINTS = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.36], [0.1, 0.05, 0.3])
 
 
-def rotation_angle(q1, q2):
-    """Angle of the rotation between two unit quaternions [x, y, z, w] [rad]."""
-    dot = abs(sum(a * b for a, b in zip(q1, q2)))
-    return 2.0 * math.acos(min(1.0, dot))
+def registration_errors(registration, truth):
+    """How far a registration {translation, rotation} is from the truth world <- tracker: the
+    angle of the rotation between them [deg], and where readings at WORKSPACE_POINTS, taken in
+    the tracker's frame, land in the base frame [(point, error [m])]."""
+    norm = math.sqrt(sum(c * c for c in truth["rotation"]))
+    q = [c / norm for c in truth["rotation"]]
+    dot = abs(sum(a * b for a, b in zip(registration["rotation"], q)))
+    angle = math.degrees(2.0 * math.acos(min(1.0, dot)))
+    inverse = [-q[0], -q[1], -q[2], q[3]]
+    errors = []
+    for point in WORKSPACE_POINTS:
+        reading = rotate(inverse, [p - t for p, t in zip(point, truth["translation"])])
+        moved = [a + b for a, b in zip(rotate(registration["rotation"], reading),
+                                       registration["translation"])]
+        errors.append((point, math.sqrt(sum((a - b) ** 2 for a, b in zip(moved, point)))))
+    return angle, errors
 
 
 class CalibrationTest(unittest.TestCase):
@@ -63,19 +75,9 @@ class CalibrationTest(unittest.TestCase):
         r = self.registration()
         self.assertEqual(r["parent_frame"], "world")
         self.assertEqual(r["child_frame"], "aurora")
-        norm = math.sqrt(sum(c * c for c in self.truth["rotation"]))
-        truth = [c / norm for c in self.truth["rotation"]]
-        angle = math.degrees(rotation_angle(r["rotation"], truth))
+        angle, errors = registration_errors(r, self.truth)
         self.assertLess(angle, 0.5, "rotation %.3f deg off" % angle)
-        # Readings at the base, the straight tip and a bent tip, in the tracker's frame, moved
-        # into the base frame by the estimate.
-        truth = dict(self.truth, rotation=truth)
-        inverse_rotation = [-truth["rotation"][0], -truth["rotation"][1], -truth["rotation"][2],
-                            truth["rotation"][3]]
-        for point in ([0.0, 0.0, 0.0], [0.0, 0.0, 0.36], [0.1, 0.05, 0.3]):
-            reading = rotate(inverse_rotation,
-                             [p - t for p, t in zip(point, truth["translation"])])
-            error = math.sqrt(sum((a - b) ** 2 for a, b in zip(apply(r, reading), point)))
+        for point, error in errors:
             self.assertLess(error, 2e-3, "a reading at %s lands %.2f mm off" % (point,
                                                                               1e3 * error))
 

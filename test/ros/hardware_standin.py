@@ -14,7 +14,6 @@ estimation_circle.test): true clearance > 0 at every step, no collision step, tr
 second.
 """
 import json
-import math
 import os
 import socket
 import subprocess
@@ -23,6 +22,7 @@ import tempfile
 import unittest
 
 import yaml
+from calibration import registration_errors  # test/ros/calibration.py, beside this file
 
 PKG = "continuum_navigation"
 TRUTH = {"translation": [0.25, -0.3, 0.1], "rotation": [0.3575, -0.715, 0.1788, 0.5736]}
@@ -46,14 +46,6 @@ def launch(arguments, timeout):
     return process.returncode, log.name
 
 
-def rotate(q, v):
-    x, y, z, w = q
-    m = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-    return [sum(m[r][c] * v[c] for c in range(3)) for r in range(3)]
-
-
 class HardwareStandIn(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -72,16 +64,9 @@ class HardwareStandIn(unittest.TestCase):
                         "no registration written; log %s" % self.calibration[1])
         with open(self.registration_file) as f:
             r = yaml.safe_load(f)["registration"]
-        norm = math.sqrt(sum(c * c for c in TRUTH["rotation"]))
-        truth = [c / norm for c in TRUTH["rotation"]]
-        angle = math.degrees(2.0 * math.acos(min(1.0, abs(sum(
-            a * b for a, b in zip(r["rotation"], truth))))))
+        angle, errors = registration_errors(r, TRUTH)
         self.assertLess(angle, 0.5, "rotation %.3f deg off" % angle)
-        inverse = [-truth[0], -truth[1], -truth[2], truth[3]]
-        for point in ([0.0, 0.0, 0.0], [0.0, 0.0, 0.36], [0.1, 0.05, 0.3]):
-            reading = rotate(inverse, [p - t for p, t in zip(point, TRUTH["translation"])])
-            moved = [a + b for a, b in zip(rotate(r["rotation"], reading), r["translation"])]
-            error = math.sqrt(sum((a - b) ** 2 for a, b in zip(moved, point)))
+        for point, error in errors:
             self.assertLess(error, 2e-3, "a reading at %s lands %.2f mm off" % (point, 1e3 * error))
 
     def test_2_avoidance_through_both_bridges(self):

@@ -96,6 +96,10 @@ std::string rosParameterMessage(const ParameterReader& reader, const std::string
 std::string listEntryMessage(const ParameterReader& reader, const std::string& list,
                              const std::string& core_message);
 
+/// An int or double inside a structured parameter (read with getRaw) as a double.
+/// @param name the value's resolved name, for the message. @throws ParameterError otherwise.
+double numberValue(XmlRpc::XmlRpcValue& value, const std::string& name);
+
 /// A parameter value as a user would write it in YAML (strings quoted), for messages.
 std::string valueText(const XmlRpc::XmlRpcValue& value);
 /// A parameter value as exact YAML flow text (doubles to 17 digits), for the YAML parsers.
