@@ -17,7 +17,7 @@ endif()
 
 set(ROS_COMPONENTS
   roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs visualization_msgs diagnostic_msgs
-  diagnostic_updater
+  diagnostic_updater dynamic_reconfigure
   tf2 tf2_ros tf2_eigen interactive_markers)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -40,10 +40,10 @@
     <rosparam if="$(arg calibrate)">
       scenario: {name: calibration, mode: zero, duration: 0.0}
     </rosparam>
-    <param if="$(eval duration != '')" name="scenario/duration" value="$(arg duration)"/>
+    <param if="$(eval duration != '')" name="scenario/duration" type="double" value="$(arg duration)"/>
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="publish_clock" value="true"/>
-    <param name="speed" value="$(arg speed)"/>
+    <param name="speed" type="double" value="$(arg speed)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="wait_for_subscribers" value="$(eval 1 if monitor else 0)"/>
     <remap from="tracker/tip_positions" to="simulated_tracker/tip_positions"/>

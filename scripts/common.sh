@@ -14,7 +14,8 @@ DEBIAN_PACKAGES=(
   python3-numpy python3-matplotlib python3-yaml xvfb x11-apps imagemagick xauth
   python3-diagnostic-msgs python3-visualization-msgs iproute2 python3-pil xdotool x11-utils
   openssh-server openssh-client python3-paramiko libsensor-msgs-dev python3-sensor-msgs
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev libdynamic-reconfigure-config-init-mutex-dev
+  python3-dynamic-reconfigure
 )
 # clang (14 on Debian 12) builds the fuzz target (scripts/run_fuzz); its libFuzzer, ASan and UBSan
 # runtimes are in libclang-rt-14-dev, only recommended by clang.

@@ -94,6 +94,9 @@ struct AvoidanceParameters {
   /// Calls the visitor with every field by name (`avoidance.<field>` in YAML and `--set`,
   /// `~avoidance/<field>` on the ROS parameter server); `combination` is a choice.
   void visitFields(FieldVisitor& visitor);
+  /// The fields a running controller can change (live tuning, docs/live_tuning.md): all but the
+  /// physical quantities shared with the plant (body_radius, the tendon limits, dt).
+  void visitLiveFields(FieldVisitor& visitor);
   static constexpr const char* kGroup = "avoidance";
 
   /// Name of a combination as written in YAML / `--set avoidance.combination=...`.

@@ -119,6 +119,13 @@ class Ekf {
   std::uint64_t reacquisitions() const { return reacquisitions_; }
   int updateIterations() const { return iterations_; }
 
+  /**
+   * @brief New Q = process_noise I and R = measurement_noise I from the next step on; the
+   *        state and P are kept.
+   * @throws std::invalid_argument as the constructor (then nothing changes).
+   */
+  void setNoise(double process_noise, double measurement_noise);
+
   double processNoise() const { return process_noise_; }
   double measurementNoise() const { return measurement_noise_; }
 

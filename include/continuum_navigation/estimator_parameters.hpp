@@ -111,6 +111,9 @@ struct EstimatorParameters {
   /// Calls the visitor with every field by name (`estimator.<field>` in YAML and `--set`,
   /// `~estimator/<field>` on the ROS parameter server).
   void visitFields(FieldVisitor& visitor);
+  /// The fields a running estimator can change (MultiStageEkf::retune, docs/live_tuning.md): all
+  /// but init_state, activation, activation_window, state_bound_fraction and dt.
+  void visitLiveFields(FieldVisitor& visitor);
   static constexpr const char* kGroup = "estimator";
 };
 

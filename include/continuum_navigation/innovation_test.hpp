@@ -35,6 +35,9 @@ class InnovationTest {
    */
   InnovationTest(int window, double confidence);
 
+  /// New thresholds at another confidence, in (0, 1); the readings are kept.
+  void setConfidence(double confidence);
+
   /// Forgets every reading; tracks num_tips tips.
   void reset(int num_tips);
   /// Adds one reading of tip i: innovation nu [m] and its covariance s [m^2].

@@ -68,6 +68,17 @@ class MultiStageEkf {
    */
   void step(const Eigen::VectorXd& u, const TrackerFrame& frame, double interval);
 
+  /**
+   * @brief New values of the live fields (EstimatorParameters::visitLiveFields: Q, R, P0 of the
+   *        next segment and of a re-acquisition, the activation thresholds, the outlier gate,
+   *        the iterations) from the next step on; the state, P, the stage and the innovation
+   *        windows are kept.
+   * @throws std::invalid_argument naming the parameter if a value is out of range or a
+   *         start-up field (init_state, activation, activation_window, state_bound_fraction,
+   *         dt) differs from the running one; then nothing changes.
+   */
+  void retune(const EstimatorParameters& parameters);
+
   int numSegments() const { return num_segments_; }          ///< N
   int activeSegments() const { return ekf_.numSegments(); }  ///< n
   bool fullyActive() const { return activeSegments() == num_segments_; }
@@ -121,6 +132,8 @@ class MultiStageEkf {
   bool filteredResidualPasses(const std::vector<bool>& used);
   bool normalisedInnovationPasses(const std::vector<bool>& used);
   void activateNextSegment();
+  /// The EKF's noise, iterations and outlier gate from parameters_.
+  void configureEkf();
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
 
   const Kinematics* kinematics_;

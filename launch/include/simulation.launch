@@ -60,11 +60,12 @@
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
-    <param if="$(eval duration != '')" name="scenario/duration" value="$(arg duration)"/>
+    <param if="$(eval duration != '')" name="scenario/duration" type="double"
+           value="$(arg duration)"/>
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
-    <param name="speed" value="$(arg speed)"/>
+    <param name="speed" type="double" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>
     <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
     <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
@@ -95,7 +96,7 @@
     <!-- No scenario here: the target streams from plant_simulator on target_state. -->
     <param name="mode" value="$(arg controller_mode)"/>
     <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
-    <param if="$(eval eta != '')" name="avoidance/eta" value="$(arg eta)"/>
+    <param if="$(eval eta != '')" name="avoidance/eta" type="double" value="$(arg eta)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 

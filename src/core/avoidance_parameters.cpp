@@ -62,18 +62,13 @@ AvoidanceParameters::Combination AvoidanceParameters::parseCombination(const std
                               "' is not valid: expected one of " + known);
 }
 
-void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
+void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("c", &c);
   visitor.field("eta", &eta);
   visitor.field("rho0", &rho0);
   visitor.field("omega", &omega);
-  visitor.field("body_radius", &body_radius);
   visitor.field("min_distance", &min_distance);
   visitor.field("damping", &damping);
-  visitor.field("tendon_min", &tendon_min);
-  visitor.field("tendon_max", &tendon_max);
-  visitor.field("tendon_velocity_max", &tendon_velocity_max);
-  visitor.field("dt", &dt);
   visitor.field("centering_gain", &centering_gain);
   visitor.field("approach_gain", &approach_gain);
   visitor.field("prediction_horizon", &prediction_horizon);
@@ -84,6 +79,16 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });
+}
+
+void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
+  visitLiveFields(visitor);
+  // The physical quantities the plant and the estimator share (shared_quantities.hpp).
+  visitor.field("body_radius", &body_radius);
+  visitor.field("tendon_min", &tendon_min);
+  visitor.field("tendon_max", &tendon_max);
+  visitor.field("tendon_velocity_max", &tendon_velocity_max);
+  visitor.field("dt", &dt);
 }
 
 }  // namespace continuum_navigation

@@ -18,10 +18,16 @@ Ekf::Ekf(const Kinematics& kinematics, double process_noise, double measurement_
       prior_(kinematics),
       posterior_(kinematics) {
   using namespace validation;
-  requireInRange("estimator.process_noise", process_noise, 0.0, 1.0);
-  requireInRange("estimator.measurement_noise", measurement_noise, 1e-18, 1.0);
+  setNoise(process_noise, measurement_noise);
   const double L = kinematics.parameters().segment_length;
   requireInRange("ekf state bound", state_bound, 1e-12, L * (1.0 - 1e-9));
+}
+
+void Ekf::setNoise(double process_noise, double measurement_noise) {
+  validation::requireInRange("estimator.process_noise", process_noise, 0.0, 1.0);
+  validation::requireInRange("estimator.measurement_noise", measurement_noise, 1e-18, 1.0);
+  process_noise_ = process_noise;
+  measurement_noise_ = measurement_noise;
 }
 
 void Ekf::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0) {

@@ -30,25 +30,30 @@ ActivationCriterion activationCriterionFromString(const std::string& name) {
                               "normalised_innovation, all_segments (standard)");
 }
 
-void EstimatorParameters::visitFields(FieldVisitor& visitor) {
+void EstimatorParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("process_noise", &process_noise);
   visitor.field("measurement_noise", &measurement_noise);
   visitor.field("initial_covariance", &initial_covariance);
-  visitor.field("init_state", &init_state);
   visitor.field("activation_threshold", &activation_threshold);
-  visitor.choice(
-      "activation", [this] { return toString(activation); },
-      [this](const std::string& name) { activation = activationCriterionFromString(name); });
-  visitor.field("activation_window", &activation_window);
   visitor.field("activation_tip_stddev", &activation_tip_stddev);
   visitor.field("activation_confidence", &activation_confidence);
   visitor.field("activation_covariance_ratio", &activation_covariance_ratio);
   visitor.field("activation_covariance_settled", &activation_covariance_settled);
   visitor.field("outlier_gate_confidence", &outlier_gate_confidence);
   visitor.field("outlier_reacquire_readings", &outlier_reacquire_readings);
-  visitor.field("state_bound_fraction", &state_bound_fraction);
   visitor.field("update_iterations", &update_iterations);
   visitor.field("iteration_tolerance", &iteration_tolerance);
+}
+
+void EstimatorParameters::visitFields(FieldVisitor& visitor) {
+  visitLiveFields(visitor);
+  // What shapes the filter's state and its stages: fixed once it runs.
+  visitor.field("init_state", &init_state);
+  visitor.choice(
+      "activation", [this] { return toString(activation); },
+      [this](const std::string& name) { activation = activationCriterionFromString(name); });
+  visitor.field("activation_window", &activation_window);
+  visitor.field("state_bound_fraction", &state_bound_fraction);
   visitor.field("dt", &dt);
 }
 

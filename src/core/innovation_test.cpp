@@ -17,6 +17,11 @@ InnovationTest::InnovationTest(int window, double confidence)
   spread_threshold_ = chiSquareQuantile(3.0 * window, confidence) / window;
 }
 
+void InnovationTest::setConfidence(double confidence) {
+  threshold_ = chiSquareQuantile(3.0, confidence);
+  spread_threshold_ = chiSquareQuantile(3.0 * window_, confidence) / window_;
+}
+
 void InnovationTest::reset(int num_tips) { tips_.assign(num_tips, Window{}); }
 
 void InnovationTest::add(int tip, const Eigen::Vector3d& nu, const Eigen::Matrix3d& s) {

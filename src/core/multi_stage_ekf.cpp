@@ -26,16 +26,29 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
            parameters.state_bound_fraction * kinematics.parameters().segment_length),
       full_chain_(kinematics),
       innovation_test_(parameters_.activation_window, parameters_.activation_confidence) {
-  ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
   ekf_.setInnovationStatistics(parameters_.activation ==
                                ActivationCriterion::kNormalisedInnovation);
-  if (parameters_.outlier_gate_confidence > 0.0) {
-    // A newly activated segment is not gated during its first activation_window samples.
-    ekf_.setOutlierGate(chiSquareQuantile(3.0, parameters_.outlier_gate_confidence),
-                        parameters_.outlier_reacquire_readings, parameters_.initial_covariance,
-                        parameters_.activation_window);
-  }
+  configureEkf();
   reset();
+}
+
+void MultiStageEkf::configureEkf() {
+  ekf_.setNoise(parameters_.process_noise, parameters_.measurement_noise);
+  ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
+  // A newly activated segment is not gated during its first activation_window samples.
+  const double gate = parameters_.outlier_gate_confidence > 0.0
+                          ? chiSquareQuantile(3.0, parameters_.outlier_gate_confidence)
+                          : 0.0;
+  ekf_.setOutlierGate(gate, parameters_.outlier_reacquire_readings,
+                      parameters_.initial_covariance, parameters_.activation_window);
+}
+
+void MultiStageEkf::retune(const EstimatorParameters& parameters) {
+  parameters.validate(kinematics_->parameters().segment_length);
+  requireStartupFieldsUnchanged(parameters_, parameters);
+  parameters_ = parameters;
+  configureEkf();
+  innovation_test_.setConfidence(parameters_.activation_confidence);
 }
 
 void MultiStageEkf::reset() {

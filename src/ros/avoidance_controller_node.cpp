@@ -75,6 +75,9 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   controller_ = std::make_unique<AvoidanceController>(*kinematics_, avoidance_parameters_);
   chain_ = std::make_unique<ChainState>(*kinematics_);
+  tuning_ = std::make_unique<LiveTuning<AvoidanceParameters>>(
+      private_node_handle_, avoidance_parameters_,
+      [this](const AvoidanceParameters& parameters) { retune(parameters); });
   if (target.size() == 3) {
     setTarget(Eigen::Vector3d(target[0], target[1], target[2]), Eigen::Vector3d::Zero(),
               ros::Time(), false);
@@ -564,6 +567,14 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("rejected obstacle arrays", rejected_obstacles_);
   status.add("rejected targets", rejected_targets_);
   status.add("last rejected target", target_error_);
+  tuning_->report(status);
+}
+
+void AvoidanceControllerNode::retune(const AvoidanceParameters& parameters) {
+  parameters.validate();
+  requireStartupFieldsUnchanged(avoidance_parameters_, parameters);
+  controller_ = std::make_unique<AvoidanceController>(*kinematics_, parameters);
+  avoidance_parameters_ = parameters;
 }
 
 }  // namespace ros_glue

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <regex>
@@ -118,10 +119,23 @@ std::string rosParameterPath(const std::string& key) {
 
 namespace {
 
+/// Whether a string is a number in full (as roslaunch leaves "3e-7": no '.', so not a float).
+bool looksNumeric(const XmlRpc::XmlRpcValue& value) {
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeString) return false;
+  const std::string text = static_cast<std::string>(XmlRpc::XmlRpcValue(value));
+  char* end = nullptr;
+  std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size();
+}
+
 [[noreturn]] void wrongType(const std::string& resolved, const XmlRpc::XmlRpcValue& v,
                             const std::string& expected) {
+  const std::string hint =
+      looksNumeric(v) ? " (roslaunch and rosparam read a number without a '.' such as 3e-7 as a "
+                        "string: write 3.0e-7, or type=\"double\" in the <param> tag)"
+                      : "";
   throw ParameterError("parameter " + resolved + " = " + valueText(v) + " has type " + typeName(v) +
-                       ", expected " + expected);
+                       ", expected " + expected + hint);
 }
 
 bool isNumber(const XmlRpc::XmlRpcValue& v) {

@@ -54,7 +54,7 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   const ManipulatorParameters manipulator = loadManipulatorParameters(reader);
   const EstimatorParameters parameters =
       loadEstimatorParameters(reader, manipulator.segment_length);
-  const FollowingCheckParameters following = loadFollowingCheckParameters(reader);
+  following_parameters_ = loadFollowingCheckParameters(reader);
   std::string frame_prefix = "estimated";
   double expected_rate = 1.0 / parameters.dt;
   reader.get("world_frame", &world_frame_);
@@ -93,10 +93,13 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   kinematics_ = std::make_unique<Kinematics>(manipulator);
   estimator_ = std::make_unique<MultiStageEkf>(*kinematics_, parameters);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
-  following_check_ = std::make_unique<FollowingCheck>(manipulator.num_segments,
-                                                      parameters.measurement_noise, following);
+  following_check_ = std::make_unique<FollowingCheck>(
+      manipulator.num_segments, parameters.measurement_noise, following_parameters_);
   check_chain_ = std::make_unique<ChainState>(*kinematics_);
   command_ = Eigen::VectorXd::Zero(kinematics_->stateSize());
+  tuning_ = std::make_unique<LiveTuning<EstimatorParameters>>(
+      private_node_handle_, parameters,
+      [this](const EstimatorParameters& parameters) { retune(parameters); });
 
   state_publisher_ = node_handle_.advertise<TendonState>("estimated_state", queue_size);
   covariance_publisher_ = private_node_handle_.advertise<visualization_msgs::MarkerArray>(
@@ -500,6 +503,16 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
     status.add("input", "measured_state");
     status.add("rejected measured states", rejected_states_);
     status.add("frames without measured states around them", uncovered_intervals_);
+  }
+  tuning_->report(status);
+}
+
+void PoseEstimator::retune(const EstimatorParameters& parameters) {
+  const double old_noise = estimator_->parameters().measurement_noise;
+  estimator_->retune(parameters);  // validates all of it first
+  if (parameters.measurement_noise != old_noise) {
+    following_check_ = std::make_unique<FollowingCheck>(
+        estimator_->numSegments(), parameters.measurement_noise, following_parameters_);
   }
 }
 

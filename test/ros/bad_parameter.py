@@ -35,6 +35,9 @@ CASES = {
         ["estimator/activation", "sometimes"]),
     "controller_wrong_type": (
         "avoidance_controller", {"avoidance/rho0": "far"}, ["avoidance/rho0", "string"]),
+    "controller_number_as_string": (
+        "avoidance_controller", {"avoidance/eta": "3e-7"},
+        ["avoidance/eta", "'3e-7'", "string", "write 3.0e-7"]),
     "controller_rho0_out_of_range": (
         "avoidance_controller", {"avoidance/rho0": 0.0}, ["avoidance/rho0", "= 0 "]),
     "controller_unknown_combination": (

@@ -20,11 +20,15 @@
  * `~estimate_timeout` from the ROS time is not acted on (hold), and a ROS time that goes back
  * (a looping bag) makes the node forget the inputs of the old time line. Obstacles and targets
  * in other frames are transformed with tf without waiting (docs/fault_handling.md).
+ *
+ * The gains and margins of `~avoidance` (AvoidanceParameters::visitLiveFields) can change while
+ * it runs, through dynamic_reconfigure (LiveTuning, docs/live_tuning.md).
  */
 #pragma once
 
 #include "continuum_navigation/avoidance_controller.hpp"
 #include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/ros/live_tuning.hpp"
 #include "continuum_navigation/ros/parameters.hpp"
 #include "continuum_navigation/ros/world_frame.hpp"
 
@@ -83,6 +87,9 @@ class AvoidanceControllerNode {
   void publishMarkers(const std_msgs::Header& header, const Eigen::VectorXd& state,
                       const Eigen::Vector3d& desired, const std::vector<Obstacle>& obstacles);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  /// Live tuning: a new controller with the requested parameters (its modes restart, as on a
+  /// new target). @throws std::invalid_argument naming the parameter; then nothing changes.
+  void retune(const AvoidanceParameters& parameters);
 
   /// What the inputs lack at ROS time now; ages in ROS seconds since the last accepted message.
   struct InputFaults {
@@ -126,6 +133,7 @@ class AvoidanceControllerNode {
   std::unique_ptr<Kinematics> kinematics_;
   std::unique_ptr<AvoidanceController> controller_;
   std::unique_ptr<ChainState> chain_;
+  std::unique_ptr<LiveTuning<AvoidanceParameters>> tuning_;  // dynamic_reconfigure (~avoidance)
   std::string world_frame_ = "world";
   double arrow_scale_ = 0.5;  // [s]: a repulsion velocity v is drawn as an arrow of length v * s
   bool interactive_target_ = true;

@@ -18,6 +18,9 @@
  * The diagnostics go out from a ROS timer at the tracker rate, not from the frames, so that a
  * silent tracker shows on /diagnostics: WARN after `~tracker_timeout` without a frame, ERROR
  * after ten times that.
+ *
+ * The filter's noise, gates and activation thresholds (EstimatorParameters::visitLiveFields)
+ * can change while it runs, through dynamic_reconfigure (LiveTuning, docs/live_tuning.md).
  */
 #pragma once
 
@@ -25,6 +28,7 @@
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/ros/backbone_tf.hpp"
+#include "continuum_navigation/ros/live_tuning.hpp"
 #include "continuum_navigation/ros/world_frame.hpp"
 
 #include <continuum_navigation/TendonState.h>
@@ -83,6 +87,10 @@ class PoseEstimator {
   void process(const TrackerFrame& frame, const ros::Time& stamp);
   void publish(const ros::Time& stamp);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  /// Live tuning: the filter keeps its state and stage (MultiStageEkf::retune); a new R also
+  /// restarts the following check, whose thresholds scale with it.
+  /// @throws std::invalid_argument naming the parameter; then nothing changes.
+  void retune(const EstimatorParameters& parameters);
 
   ros::NodeHandle node_handle_;
   ros::NodeHandle private_node_handle_;
@@ -90,6 +98,8 @@ class PoseEstimator {
   std::unique_ptr<MultiStageEkf> estimator_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
   std::unique_ptr<FollowingCheck> following_check_;  // tracker motion vs commanded motion
+  FollowingCheckParameters following_parameters_;
+  std::unique_ptr<LiveTuning<EstimatorParameters>> tuning_;  // dynamic_reconfigure (~estimator)
   std::unique_ptr<ChainState> check_chain_;          // the estimate before a step
   std::unique_ptr<WorldFrame> world_;  // tracker frames in another frame are moved into it
   std::string world_frame_ = "world";
