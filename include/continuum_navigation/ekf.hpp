@@ -70,12 +70,10 @@ class Ekf {
   const Eigen::MatrixXd& covariance() const { return p_; }  ///< P_{k|k}, 3n x 3n [m^2]
   /// y - g(x_hat_{k|k-1}) of the last update, 3n [m] (zero for tips not used).
   const Eigen::VectorXd& priorInnovation() const { return innovation_; }
-  /// Whether update() computes priorInnovationCovariance() (always with the outlier gate).
-  void setInnovationStatistics(bool enabled);
   /**
    * @brief Covariance of tip i's prior innovation in the last update, S_i = C_i P_{k|k-1} C_i^T
-   *        + R, 3 x 3 [m^2] (C_i at the predicted state; zero for a tip not used, and unless
-   *        setInnovationStatistics(true) or the outlier gate is on).
+   *        + R, 3 x 3 [m^2] (C_i at the predicted state; zero for a tip not used): the diagonal
+   *        block of the S that the update's gain uses.
    * @throws std::invalid_argument for i outside [0, n).
    */
   const Eigen::Matrix3d& priorInnovationCovariance(int i) const;
@@ -131,12 +129,14 @@ class Ekf {
 
  private:
   void clampState();
-  void gain();    // k_ from c_, p_
+  void innovationProducts();  // cp_ = C P and s_ = C P C^T + R from c_, p_
+  void gain();                // k_ from cp_, s_
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
   void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
-  Eigen::Matrix3d innovationCovariance(int i) const;  // S_i from prior_jacobians_[i] and p_
+  /// c_ from the prior Jacobians of rows_, then innovationProducts().
+  void priorProducts();
   void gate();  // drops the outliers from rows_ (setOutlierGate)
-  void joseph();  // p_ from k_, c_
+  void joseph();  // p_ from k_, c_, cp_
 
   const Kinematics* kinematics_;
   double process_noise_;
@@ -151,7 +151,6 @@ class Ekf {
   std::vector<Eigen::Matrix3d> innovation_covariance_;  // S_i per tip, of the last update
   std::vector<Eigen::Matrix3Xd> prior_jacobians_;      // C_i at the prior, per tip
   double gate_threshold_ = 0.0;                         // 0: no gate
-  bool innovation_statistics_ = false;                  // compute innovation_covariance_
   int reacquire_after_ = 1;
   double reacquire_covariance_ = 0.0;
   int settle_updates_ = 0;
@@ -163,7 +162,9 @@ class Ekf {
   ChainState prior_;
   ChainState posterior_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
-  Eigen::MatrixXd c_;  // C of the tips in use
+  Eigen::MatrixXd c_;   // C of the tips in use
+  Eigen::MatrixXd cp_;  // C P
+  Eigen::MatrixXd s_;   // S = C P C^T + R
   Eigen::MatrixXd k_;
   Eigen::VectorXd nu_;
   Eigen::VectorXd x_pred_;

@@ -127,58 +127,89 @@ Eigen::Matrix<double, M, N> ldltSolve(const Eigen::Matrix<double, M, M>& s,
 }
 
 /**
- * Gain K = P C^T S^-1, S = C P C^T + r I, by LDLT of S (K^T = S^-1 (C P)); with M = 3m rows and
- * N = 3n states known at compile time for the common sizes (no heap, unrolled), else Dynamic.
+ * C P and S = C P C^T + r I; with M = 3m rows and N = 3n states known at compile time for the
+ * common sizes (no heap, unrolled), else Dynamic.
  */
 template <int M, int N>
-void kalmanGain(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r, Eigen::MatrixXd* k) {
+void computeInnovationProducts(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r,
+                               Eigen::MatrixXd* cp, Eigen::MatrixXd* s) {
   const Eigen::Matrix<double, M, N> cf = c;
   const Eigen::Matrix<double, N, N> pf = p;
-  const Eigen::Matrix<double, M, N> cp = product<N>(cf, pf);
-  Eigen::Matrix<double, M, M> sf = product<N>(cp, cf.transpose());
+  const Eigen::Matrix<double, M, N> cpf = product<N>(cf, pf);
+  Eigen::Matrix<double, M, M> sf = product<N>(cpf, cf.transpose());
   sf.diagonal().array() += r;
+  *cp = cpf;
+  *s = sf;
+}
+
+/// Gain K = P C^T S^-1 by LDLT of S (K^T = S^-1 (C P)).
+template <int M, int N>
+void kalmanGain(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, Eigen::MatrixXd* k) {
   if constexpr (M == Eigen::Dynamic) {
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(sf);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(s);
     if (ldlt.info() != Eigen::Success) {
       throw std::runtime_error("EKF innovation covariance is not positive definite");
     }
     *k = ldlt.solve(cp).transpose();
   } else {
-    *k = ldltSolve<M, N>(sf, cp).transpose();
+    const Eigen::Matrix<double, M, M> sf = s;
+    const Eigen::Matrix<double, M, N> cpf = cp;
+    *k = ldltSolve<M, N>(sf, cpf).transpose();
   }
 }
 
-/// Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised.
+/**
+ * Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised, from C P of the gain: with
+ * A P = P - K (C P) it is A P + (r K - A P C^T) K^T, three products instead of four.
+ */
 template <int M, int N>
-void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, double r,
-                  Eigen::MatrixXd* p) {
+void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, const Eigen::MatrixXd& cp,
+                  double r, Eigen::MatrixXd* p) {
   const Eigen::Matrix<double, N, M> kf = k;
   const Eigen::Matrix<double, M, N> cf = c;
-  const Eigen::Matrix<double, N, N> pf = *p;
-  Eigen::Matrix<double, N, N> a = -product<N>(kf, cf);
-  a.diagonal().array() += 1.0;
-  const Eigen::Matrix<double, N, N> ap = product<N>(a, pf);
-  Eigen::Matrix<double, N, N> pn = product<N>(ap, a.transpose());
-  pn += r * product<N>(kf, kf.transpose());
+  const Eigen::Matrix<double, M, N> cpf = cp;
+  Eigen::Matrix<double, N, N> ap = *p;
+  ap.noalias() -= product<M>(kf, cpf);
+  Eigen::Matrix<double, N, M> correction = r * kf;
+  correction.noalias() -= product<N>(ap, cf.transpose());
+  Eigen::Matrix<double, N, N> pn = ap;
+  pn.noalias() += product<M>(correction, kf.transpose());
   *p = 0.5 * (pn + pn.transpose());
 }
 
 }  // namespace
 
+void Ekf::innovationProducts() {
+  const Eigen::Index m = c_.rows(), n = c_.cols();
+  const double r = measurement_noise_;
+  if (m == 9 && n == 9) return computeInnovationProducts<9, 9>(c_, p_, r, &cp_, &s_);
+  if (m == 6 && n == 6) return computeInnovationProducts<6, 6>(c_, p_, r, &cp_, &s_);
+  if (m == 3 && n == 3) return computeInnovationProducts<3, 3>(c_, p_, r, &cp_, &s_);
+  computeInnovationProducts<Eigen::Dynamic, Eigen::Dynamic>(c_, p_, r, &cp_, &s_);
+}
+
 void Ekf::gain() {
   const Eigen::Index m = c_.rows(), n = c_.cols();
-  if (m == 9 && n == 9) return kalmanGain<9, 9>(c_, p_, measurement_noise_, &k_);
-  if (m == 6 && n == 6) return kalmanGain<6, 6>(c_, p_, measurement_noise_, &k_);
-  if (m == 3 && n == 3) return kalmanGain<3, 3>(c_, p_, measurement_noise_, &k_);
-  kalmanGain<Eigen::Dynamic, Eigen::Dynamic>(c_, p_, measurement_noise_, &k_);
+  if (m == 9 && n == 9) return kalmanGain<9, 9>(cp_, s_, &k_);
+  if (m == 6 && n == 6) return kalmanGain<6, 6>(cp_, s_, &k_);
+  if (m == 3 && n == 3) return kalmanGain<3, 3>(cp_, s_, &k_);
+  kalmanGain<Eigen::Dynamic, Eigen::Dynamic>(cp_, s_, &k_);
 }
 
 void Ekf::joseph() {
   const Eigen::Index m = c_.rows(), n = c_.cols();
-  if (m == 9 && n == 9) return josephUpdate<9, 9>(k_, c_, measurement_noise_, &p_);
-  if (m == 6 && n == 6) return josephUpdate<6, 6>(k_, c_, measurement_noise_, &p_);
-  if (m == 3 && n == 3) return josephUpdate<3, 3>(k_, c_, measurement_noise_, &p_);
-  josephUpdate<Eigen::Dynamic, Eigen::Dynamic>(k_, c_, measurement_noise_, &p_);
+  const double r = measurement_noise_;
+  if (m == 9 && n == 9) return josephUpdate<9, 9>(k_, c_, cp_, r, &p_);
+  if (m == 6 && n == 6) return josephUpdate<6, 6>(k_, c_, cp_, r, &p_);
+  if (m == 3 && n == 3) return josephUpdate<3, 3>(k_, c_, cp_, r, &p_);
+  josephUpdate<Eigen::Dynamic, Eigen::Dynamic>(k_, c_, cp_, r, &p_);
+}
+
+void Ekf::priorProducts() {
+  const int m = static_cast<int>(rows_.size());
+  c_.resize(3 * m, 3 * numSegments());
+  for (int r = 0; r < m; ++r) c_.middleRows<3>(3 * r) = prior_jacobians_[rows_[r]];
+  innovationProducts();
 }
 
 int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
@@ -200,26 +231,27 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   Eigen::Vector3d tip;
   Eigen::Matrix3Xd jac;
 
-  // Iteration 0 is the EKF of Eq. 8: C of Eq. 10 at the predicted state. Further iterations
+  // Iteration 0 is the EKF of Eq. 8: C of Eq. 10 at the predicted state, whose C P and S the
+  // innovations computed already (unless the gate changed the rows or P). Further iterations
   // (iterated EKF, Gauss-Newton on the same prior) re-linearise g at the latest iterate x_i:
   // x_{i+1} = x_pred + K_i (y - g(x_i) - C_i (x_pred - x_i)).
   x_pred_ = x_;
   nu_.resize(3 * m);
-  c_.resize(3 * m, 3 * n);
   for (int it = 0; it < iterations_; ++it) {
     for (int r = 0; r < m; ++r) {
       const int i = rows_[r];
       if (it == 0) {
-        // The linearisation at the prior, computed for the innovations already.
         nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * i);
-        c_.middleRows<3>(3 * r) = prior_jacobians_[i];
       } else {
         posterior_.positionAndJacobian(tipOf(i), &tip, &jac);
         nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
         c_.middleRows<3>(3 * r) = jac;
       }
     }
-    if (it > 0) nu_.noalias() -= c_ * (x_pred_ - x_);
+    if (it > 0) {
+      nu_.noalias() -= c_ * (x_pred_ - x_);
+      innovationProducts();
+    }
     gain();
     x_prev_ = x_;
     x_ = x_pred_;
@@ -247,20 +279,13 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
     if (!use[i]) continue;
     prior_.positionAndJacobian(tipOf(i), &tip, &prior_jacobians_[i]);
     innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - tip;
-    // Only for those who use it (the gate, a consistency test): it costs a fifth of an update.
-    if (innovation_statistics_ || gate_threshold_ > 0.0) {
-      innovation_covariance_[i] = innovationCovariance(i);
-    }
     rows_.push_back(i);
   }
-}
-
-Eigen::Matrix3d Ekf::innovationCovariance(int i) const {
-  // S_i = C_i P_{k|k-1} C_i^T + R, a 3 x 3 diagonal block of S.
-  const Eigen::Matrix3Xd& c_i = prior_jacobians_[i];
-  Eigen::Matrix3d s_i = c_i * p_ * c_i.transpose();
-  s_i.diagonal().array() += measurement_noise_;
-  return s_i;
+  // S of all the tips in use; its diagonal blocks are each tip's S_i (the gate, the tests).
+  priorProducts();
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
+  }
 }
 
 void Ekf::gate() {
@@ -292,13 +317,18 @@ void Ekf::gate() {
     }
     kept.push_back(i);
   }
+  const bool dropped = kept.size() != rows_.size();
   rows_ = kept;
   if (reacquired) {
-    for (const int i : rows_) innovation_covariance_[i] = innovationCovariance(i);
+    priorProducts();  // P has grown
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
+    }
+  } else if (dropped) {
+    priorProducts();
   }
 }
 
-void Ekf::setInnovationStatistics(bool enabled) { innovation_statistics_ = enabled; }
 
 bool Ekf::gatedInLastUpdate(int i) const {
   return i >= 0 && i < static_cast<int>(gated_now_.size()) && gated_now_[i];

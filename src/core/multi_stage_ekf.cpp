@@ -26,8 +26,6 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
            parameters.state_bound_fraction * kinematics.parameters().segment_length),
       full_chain_(kinematics),
       innovation_test_(parameters_.activation_window, parameters_.activation_confidence) {
-  ekf_.setInnovationStatistics(parameters_.activation ==
-                               ActivationCriterion::kNormalisedInnovation);
   configureEkf();
   reset();
 }

@@ -131,7 +131,6 @@ TEST(InnovationTest, EkfReportsTheInnovationCovarianceOfEachTip) {
   // S_i = C_i P_{k|k-1} C_i^T + R at the predicted state, checked against the direct product.
   const Kinematics kin{ManipulatorParameters{}};
   Ekf ekf(kin, 1e-10, 2.5e-5, 0.1);
-  ekf.setInnovationStatistics(true);
   Eigen::VectorXd x0(9);
   x0 << 0.004, -0.003, -0.001, -0.002, 0.004, -0.002, 0.001, 0.002, -0.003;
   const Eigen::MatrixXd p0 = 1e-4 * Eigen::MatrixXd::Identity(9, 9);
