@@ -1,0 +1,262 @@
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
+
+#include "continuum_navigation/validation.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace continuum_navigation {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d hat(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
+/// exp(hat(theta)) and its integral int_0^1 exp(tau hat(theta)) dtau, by series for small angles
+/// (so the straight rod is exact and smooth).
+void exponentials(const Eigen::Vector3d& theta, Eigen::Matrix3d* rotation,
+                  Eigen::Matrix3d* integral) {
+  const double t2 = theta.squaredNorm();
+  double a, b, c;  // exp = I + a W + b W^2, integral = I + b W + c W^2
+  if (t2 < 1e-4) {
+    a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0;
+    b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0;
+    c = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = std::sin(t) / t;
+    b = (1.0 - std::cos(t)) / t2;
+    c = (t - std::sin(t)) / (t2 * t);
+  }
+  const Eigen::Matrix3d w = hat(theta);
+  const Eigen::Matrix3d w2 = w * w;
+  *rotation = Eigen::Matrix3d::Identity() + a * w + b * w2;
+  *integral = Eigen::Matrix3d::Identity() + b * w + c * w2;
+}
+
+}  // namespace
+
+double CosseratRodParameters::bendingStiffness() const {
+  return youngs_modulus * kPi * std::pow(backbone_radius, 4) / 4.0;
+}
+
+double CosseratRodParameters::torsionalStiffness() const {
+  const double shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio));
+  return shear_modulus * kPi * std::pow(backbone_radius, 4) / 2.0;
+}
+
+double CosseratRodParameters::linearMass() const {
+  return backbone_density * kPi * backbone_radius * backbone_radius + added_linear_mass;
+}
+
+Eigen::Vector3d CosseratRodParameters::gravity() const {
+  return Eigen::Vector3d(gravity_x, gravity_y, gravity_z);
+}
+
+void CosseratRodParameters::validate() const {
+  using namespace validation;
+  requireInRange("cosserat.youngs_modulus", youngs_modulus, 1e3, 1e12);
+  requireInRange("cosserat.poisson_ratio", poisson_ratio, 0.0, 0.4999);
+  requireInRange("cosserat.backbone_radius", backbone_radius, 1e-5, 0.1);
+  requireInRange("cosserat.backbone_density", backbone_density, 0.0, 1e5);
+  requireInRange("cosserat.added_linear_mass", added_linear_mass, 0.0, 1e3);
+  requireInRange("cosserat.payload", payload, 0.0, 1e3);
+  requireInRange("cosserat.gravity_x", gravity_x, -1e3, 1e3);
+  requireInRange("cosserat.gravity_y", gravity_y, -1e3, 1e3);
+  requireInRange("cosserat.gravity_z", gravity_z, -1e3, 1e3);
+  requireIntInRange("cosserat.nodes_per_segment", nodes_per_segment, 1, 10000);
+  requireInRange("cosserat.tolerance", tolerance, 1e-15, 1e-3);
+  requireIntInRange("cosserat.max_iterations", max_iterations, 1, 100000);
+}
+
+void CosseratRodParameters::visitFields(FieldVisitor& visitor) {
+  visitor.field("youngs_modulus", &youngs_modulus);
+  visitor.field("poisson_ratio", &poisson_ratio);
+  visitor.field("backbone_radius", &backbone_radius);
+  visitor.field("backbone_density", &backbone_density);
+  visitor.field("added_linear_mass", &added_linear_mass);
+  visitor.field("payload", &payload);
+  visitor.field("gravity_x", &gravity_x);
+  visitor.field("gravity_y", &gravity_y);
+  visitor.field("gravity_z", &gravity_z);
+  visitor.field("nodes_per_segment", &nodes_per_segment);
+  visitor.field("tolerance", &tolerance);
+  visitor.field("max_iterations", &max_iterations);
+}
+
+Eigen::Vector3d RodShape::tip(int segment) const {
+  if (segment < 0 || segment >= num_segments) {
+    throw std::invalid_argument("segment " + std::to_string(segment) +
+                                " is out of range: expected [0, " +
+                                std::to_string(num_segments - 1) + "]");
+  }
+  // The nodes are split evenly over the segments.
+  const std::size_t steps = positions.size() - 1;
+  return positions[steps * static_cast<std::size_t>(segment + 1) /
+                   static_cast<std::size_t>(num_segments)];
+}
+
+CosseratRod::CosseratRod(const ManipulatorParameters& manipulator,
+                         const CosseratRodParameters& parameters)
+    : manipulator_(manipulator), parameters_(parameters) {
+  manipulator_.validate();
+  parameters_.validate();
+  const double ei = parameters_.bendingStiffness();
+  stiffness_ = Eigen::Vector3d(ei, ei, parameters_.torsionalStiffness());
+  const int n = parameters_.nodes_per_segment;
+  const double h = manipulator_.segment_length / n;
+  for (int i = 0; i < manipulator_.num_segments; ++i) {
+    for (int k = 0; k < n; ++k) steps_.push_back(Step{i, h});
+  }
+  node_mass_.assign(steps_.size() + 1, 0.0);
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    const double m = parameters_.linearMass() * steps_[k].h;
+    node_mass_[k] += 0.5 * m;
+    node_mass_[k + 1] += 0.5 * m;
+  }
+  node_mass_.back() += parameters_.payload;
+  // The straight rod: the first iterate.
+  shape_.num_segments = manipulator_.num_segments;
+  double s = 0.0;
+  shape_.arc_length.push_back(0.0);
+  shape_.positions.push_back(Eigen::Vector3d::Zero());
+  shape_.rotations.push_back(Eigen::Matrix3d::Identity());
+  for (const Step& step : steps_) {
+    s += step.h;
+    shape_.arc_length.push_back(s);
+    shape_.positions.push_back(Eigen::Vector3d(0.0, 0.0, s));
+    shape_.rotations.push_back(Eigen::Matrix3d::Identity());
+    shape_.curvatures.push_back(Eigen::Vector3d::Zero());
+  }
+  node_curvatures_.assign(steps_.size(), Eigen::Vector3d::Zero());
+}
+
+Eigen::Vector3d CosseratRod::routing(int tendon) const {
+  const double sigma = 2.0 * kPi * tendon / 3.0;
+  return manipulator_.tendon_radius * Eigen::Vector3d(std::cos(sigma), std::sin(sigma), 0.0);
+}
+
+Eigen::Vector3d CosseratRod::internalMoment(const Eigen::Vector3d& u, int segment,
+                                            const Eigen::VectorXd& tensions) const {
+  Eigen::Vector3d m = stiffness_.cwiseProduct(u);
+  for (int k = 3 * segment; k < tensions.size(); ++k) {
+    if (tensions[k] == 0.0) continue;
+    const Eigen::Vector3d r = routing(k % 3);
+    const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u.cross(r);
+    m += tensions[k] * r.cross(w.normalized());
+  }
+  return m;
+}
+
+void CosseratRod::balance(const Eigen::Vector3d& body_moment, int segment,
+                          const Eigen::VectorXd& tensions, Eigen::Vector3d* u) const {
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::Matrix3d jacobian = stiffness_.asDiagonal();
+    for (int k = 3 * segment; k < tensions.size(); ++k) {
+      if (tensions[k] == 0.0) continue;
+      const Eigen::Vector3d r = routing(k % 3);
+      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u->cross(r);
+      // A tendon at the backbone's far side of a bend sharper than 1 / d has no path.
+      if (!(w.z() > 1e-6)) {
+        throw std::runtime_error("Cosserat rod: a bend of curvature " +
+                                 std::to_string(u->norm()) + " 1/m folds tendon " +
+                                 std::to_string(k + 1) + " around the backbone (kappa d >= 1)");
+      }
+      const double norm = w.norm();
+      const Eigen::Vector3d t = w / norm;
+      const Eigen::Matrix3d dt_du = (Eigen::Matrix3d::Identity() - t * t.transpose()) / norm *
+                                    (-hat(r));  // d(u x r)/du = -hat(r)
+      jacobian += tensions[k] * hat(r) * dt_du;
+    }
+    const Eigen::Vector3d f = internalMoment(*u, segment, tensions) - body_moment;
+    const Eigen::Vector3d step = jacobian.partialPivLu().solve(f);
+    *u -= step;
+    if (step.norm() <= 1e-13 * (1.0 + u->norm())) return;
+  }
+}
+
+std::vector<Eigen::Vector3d> CosseratRod::externalMoments(const RodShape& shape) const {
+  const Eigen::Vector3d g = parameters_.gravity();
+  const std::size_t nodes = shape.positions.size();
+  std::vector<Eigen::Vector3d> moments(nodes, Eigen::Vector3d::Zero());
+  Eigen::Vector3d distal_weight = node_mass_.back() * g;  // of the nodes beyond the one below
+  for (std::size_t k = nodes - 1; k-- > 0;) {
+    moments[k] = moments[k + 1] + (shape.positions[k + 1] - shape.positions[k]).cross(distal_weight);
+    distal_weight += node_mass_[k] * g;
+  }
+  return moments;
+}
+
+void CosseratRod::integrate(const std::vector<Eigen::Vector3d>& moments,
+                            const Eigen::VectorXd& tensions, RodShape* shape) {
+  Eigen::Matrix3d rotation, integral;
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    const Step& step = steps_[k];
+    const Eigen::Matrix3d& r_k = shape->rotations[k];
+    // Heun on SO(3): u at this node, then at the next with the rotation that u predicts.
+    Eigen::Vector3d u_a = node_curvatures_[k];
+    balance(r_k.transpose() * moments[k], step.segment, tensions, &u_a);
+    exponentials(step.h * u_a, &rotation, &integral);
+    const Eigen::Matrix3d predicted = r_k * rotation;
+    Eigen::Vector3d u_b = u_a;
+    balance(predicted.transpose() * moments[k + 1], step.segment, tensions, &u_b);
+    const Eigen::Vector3d u = 0.5 * (u_a + u_b);
+    exponentials(step.h * u, &rotation, &integral);
+    node_curvatures_[k] = u_a;
+    shape->curvatures[k] = u;
+    shape->positions[k + 1] = shape->positions[k] + step.h * r_k * integral.col(2);
+    shape->rotations[k + 1] = r_k * rotation;
+  }
+}
+
+const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
+  validation::requireSize("Cosserat rod tensions", tensions.size(), 3 * manipulator_.num_segments);
+  for (Eigen::Index k = 0; k < tensions.size(); ++k) {
+    validation::requireInRange("Cosserat rod tension[" + std::to_string(k) + "]", tensions[k],
+                               0.0, std::numeric_limits<double>::max());
+  }
+  RodShape next = shape_;
+  double relaxation = 1.0;
+  double last_displacement = std::numeric_limits<double>::infinity();
+  std::vector<Eigen::Vector3d> moments = externalMoments(shape_);
+  for (iterations_ = 1; iterations_ <= parameters_.max_iterations; ++iterations_) {
+    integrate(moments, tensions, &next);
+    double displacement = 0.0;
+    for (std::size_t k = 0; k < next.positions.size(); ++k) {
+      displacement = std::max(displacement, (next.positions[k] - shape_.positions[k]).norm());
+    }
+    shape_ = next;
+    if (displacement < parameters_.tolerance) break;
+    // A growing change means the iteration overshoots (a heavy load): relax the moments.
+    if (displacement > last_displacement) relaxation = std::max(relaxation / 2.0, 1.0 / 64.0);
+    last_displacement = displacement;
+    const std::vector<Eigen::Vector3d> updated = externalMoments(shape_);
+    for (std::size_t k = 0; k < moments.size(); ++k) {
+      moments[k] += relaxation * (updated[k] - moments[k]);
+    }
+  }
+  if (iterations_ > parameters_.max_iterations) {
+    throw std::runtime_error("Cosserat rod: no equilibrium within " +
+                             std::to_string(parameters_.max_iterations) + " iterations");
+  }
+  // The residual of the moment balance with the loads of the final shape.
+  const std::vector<Eigen::Vector3d> final_moments = externalMoments(shape_);
+  residual_ = 0.0;
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    const Eigen::Vector3d lhs = internalMoment(node_curvatures_[k], steps_[k].segment, tensions);
+    residual_ =
+        std::max(residual_, (lhs - shape_.rotations[k].transpose() * final_moments[k]).norm());
+  }
+  return shape_;
+}
+
+}  // namespace continuum_navigation

@@ -1,0 +1,163 @@
+// Cosserat-rod model of the tendon-driven arm against closed forms: arcs under tendon tension
+// (and the constant-curvature kinematics they are), a cantilever under a tip force and under its
+// own weight, convergence under refinement, the equilibrium residual, straight and bent extremes.
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+using namespace continuum_navigation;
+
+namespace {
+
+ManipulatorParameters arm(int segments) {
+  ManipulatorParameters m;
+  m.num_segments = segments;
+  return m;
+}
+
+CosseratRodParameters weightless() {
+  CosseratRodParameters p;
+  p.gravity_z = 0.0;
+  return p;
+}
+
+/// Tip of a planar arc of curvature kappa and length s bending toward +x from the z axis.
+Eigen::Vector3d arcTip(double kappa, double s) {
+  return Eigen::Vector3d((1.0 - std::cos(kappa * s)) / kappa, 0.0, std::sin(kappa * s) / kappa);
+}
+
+}  // namespace
+
+TEST(CosseratRod, OneTendonBendsTheSegmentIntoTheArcOfKappaTdOverEI) {
+  CosseratRod rod(arm(1), weightless());
+  const double tension = 3.0;  // [N] on tendon 1 (sigma = 0, +x)
+  const RodShape& shape = rod.solve(Eigen::Vector3d(tension, 0.0, 0.0));
+  const double kappa = tension * 0.0134 / rod.parameters().bendingStiffness();
+  EXPECT_LT((shape.tip(0) - arcTip(kappa, 0.12)).norm(), 1e-12);
+  EXPECT_LT(rod.residual(), 1e-12);
+  EXPECT_LE(rod.iterations(), 2);  // no loads: the moments are known from the start
+}
+
+TEST(CosseratRod, ADistalTendonBendsEverySegmentItCrosses) {
+  // Only segment 2's tendon 1 pulls: both segments carry its moment, one arc of length 2 L.
+  CosseratRod rod(arm(2), weightless());
+  Eigen::VectorXd tensions = Eigen::VectorXd::Zero(6);
+  tensions[3] = 2.0;
+  const RodShape& shape = rod.solve(tensions);
+  const double kappa = 2.0 * 0.0134 / rod.parameters().bendingStiffness();
+  EXPECT_LT((shape.tip(0) - arcTip(kappa, 0.12)).norm(), 1e-12);
+  EXPECT_LT((shape.tip(1) - arcTip(kappa, 0.24)).norm(), 1e-12);
+}
+
+TEST(CosseratRod, WithoutLoadsItIsTheConstantCurvatureArm) {
+  // Any tensions without gravity: each segment is an arc, the kinematics of the same curvature
+  // (tendon deviations l_j = -d kappa L cos(sigma_j - phi)) puts every tip at the same point.
+  const ManipulatorParameters m = arm(3);
+  CosseratRod rod(m, weightless());
+  Eigen::VectorXd tensions(9);
+  tensions << 1.5, 0.0, 0.4, 0.0, 2.0, 0.7, 0.3, 0.3, 0.0;
+  const RodShape& shape = rod.solve(tensions);
+  Eigen::VectorXd state(9);
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d u = shape.curvatures[i * rod.parameters().nodes_per_segment];
+    EXPECT_LT(std::abs(u.z()), 1e-12) << "no torsion";
+    // u = kappa (-sin phi, cos phi, 0) bends toward (cos phi, sin phi).
+    const double kappa = std::hypot(u.x(), u.y());
+    const double phi = std::atan2(-u.x(), u.y());
+    for (int j = 0; j < 3; ++j) {
+      state[3 * i + j] = -m.tendon_radius * kappa * m.segment_length *
+                         std::cos(2.0 * M_PI * j / 3.0 - phi);
+    }
+  }
+  const Kinematics kinematics(m);
+  const Eigen::VectorXd tips = ChainState(kinematics, state).tipPositions();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT((shape.tip(i) - tips.segment<3>(3 * i)).norm(), 1e-9) << "tip " << i;
+  }
+}
+
+TEST(CosseratRod, CantileverUnderATipForceIsWithinTwoPercentOfFL3Over3EI) {
+  CosseratRodParameters p = weightless();
+  p.backbone_density = 0.0;
+  // 1 g, horizontal gravity: a tip force of 9.8 mN, a deflection of 4 % of the length, where the
+  // linear beam theory of the closed form holds (at 20 % the elastica is 4 % below it).
+  p.payload = 0.001;
+  p.gravity_x = -9.81;
+  CosseratRod rod(arm(3), p);
+  const RodShape& shape = rod.solve(Eigen::VectorXd::Zero(9));
+  const double length = 0.36, force = 0.001 * 9.81;
+  const double expected = force * std::pow(length, 3) / (3.0 * p.bendingStiffness());
+  const double deflection = -shape.tip(2).x();
+  EXPECT_NEAR(deflection, expected, 0.02 * expected);
+  EXPECT_GT(expected, 0.01);  // over a centimetre: the test is not of a vanishing load
+  EXPECT_LT(rod.residual(), 1e-9);
+}
+
+TEST(CosseratRod, HorizontalArmSagsUnderItsOwnWeightAsWL4Over8EI) {
+  CosseratRodParameters p;
+  p.gravity_z = 0.0;
+  p.gravity_x = -9.81;  // mounted horizontally
+  CosseratRod rod(arm(3), p);
+  const RodShape& shape = rod.solve(Eigen::VectorXd::Zero(9));
+  const double w = p.linearMass() * 9.81;
+  const double expected = w * std::pow(0.36, 4) / (8.0 * p.bendingStiffness());
+  EXPECT_NEAR(-shape.tip(2).x(), expected, 0.02 * expected);
+  EXPECT_NEAR(expected, 0.020, 0.001);  // the default arm's 2.0 cm (docs/cosserat.md)
+}
+
+TEST(CosseratRod, RefinementConvergesAtSecondOrder) {
+  // Gravity and tensions: curvature varies along the rod, so the steps matter.
+  Eigen::VectorXd tensions(9);
+  tensions << 1.0, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.5;
+  Eigen::Vector3d tips[4];
+  const int nodes[4] = {5, 10, 20, 40};
+  for (int k = 0; k < 4; ++k) {
+    CosseratRodParameters p;
+    p.gravity_z = 0.0;
+    p.gravity_x = -9.81;
+    p.payload = 0.01;
+    p.nodes_per_segment = nodes[k];
+    CosseratRod rod(arm(3), p);
+    tips[k] = rod.solve(tensions).tip(2);
+  }
+  const double e1 = (tips[1] - tips[0]).norm(), e2 = (tips[2] - tips[1]).norm(),
+               e3 = (tips[3] - tips[2]).norm();
+  EXPECT_GT(e1 / e2, 3.0) << e1 << " " << e2;
+  EXPECT_GT(e2 / e3, 3.0) << e2 << " " << e3;
+  EXPECT_LT(e3, 1e-5);  // 40 nodes per segment (the default) is within 10 um
+}
+
+TEST(CosseratRod, StraightAndStronglyBentRodsStayFinite) {
+  CosseratRod straight(arm(3), weightless());
+  const RodShape& shape = straight.solve(Eigen::VectorXd::Zero(9));
+  EXPECT_EQ(shape.tip(2).x(), 0.0);
+  EXPECT_EQ(shape.tip(2).y(), 0.0);
+  EXPECT_NEAR(shape.tip(2).z(), 0.36, 1e-14);
+  // A half turn per segment: kappa L = pi (kappa d = 0.35).
+  CosseratRod bent(arm(1), weightless());
+  const double tension = M_PI / 0.12 * bent.parameters().bendingStiffness() / 0.0134;
+  const RodShape& half_turn = bent.solve(Eigen::Vector3d(tension, 0.0, 0.0));
+  EXPECT_TRUE(half_turn.tip(0).allFinite());
+  EXPECT_NEAR(half_turn.tip(0).z(), 0.0, 1e-9);
+  EXPECT_NEAR(half_turn.tip(0).x(), 2.0 * 0.12 / M_PI, 1e-9);
+}
+
+TEST(CosseratRod, BadInputsAreRefusedByName) {
+  CosseratRod rod(arm(2), weightless());
+  EXPECT_THROW(rod.solve(Eigen::VectorXd::Zero(5)), std::invalid_argument);
+  Eigen::VectorXd negative = Eigen::VectorXd::Zero(6);
+  negative[4] = -1.0;
+  try {
+    rod.solve(negative);
+    ADD_FAILURE() << "a negative tension was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("tension[4]"), std::string::npos) << e.what();
+  }
+  CosseratRodParameters p;
+  p.backbone_radius = 0.0;
+  EXPECT_THROW(CosseratRod(arm(2), p), std::invalid_argument);
+}
