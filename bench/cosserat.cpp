@@ -29,4 +29,26 @@ static void BM_CosseratSolveHorizontal(benchmark::State& state) {
 }
 BENCHMARK(BM_CosseratSolveHorizontal)->Arg(3)->Arg(6)->Unit(benchmark::kMicrosecond);
 
+/// One plant step on the length input: solveForState() warm-started from the last step, the
+/// deviations moving by 0.25 mm (10 mm/s over 25 ms) per step; no gravity. Arg: N (3).
+static void BM_CosseratSolveForStateStep(benchmark::State& state) {
+  ManipulatorParameters m;
+  m.num_segments = static_cast<int>(state.range(0));
+  CosseratRodParameters p;
+  p.gravity_z = 0.0;
+  CosseratRod rod(m, p);
+  Eigen::VectorXd deviations = Eigen::VectorXd::Zero(3 * m.num_segments);
+  Eigen::VectorXd direction = Eigen::VectorXd::Zero(3 * m.num_segments);
+  for (int i = 0; i < m.num_segments; ++i) direction.segment<3>(3 * i) << -1.0, 0.5, 0.5;
+  deviations = 0.004 * direction;
+  rod.solveForState(deviations);
+  double step = 2.5e-4;
+  for (auto _ : state) {
+    deviations += step * direction;
+    if (deviations[0] < -0.008 || deviations[0] > -0.002) step = -step;
+    benchmark::DoNotOptimize(rod.solveForState(deviations).positions.back().data());
+  }
+}
+BENCHMARK(BM_CosseratSolveForStateStep)->Arg(3)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_MAIN();

@@ -43,6 +43,19 @@ void exponentials(const Eigen::Vector3d& theta, Eigen::Matrix3d* rotation,
   *integral = Eigen::Matrix3d::Identity() + b * w + c * w2;
 }
 
+/// A tendon's stretch where it goes from slack to taut is smoothed over this [m]: T = k
+/// softplus(stretch), so the tension is a smooth function of the path (Newton converges at the
+/// switch); 2 um of slack leave e^-20 of it, a tension below 1e-10 N at the default stiffness.
+constexpr double kSlackSmoothing = 1e-7;
+
+/// softplus of a stretch [m] and its derivative.
+double softplus(double stretch, double* slope) {
+  const double x = stretch / kSlackSmoothing;
+  *slope = x > 0.0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x));
+  return x > 0.0 ? stretch + kSlackSmoothing * std::log1p(std::exp(-x))
+                 : kSlackSmoothing * std::log1p(std::exp(x));
+}
+
 }  // namespace
 
 double CosseratRodParameters::bendingStiffness() const {
@@ -70,6 +83,7 @@ void CosseratRodParameters::validate() const {
   requireInRange("cosserat.backbone_density", backbone_density, 0.0, 1e5);
   requireInRange("cosserat.added_linear_mass", added_linear_mass, 0.0, 1e3);
   requireInRange("cosserat.payload", payload, 0.0, 1e3);
+  requireInRange("cosserat.tendon_stiffness", tendon_stiffness, 1.0, 1e9);
   requireInRange("cosserat.gravity_x", gravity_x, -1e3, 1e3);
   requireInRange("cosserat.gravity_y", gravity_y, -1e3, 1e3);
   requireInRange("cosserat.gravity_z", gravity_z, -1e3, 1e3);
@@ -85,6 +99,7 @@ void CosseratRodParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("backbone_density", &backbone_density);
   visitor.field("added_linear_mass", &added_linear_mass);
   visitor.field("payload", &payload);
+  visitor.field("tendon_stiffness", &tendon_stiffness);
   visitor.field("gravity_x", &gravity_x);
   visitor.field("gravity_y", &gravity_y);
   visitor.field("gravity_z", &gravity_z);
@@ -138,6 +153,8 @@ CosseratRod::CosseratRod(const ManipulatorParameters& manipulator,
     shape_.curvatures.push_back(Eigen::Vector3d::Zero());
   }
   node_curvatures_.assign(steps_.size(), Eigen::Vector3d::Zero());
+  tensions_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
+  stretch_ = Eigen::VectorXd::Constant(3 * manipulator_.num_segments, -1e-3);  // all slack
 }
 
 Eigen::Vector3d CosseratRod::routing(int tendon) const {
@@ -190,7 +207,8 @@ std::vector<Eigen::Vector3d> CosseratRod::externalMoments(const RodShape& shape)
   std::vector<Eigen::Vector3d> moments(nodes, Eigen::Vector3d::Zero());
   Eigen::Vector3d distal_weight = node_mass_.back() * g;  // of the nodes beyond the one below
   for (std::size_t k = nodes - 1; k-- > 0;) {
-    moments[k] = moments[k + 1] + (shape.positions[k + 1] - shape.positions[k]).cross(distal_weight);
+    const Eigen::Vector3d lever = shape.positions[k + 1] - shape.positions[k];
+    moments[k] = moments[k + 1] + lever.cross(distal_weight);
     distal_weight += node_mass_[k] * g;
   }
   return moments;
@@ -256,6 +274,112 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
     residual_ =
         std::max(residual_, (lhs - shape_.rotations[k].transpose() * final_moments[k]).norm());
   }
+  return shape_;
+}
+
+Eigen::VectorXd CosseratRod::commandedLengths(const Eigen::VectorXd& deviations) const {
+  const int n = manipulator_.num_segments;
+  Eigen::VectorXd lengths(3 * n);
+  Eigen::Vector3d proximal = Eigen::Vector3d::Zero();  // per angle, through the segments so far
+  const Eigen::Vector3d nominal = Eigen::Vector3d::Constant(manipulator_.segment_length);
+  for (int i = 0; i < n; ++i) {
+    proximal += nominal + deviations.segment<3>(3 * i);
+    lengths.segment<3>(3 * i) = proximal;
+  }
+  return lengths;
+}
+
+Eigen::VectorXd CosseratRod::pathLengths() const {
+  const int n = manipulator_.num_segments;
+  // Per segment and angle: the path of a tendon at that angle along the segment.
+  Eigen::MatrixXd per_segment = Eigen::MatrixXd::Zero(n, 3);
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + shape_.curvatures[k].cross(routing(j));
+      per_segment(steps_[k].segment, j) += steps_[k].h * w.norm();
+    }
+  }
+  Eigen::VectorXd lengths(3 * n);
+  Eigen::RowVector3d proximal = Eigen::RowVector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    proximal += per_segment.row(i);
+    lengths.segment<3>(3 * i) = proximal.transpose();
+  }
+  return lengths;
+}
+
+Eigen::VectorXd CosseratRod::tensionsOf(const Eigen::VectorXd& stretch,
+                                        Eigen::VectorXd* slopes) const {
+  Eigen::VectorXd t(stretch.size());
+  slopes->resize(stretch.size());
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    t[k] = parameters_.tendon_stiffness * softplus(stretch[k], &(*slopes)[k]);
+  }
+  return t;
+}
+
+Eigen::VectorXd CosseratRod::lengthResidual(const Eigen::VectorXd& stretch,
+                                            const Eigen::VectorXd& commanded) {
+  Eigen::VectorXd slopes;
+  solve(tensionsOf(stretch, &slopes));
+  return stretch - (pathLengths() - commanded);
+}
+
+const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
+  const int size = 3 * manipulator_.num_segments;
+  validation::requireSize("Cosserat rod state", deviations.size(), size);
+  const double length = manipulator_.segment_length;
+  for (Eigen::Index k = 0; k < deviations.size(); ++k) {
+    validation::requireInRange("Cosserat rod state[" + std::to_string(k) + "]", deviations[k],
+                               std::nextafter(-length, 0.0), std::nextafter(length, 0.0));
+  }
+  const Eigen::VectorXd commanded = commandedLengths(deviations);
+  // The unknowns are the tendons' stretches e, T = k softplus(e) >= 0 whatever e is: Newton on
+  // G(e) = e - (path(T(e)) - commanded) needs no bounds. The path's response to T comes from
+  // differences of 1e-4 N (a path moves by about 1e-7 m, far above the shape's tolerance).
+  constexpr double kProbe = 1e-4;      // [N]
+  constexpr double kTolerance = 1e-9;  // [m] of stretch
+  Eigen::VectorXd e = stretch_;
+  Eigen::VectorXd g = lengthResidual(e, commanded);
+  for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= kTolerance;
+       ++iteration) {
+    Eigen::VectorXd slopes;
+    const Eigen::VectorXd t = tensionsOf(e, &slopes);
+    solve(t);
+    const Eigen::VectorXd base_paths = pathLengths();
+    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(size, size);
+    for (int c = 0; c < size; ++c) {
+      Eigen::VectorXd probe = t;
+      probe[c] += kProbe;
+      solve(probe);
+      const Eigen::VectorXd dpath = (pathLengths() - base_paths) / kProbe;
+      jacobian.col(c) -= parameters_.tendon_stiffness * slopes[c] * dpath;
+    }
+    const Eigen::VectorXd step = jacobian.partialPivLu().solve(-g);
+    double alpha = 1.0;
+    Eigen::VectorXd candidate, candidate_g;
+    for (int line = 0; line < 40; ++line, alpha *= 0.5) {
+      candidate = e + alpha * step;
+      try {
+        candidate_g = lengthResidual(candidate, commanded);
+      } catch (const std::runtime_error&) {
+        continue;  // tensions that fold a tendon (or have no equilibrium): a shorter step
+      }
+      if (candidate_g.norm() < g.norm()) break;
+    }
+    if (candidate_g.size() == 0) break;  // no step could be evaluated
+    e = candidate;
+    g = candidate_g;
+  }
+  Eigen::VectorXd slopes;
+  tensions_ = tensionsOf(e, &slopes);
+  solve(tensions_);  // the shape of the tensions returned, not of the last line-search probe
+  if (!(g.cwiseAbs().maxCoeff() < kTolerance)) {
+    throw std::runtime_error(
+        "Cosserat rod: no tendon tensions meet the commanded lengths (largest length error " +
+        std::to_string(g.cwiseAbs().maxCoeff()) + " m)");
+  }
+  stretch_ = e;
   return shape_;
 }
 

@@ -161,3 +161,86 @@ TEST(CosseratRod, BadInputsAreRefusedByName) {
   p.backbone_radius = 0.0;
   EXPECT_THROW(CosseratRod(arm(2), p), std::invalid_argument);
 }
+
+namespace {
+/// A state whose deviations sum to zero in every segment: no segment is commanded to change
+/// length, which an inextensible backbone cannot.
+Eigen::VectorXd balancedState(int segments, unsigned seed, double range) {
+  std::srand(seed);
+  Eigen::VectorXd state(3 * segments);
+  for (int i = 0; i < segments; ++i) {
+    Eigen::Vector3d l = range * Eigen::Vector3d::Random();
+    state.segment<3>(3 * i) = l - Eigen::Vector3d::Constant(l.mean());
+  }
+  return state;
+}
+
+double largestTipGap(const ManipulatorParameters& m, const RodShape& shape,
+                     const Eigen::VectorXd& state) {
+  const Kinematics kinematics(m);
+  const Eigen::VectorXd tips = ChainState(kinematics, state).tipPositions();
+  double gap = 0.0;
+  for (int i = 0; i < m.num_segments; ++i) {
+    gap = std::max(gap, (shape.tip(i) - tips.segment<3>(3 * i)).norm());
+  }
+  return gap;
+}
+}  // namespace
+
+TEST(CosseratRod, CommandedLengthsAreTheConstantCurvaturePaths) {
+  CosseratRod rod(arm(2), weightless());
+  Eigen::VectorXd state(6);
+  state << 0.001, -0.002, 0.003, -0.004, 0.005, 0.0;
+  const Eigen::VectorXd c = rod.commandedLengths(state);
+  EXPECT_DOUBLE_EQ(c[0], 0.12 + 0.001);
+  EXPECT_DOUBLE_EQ(c[4], 0.24 - 0.002 + 0.005);  // beside tendon 2 of segment 1, then its own
+}
+
+TEST(CosseratRod, LengthDrivenRodAgreesWithTheKinematicsUpToTheTendonStretch) {
+  // Without loads, a taut tendon is longer than commanded by T / k, and the tensions a bend
+  // takes reach the proximal segments through the tendons that cross them: the rod follows the
+  // constant-curvature arm to within what those stretches allow, closer with stiffer tendons.
+  const ManipulatorParameters m = arm(3);
+  const Eigen::VectorXd state = balancedState(3, 5, 0.008);
+  CosseratRodParameters soft = weightless(), stiff = weightless();
+  stiff.tendon_stiffness = 2e5;
+  CosseratRod soft_rod(m, soft), stiff_rod(m, stiff);
+  const double soft_gap = largestTipGap(m, soft_rod.solveForState(state), state);
+  const double stiff_gap = largestTipGap(m, stiff_rod.solveForState(state), state);
+  EXPECT_LT(soft_gap, 5e-3);
+  EXPECT_LT(stiff_gap, soft_gap / 5.0) << soft_gap << " " << stiff_gap;
+  EXPECT_GT(soft_rod.tensions().maxCoeff(), 0.5);  // it bends by tension, not by accident
+  const Eigen::VectorXd stretch = soft_rod.pathLengths() - soft_rod.commandedLengths(state);
+  for (int k = 0; k < 9; ++k) {
+    if (soft_rod.tensions()[k] > 1e-6) {
+      EXPECT_NEAR(stretch[k], soft_rod.tensions()[k] / soft.tendon_stiffness, 1e-9) << k;
+    } else {
+      EXPECT_LE(stretch[k], 1e-9) << "a slack tendon is not longer than commanded: " << k;
+    }
+  }
+}
+
+TEST(CosseratRod, LengthenedTendonsGoSlackAndShortenedOnesPullEvenly) {
+  CosseratRod rod(arm(1), weightless());
+  rod.solveForState(Eigen::Vector3d::Constant(0.002));  // every tendon paid out: all slack
+  EXPECT_EQ(rod.tensions().maxCoeff(), 0.0);
+  EXPECT_NEAR(rod.shape().tip(0).z(), 0.12, 1e-12);
+  rod.solveForState(Eigen::Vector3d::Constant(-1e-4));  // all pulled in by 0.1 mm: stretched
+  EXPECT_NEAR(rod.tensions().minCoeff(), 1e-4 * 2e4, 1e-3);
+  EXPECT_NEAR(rod.tensions().maxCoeff(), 1e-4 * 2e4, 1e-3);
+  EXPECT_LT(rod.shape().tip(0).head<2>().norm(), 1e-9);  // equal pulls: straight
+}
+
+TEST(CosseratRod, LengthDrivenRodSagsUnderGravity) {
+  CosseratRodParameters p;
+  p.gravity_z = 0.0;
+  p.gravity_x = -9.81;
+  const ManipulatorParameters m = arm(3);
+  CosseratRod rod(m, p);
+  const Eigen::VectorXd state = balancedState(3, 9, 0.006);
+  rod.solveForState(state);
+  EXPECT_LT(rod.residual(), 1e-9);
+  const double gap = largestTipGap(m, rod.shape(), state);
+  EXPECT_GT(gap, 1e-3);  // the model does not know gravity
+  EXPECT_LT(gap, 0.05);
+}

@@ -46,6 +46,10 @@ struct CosseratRodParameters {
   double backbone_density = 6450;  ///< rho of the backbone [kg/m^3], >= 0 (nitinol)
   double added_linear_mass = 0.0;  ///< disks and tendons, smeared along the backbone [kg/m], >= 0
   double payload = 0.0;            ///< mass at the tip [kg], >= 0
+  /// Axial stiffness of each tendon from its actuator to its end disk [N/m], in [1, 1e9]: a
+  /// 0.35 mm steel cable (E A about 1e4 N) of about 0.5 m. solveForState() stretches a taut
+  /// tendon by T / tendon_stiffness beyond its commanded length.
+  double tendon_stiffness = 2e4;
   double gravity_x = 0.0;          ///< gravity in the base frame [m/s^2] (default: upright)
   double gravity_y = 0.0;          ///< (with gravity_z = 0 and |g| = 9.81: mounted horizontally)
   double gravity_z = -9.81;
@@ -91,6 +95,27 @@ class CosseratRod {
    */
   const RodShape& solve(const Eigen::VectorXd& tensions);
 
+  /**
+   * @brief The equilibrium for the plant's state: tendon deviations l (3N, segment-major, as the
+   *        constant-curvature state) set how far each actuator has pulled its tendon. Tendon j
+   *        of segment i is commanded to the length its path has on the constant-curvature arm,
+   *        sum_{k <= i} (L + l_kj) (it runs beside tendon j of every proximal segment), and
+   *        pulls with T = tendon_stiffness max(0, path - commanded): taut when the rod's path is
+   *        longer than commanded, slack (T = 0) when shorter (the switch smoothed over 0.1 um,
+   *        so that T is smooth in the path). Newton on the 3N stretches (finite-difference
+   *        sensitivities of the paths to the tensions), warm-started from the last solution.
+   * @param deviations l [m], finite, each within (-L, L).
+   * @throws std::invalid_argument on a wrong size or a value out of range;
+   *         std::runtime_error if no equilibrium is found.
+   */
+  const RodShape& solveForState(const Eigen::VectorXd& deviations);
+  /// Tensions of the last solve [N].
+  const Eigen::VectorXd& tensions() const { return tensions_; }
+  /// Length of every tendon's path from the base to its end disk on the last shape [m].
+  Eigen::VectorXd pathLengths() const;
+  /// Commanded length of every tendon for a state, sum_{k <= i} (L + l_kj) [m].
+  Eigen::VectorXd commandedLengths(const Eigen::VectorXd& deviations) const;
+
   /// The last solution.
   const RodShape& shape() const { return shape_; }
   /// Fixed-point iterations of the last solve() [-].
@@ -127,7 +152,14 @@ class CosseratRod {
   Eigen::Vector3d stiffness_;  // diag K: E I, E I, G J
   std::vector<Step> steps_;
   std::vector<double> node_mass_;  // lumped, trapezoidal [kg]
+  /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
+  Eigen::VectorXd tensionsOf(const Eigen::VectorXd& stretch, Eigen::VectorXd* slopes) const;
+  /// e - (path - commanded) for the shape that the stretches' tensions give [m].
+  Eigen::VectorXd lengthResidual(const Eigen::VectorXd& stretch, const Eigen::VectorXd& commanded);
+
   RodShape shape_;
+  Eigen::VectorXd tensions_;
+  Eigen::VectorXd stretch_;  // e of the last solveForState() (warm start)
   std::vector<Eigen::Vector3d> node_curvatures_;  // u at the start of each step [1/m]
   int iterations_ = 0;
   double residual_ = 0.0;
