@@ -153,48 +153,65 @@ CosseratRod::CosseratRod(const ManipulatorParameters& manipulator,
     shape_.curvatures.push_back(Eigen::Vector3d::Zero());
   }
   node_curvatures_.assign(steps_.size(), Eigen::Vector3d::Zero());
+  for (int j = 0; j < 3; ++j) {
+    const double sigma = 2.0 * kPi * j / 3.0;
+    routing_[j] =
+        manipulator_.tendon_radius * Eigen::Vector3d(std::cos(sigma), std::sin(sigma), 0.0);
+    routing_hat_[j] = hat(routing_[j]);
+  }
   tensions_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
   stretch_ = Eigen::VectorXd::Constant(3 * manipulator_.num_segments, -1e-3);  // all slack
 }
 
 Eigen::Vector3d CosseratRod::routing(int tendon) const {
-  const double sigma = 2.0 * kPi * tendon / 3.0;
-  return manipulator_.tendon_radius * Eigen::Vector3d(std::cos(sigma), std::sin(sigma), 0.0);
+  if (tendon < 0 || tendon > 2) {
+    throw std::invalid_argument("tendon " + std::to_string(tendon) + " is out of range: [0, 2]");
+  }
+  return routing_[tendon];
+}
+
+Eigen::Vector3d CosseratRod::pulls(int segment, const Eigen::VectorXd& tensions) const {
+  // The tendons at one angle share r and t: only their summed tension matters.
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  for (int i = segment; i < manipulator_.num_segments; ++i) a += tensions.segment<3>(3 * i);
+  return a;
 }
 
 Eigen::Vector3d CosseratRod::internalMoment(const Eigen::Vector3d& u, int segment,
                                             const Eigen::VectorXd& tensions) const {
+  const Eigen::Vector3d a = pulls(segment, tensions);
   Eigen::Vector3d m = stiffness_.cwiseProduct(u);
-  for (int k = 3 * segment; k < tensions.size(); ++k) {
-    if (tensions[k] == 0.0) continue;
-    const Eigen::Vector3d r = routing(k % 3);
-    const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u.cross(r);
-    m += tensions[k] * r.cross(w.normalized());
+  for (int j = 0; j < 3; ++j) {
+    if (a[j] == 0.0) continue;
+    const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u.cross(routing_[j]);
+    m += a[j] * routing_[j].cross(w.normalized());
   }
   return m;
 }
 
-void CosseratRod::balance(const Eigen::Vector3d& body_moment, int segment,
-                          const Eigen::VectorXd& tensions, Eigen::Vector3d* u) const {
+void CosseratRod::balance(const Eigen::Vector3d& body_moment, const Eigen::Vector3d& pulls,
+                          Eigen::Vector3d* u) const {
   for (int iteration = 0; iteration < 30; ++iteration) {
     Eigen::Matrix3d jacobian = stiffness_.asDiagonal();
-    for (int k = 3 * segment; k < tensions.size(); ++k) {
-      if (tensions[k] == 0.0) continue;
-      const Eigen::Vector3d r = routing(k % 3);
+    Eigen::Vector3d f = stiffness_.cwiseProduct(*u) - body_moment;
+    for (int j = 0; j < 3; ++j) {
+      if (pulls[j] == 0.0) continue;
+      const Eigen::Vector3d& r = routing_[j];
       const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u->cross(r);
       // A tendon at the backbone's far side of a bend sharper than 1 / d has no path.
       if (!(w.z() > 1e-6)) {
         throw std::runtime_error("Cosserat rod: a bend of curvature " +
-                                 std::to_string(u->norm()) + " 1/m folds tendon " +
-                                 std::to_string(k + 1) + " around the backbone (kappa d >= 1)");
+                                 std::to_string(u->norm()) + " 1/m folds the tendons at " +
+                                 std::to_string(120 * j) +
+                                 " deg around the backbone (kappa d >= 1)");
       }
       const double norm = w.norm();
       const Eigen::Vector3d t = w / norm;
-      const Eigen::Matrix3d dt_du = (Eigen::Matrix3d::Identity() - t * t.transpose()) / norm *
-                                    (-hat(r));  // d(u x r)/du = -hat(r)
-      jacobian += tensions[k] * hat(r) * dt_du;
+      f += pulls[j] * r.cross(t);
+      // d t / d u = (I - t t^T) / |w| d(u x r)/du, and d(u x r)/du = -hat(r).
+      jacobian -= pulls[j] / norm * routing_hat_[j] *
+                  (Eigen::Matrix3d::Identity() - t * t.transpose()) * routing_hat_[j];
     }
-    const Eigen::Vector3d f = internalMoment(*u, segment, tensions) - body_moment;
     const Eigen::Vector3d step = jacobian.partialPivLu().solve(f);
     *u -= step;
     if (step.norm() <= 1e-13 * (1.0 + u->norm())) return;
@@ -221,12 +238,13 @@ void CosseratRod::integrate(const std::vector<Eigen::Vector3d>& moments,
     const Step& step = steps_[k];
     const Eigen::Matrix3d& r_k = shape->rotations[k];
     // Heun on SO(3): u at this node, then at the next with the rotation that u predicts.
+    const Eigen::Vector3d a = pulls(step.segment, tensions);
     Eigen::Vector3d u_a = node_curvatures_[k];
-    balance(r_k.transpose() * moments[k], step.segment, tensions, &u_a);
+    balance(r_k.transpose() * moments[k], a, &u_a);
     exponentials(step.h * u_a, &rotation, &integral);
     const Eigen::Matrix3d predicted = r_k * rotation;
     Eigen::Vector3d u_b = u_a;
-    balance(predicted.transpose() * moments[k + 1], step.segment, tensions, &u_b);
+    balance(predicted.transpose() * moments[k + 1], a, &u_b);
     const Eigen::Vector3d u = 0.5 * (u_a + u_b);
     exponentials(step.h * u, &rotation, &integral);
     node_curvatures_[k] = u_a;
@@ -258,9 +276,12 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
     if (displacement > last_displacement) relaxation = std::max(relaxation / 2.0, 1.0 / 64.0);
     last_displacement = displacement;
     const std::vector<Eigen::Vector3d> updated = externalMoments(shape_);
+    bool unchanged = true;  // no loads: the moments are zero whatever the shape
     for (std::size_t k = 0; k < moments.size(); ++k) {
+      unchanged = unchanged && updated[k] == moments[k];
       moments[k] += relaxation * (updated[k] - moments[k]);
     }
+    if (unchanged) break;
   }
   if (iterations_ > parameters_.max_iterations) {
     throw std::runtime_error("Cosserat rod: no equilibrium within " +
@@ -295,7 +316,7 @@ Eigen::VectorXd CosseratRod::pathLengths() const {
   Eigen::MatrixXd per_segment = Eigen::MatrixXd::Zero(n, 3);
   for (std::size_t k = 0; k < steps_.size(); ++k) {
     for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + shape_.curvatures[k].cross(routing(j));
+      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + shape_.curvatures[k].cross(routing_[j]);
       per_segment(steps_[k].segment, j) += steps_[k].h * w.norm();
     }
   }

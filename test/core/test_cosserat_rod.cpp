@@ -39,7 +39,7 @@ TEST(CosseratRod, OneTendonBendsTheSegmentIntoTheArcOfKappaTdOverEI) {
   const double kappa = tension * 0.0134 / rod.parameters().bendingStiffness();
   EXPECT_LT((shape.tip(0) - arcTip(kappa, 0.12)).norm(), 1e-12);
   EXPECT_LT(rod.residual(), 1e-12);
-  EXPECT_LE(rod.iterations(), 2);  // no loads: the moments are known from the start
+  EXPECT_EQ(rod.iterations(), 1);  // no loads: the moments are known from the start
 }
 
 TEST(CosseratRod, ADistalTendonBendsEverySegmentItCrosses) {

@@ -135,8 +135,10 @@ class CosseratRod {
     int segment;  // the segment the step lies in: tendons of segments >= it cross it
     double h;     // [m]
   };
+  /// Summed tension of the tendons crossing a segment, per angle [N].
+  Eigen::Vector3d pulls(int segment, const Eigen::VectorXd& tensions) const;
   /// u at one node from the moment balance (3 x 3 Newton, started from *u).
-  void balance(const Eigen::Vector3d& body_moment, int segment, const Eigen::VectorXd& tensions,
+  void balance(const Eigen::Vector3d& body_moment, const Eigen::Vector3d& pulls,
                Eigen::Vector3d* u) const;
   /// Left-hand side of the balance, K u + sum T r x t.
   Eigen::Vector3d internalMoment(const Eigen::Vector3d& u, int segment,
@@ -150,6 +152,8 @@ class CosseratRod {
   ManipulatorParameters manipulator_;
   CosseratRodParameters parameters_;
   Eigen::Vector3d stiffness_;  // diag K: E I, E I, G J
+  Eigen::Vector3d routing_[3];      // r_j, body frame [m]
+  Eigen::Matrix3d routing_hat_[3];  // hat(r_j)
   std::vector<Step> steps_;
   std::vector<double> node_mass_;  // lumped, trapezoidal [kg]
   /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
