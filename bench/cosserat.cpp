@@ -30,12 +30,14 @@ static void BM_CosseratSolveHorizontal(benchmark::State& state) {
 BENCHMARK(BM_CosseratSolveHorizontal)->Arg(3)->Arg(6)->Unit(benchmark::kMicrosecond);
 
 /// One plant step on the length input: solveForState() warm-started from the last step, the
-/// deviations moving by 0.25 mm (10 mm/s over 25 ms) per step; no gravity. Arg: N (3).
+/// deviations moving by 0.25 mm (10 mm/s over 25 ms) per step. Args: N (3); 0 = no gravity,
+/// 1 = mounted horizontally.
 static void BM_CosseratSolveForStateStep(benchmark::State& state) {
   ManipulatorParameters m;
   m.num_segments = static_cast<int>(state.range(0));
   CosseratRodParameters p;
   p.gravity_z = 0.0;
+  if (state.range(1) == 1) p.gravity_x = -9.81;
   CosseratRod rod(m, p);
   Eigen::VectorXd deviations = Eigen::VectorXd::Zero(3 * m.num_segments);
   Eigen::VectorXd direction = Eigen::VectorXd::Zero(3 * m.num_segments);
@@ -49,6 +51,9 @@ static void BM_CosseratSolveForStateStep(benchmark::State& state) {
     benchmark::DoNotOptimize(rod.solveForState(deviations).positions.back().data());
   }
 }
-BENCHMARK(BM_CosseratSolveForStateStep)->Arg(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CosseratSolveForStateStep)
+    ->Args({3, 0})
+    ->Args({3, 1})
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -310,13 +310,15 @@ Eigen::VectorXd CosseratRod::commandedLengths(const Eigen::VectorXd& deviations)
   return lengths;
 }
 
-Eigen::VectorXd CosseratRod::pathLengths() const {
+Eigen::VectorXd CosseratRod::pathLengths() const { return pathLengths(shape_); }
+
+Eigen::VectorXd CosseratRod::pathLengths(const RodShape& shape) const {
   const int n = manipulator_.num_segments;
   // Per segment and angle: the path of a tendon at that angle along the segment.
   Eigen::MatrixXd per_segment = Eigen::MatrixXd::Zero(n, 3);
   for (std::size_t k = 0; k < steps_.size(); ++k) {
     for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + shape_.curvatures[k].cross(routing_[j]);
+      const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + shape.curvatures[k].cross(routing_[j]);
       per_segment(steps_[k].segment, j) += steps_[k].h * w.norm();
     }
   }
@@ -364,18 +366,25 @@ const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
   Eigen::VectorXd g = lengthResidual(e, commanded);
   for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= kTolerance;
        ++iteration) {
+    // shape_ is that of T(e) here. The probes keep the loads of this shape (one integration
+    // each instead of a fixed point): the Jacobian leaves out how the weights' moments follow
+    // the shape, a few per cent under gravity, which costs Newton a little of its rate.
     Eigen::VectorXd slopes;
     const Eigen::VectorXd t = tensionsOf(e, &slopes);
-    solve(t);
     const Eigen::VectorXd base_paths = pathLengths();
+    const std::vector<Eigen::Vector3d> loads = externalMoments(shape_);
+    const std::vector<Eigen::Vector3d> warm_start = node_curvatures_;
+    RodShape probed = shape_;
     Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(size, size);
     for (int c = 0; c < size; ++c) {
       Eigen::VectorXd probe = t;
       probe[c] += kProbe;
-      solve(probe);
-      const Eigen::VectorXd dpath = (pathLengths() - base_paths) / kProbe;
+      node_curvatures_ = warm_start;
+      integrate(loads, probe, &probed);
+      const Eigen::VectorXd dpath = (pathLengths(probed) - base_paths) / kProbe;
       jacobian.col(c) -= parameters_.tendon_stiffness * slopes[c] * dpath;
     }
+    node_curvatures_ = warm_start;
     const Eigen::VectorXd step = jacobian.partialPivLu().solve(-g);
     double alpha = 1.0;
     Eigen::VectorXd candidate, candidate_g;

@@ -156,6 +156,7 @@ class CosseratRod {
   Eigen::Matrix3d routing_hat_[3];  // hat(r_j)
   std::vector<Step> steps_;
   std::vector<double> node_mass_;  // lumped, trapezoidal [kg]
+  Eigen::VectorXd pathLengths(const RodShape& shape) const;
   /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
   Eigen::VectorXd tensionsOf(const Eigen::VectorXd& stretch, Eigen::VectorXd* slopes) const;
   /// e - (path - commanded) for the shape that the stretches' tensions give [m].
