@@ -75,6 +75,10 @@ Eigen::Vector3d CosseratRodParameters::gravity() const {
   return Eigen::Vector3d(gravity_x, gravity_y, gravity_z);
 }
 
+Eigen::Vector3d CosseratRodParameters::sensorOffset() const {
+  return Eigen::Vector3d(sensor_offset_x, sensor_offset_y, sensor_offset_z);
+}
+
 void CosseratRodParameters::validate() const {
   using namespace validation;
   requireInRange("cosserat.youngs_modulus", youngs_modulus, 1e3, 1e12);
@@ -87,6 +91,9 @@ void CosseratRodParameters::validate() const {
   requireInRange("cosserat.gravity_x", gravity_x, -1e3, 1e3);
   requireInRange("cosserat.gravity_y", gravity_y, -1e3, 1e3);
   requireInRange("cosserat.gravity_z", gravity_z, -1e3, 1e3);
+  requireInRange("cosserat.sensor_offset_x", sensor_offset_x, -0.1, 0.1);
+  requireInRange("cosserat.sensor_offset_y", sensor_offset_y, -0.1, 0.1);
+  requireInRange("cosserat.sensor_offset_z", sensor_offset_z, -0.1, 0.1);
   requireIntInRange("cosserat.nodes_per_segment", nodes_per_segment, 1, 10000);
   requireInRange("cosserat.tolerance", tolerance, 1e-15, 1e-3);
   requireIntInRange("cosserat.max_iterations", max_iterations, 1, 100000);
@@ -103,6 +110,9 @@ void CosseratRodParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("gravity_x", &gravity_x);
   visitor.field("gravity_y", &gravity_y);
   visitor.field("gravity_z", &gravity_z);
+  visitor.field("sensor_offset_x", &sensor_offset_x);
+  visitor.field("sensor_offset_y", &sensor_offset_y);
+  visitor.field("sensor_offset_z", &sensor_offset_z);
   visitor.field("nodes_per_segment", &nodes_per_segment);
   visitor.field("tolerance", &tolerance);
   visitor.field("max_iterations", &max_iterations);
@@ -308,6 +318,18 @@ Eigen::VectorXd CosseratRod::commandedLengths(const Eigen::VectorXd& deviations)
     lengths.segment<3>(3 * i) = proximal;
   }
   return lengths;
+}
+
+Eigen::VectorXd CosseratRod::sensorPositions() const {
+  const int n = manipulator_.num_segments;
+  const std::size_t per_segment = steps_.size() / static_cast<std::size_t>(n);
+  Eigen::VectorXd sensors(3 * n);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t end = per_segment * static_cast<std::size_t>(i + 1);
+    sensors.segment<3>(3 * i) =
+        shape_.positions[end] + shape_.rotations[end] * parameters_.sensorOffset();
+  }
+  return sensors;
 }
 
 Eigen::VectorXd CosseratRod::pathLengths() const { return pathLengths(shape_); }

@@ -244,3 +244,17 @@ TEST(CosseratRod, LengthDrivenRodSagsUnderGravity) {
   EXPECT_GT(gap, 1e-3);  // the model does not know gravity
   EXPECT_LT(gap, 0.05);
 }
+
+TEST(CosseratRod, SensorsSitOnTheEndDisksOffTheBackbone) {
+  CosseratRodParameters p = weightless();
+  p.sensor_offset_x = 0.004;
+  p.sensor_offset_y = 0.0;
+  CosseratRod rod(arm(1), p);
+  rod.solve(Eigen::Vector3d::Zero());
+  EXPECT_LT((rod.sensorPositions() - Eigen::Vector3d(0.004, 0.0, 0.12)).norm(), 1e-12);
+  // A quarter turn toward +x: the end disk's x axis points down (-z), so does the offset.
+  const double tension = M_PI / 2.0 / 0.12 * rod.parameters().bendingStiffness() / 0.0134;
+  rod.solve(Eigen::Vector3d(tension, 0.0, 0.0));
+  const Eigen::Vector3d tip = rod.shape().tip(0);
+  EXPECT_LT((rod.sensorPositions() - (tip + Eigen::Vector3d(0.0, 0.0, -0.004))).norm(), 1e-9);
+}

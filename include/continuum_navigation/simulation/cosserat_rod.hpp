@@ -50,6 +50,13 @@ struct CosseratRodParameters {
   /// 0.35 mm steel cable (E A about 1e4 N) of about 0.5 m. solveForState() stretches a taut
   /// tendon by T / tendon_stiffness beyond its commanded length.
   double tendon_stiffness = 2e4;
+  /// Where each segment's EM sensor sits, in the frame of its end disk (z along the backbone, x
+  /// toward tendon 1) [m], each in [-0.1, 0.1]: rigidly attached to the disk, by default 4 mm
+  /// beside the backbone (a small EM sensor glued to the disk; the constant-curvature estimator
+  /// assumes it on the backbone).
+  double sensor_offset_x = 0.0;
+  double sensor_offset_y = 0.004;
+  double sensor_offset_z = 0.0;
   double gravity_x = 0.0;          ///< gravity in the base frame [m/s^2] (default: upright)
   double gravity_y = 0.0;          ///< (with gravity_z = 0 and |g| = 9.81: mounted horizontally)
   double gravity_z = -9.81;
@@ -61,6 +68,7 @@ struct CosseratRodParameters {
   double torsionalStiffness() const;  ///< G J [N m^2]
   double linearMass() const;          ///< rho A + added_linear_mass [kg/m]
   Eigen::Vector3d gravity() const;    ///< [m/s^2], base frame
+  Eigen::Vector3d sensorOffset() const;  ///< [m], end-disk frame
 
   /// @throws std::invalid_argument naming `cosserat.<field>`, its value and the allowed range.
   void validate() const;
@@ -111,6 +119,8 @@ class CosseratRod {
   const RodShape& solveForState(const Eigen::VectorXd& deviations);
   /// Tensions of the last solve [N].
   const Eigen::VectorXd& tensions() const { return tensions_; }
+  /// Every segment's sensor on the last shape, p(tip) + R(tip) sensorOffset(), 3N [m].
+  Eigen::VectorXd sensorPositions() const;
   /// Length of every tendon's path from the base to its end disk on the last shape [m].
   Eigen::VectorXd pathLengths() const;
   /// Commanded length of every tendon for a state, sum_{k <= i} (L + l_kj) [m].
