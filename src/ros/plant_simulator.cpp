@@ -40,6 +40,12 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requireNonNegative(reader.resolve("startup_timeout"), startup_timeout_);
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
     requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
+    if (plant_parameters_.model != PlantParameters::Model::kConstantCurvature) {
+      throw std::invalid_argument("parameter " + reader.resolve("plant/model") + " = '" +
+                                  PlantParameters::modelName(plant_parameters_.model) +
+                                  "' is not supported by this node yet: expected "
+                                  "constant_curvature (the evaluator runs the Cosserat rod)");
+    }
   });
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("scenario_start");  // written by this node at the start of the scenario

@@ -244,6 +244,9 @@ class FixedScenarioEvaluation : public Scenario {
   void bindParameters(ParameterTable* table) override { table->bindFields(&avoidance_); }
 
   void validate(const EvaluationConfig& config) const override {
+    if (!scenario_.obstacles.empty()) {
+      requireConstantCurvatureBody(config, "scenario '" + scenario_.name + "' (it has obstacles)");
+    }
     avoidance_.validate();
     requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});
     if (!(scenario_.duration > 0.0)) {

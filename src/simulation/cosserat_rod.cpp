@@ -45,8 +45,8 @@ void exponentials(const Eigen::Vector3d& theta, Eigen::Matrix3d* rotation,
 
 /// A tendon's stretch where it goes from slack to taut is smoothed over this [m]: T = k
 /// softplus(stretch), so the tension is a smooth function of the path (Newton converges at the
-/// switch); 2 um of slack leave e^-20 of it, a tension below 1e-10 N at the default stiffness.
-constexpr double kSlackSmoothing = 1e-7;
+/// switch); a slack tendon pulls with 0.014 N at the switch and e^-20 of that 20 um before it.
+constexpr double kSlackSmoothing = 1e-6;
 
 /// softplus of a stretch [m] and its derivative.
 double softplus(double stretch, double* slope) {
@@ -171,6 +171,7 @@ CosseratRod::CosseratRod(const ManipulatorParameters& manipulator,
   }
   tensions_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
   stretch_ = Eigen::VectorXd::Constant(3 * manipulator_.num_segments, -1e-3);  // all slack
+  solved_state_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
 }
 
 Eigen::Vector3d CosseratRod::routing(int tendon) const {
@@ -378,12 +379,33 @@ const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
     validation::requireInRange("Cosserat rod state[" + std::to_string(k) + "]", deviations[k],
                                std::nextafter(-length, 0.0), std::nextafter(length, 0.0));
   }
+  // A state far from the last solved one (the first of a trial, a jump) may be out of Newton's
+  // reach from there: then the way is walked in 2, 4, ... steps, each from the one before.
+  const Eigen::VectorXd from = solved_state_;
+  double largest_error = 0.0;
+  for (int pieces = 1; pieces <= 64; pieces *= 2) {
+    bool reached = true;
+    for (int k = 1; k <= pieces && reached; ++k) {
+      const Eigen::VectorXd waypoint = from + (deviations - from) * (double(k) / pieces);
+      reached = solveNear(waypoint, &largest_error);
+    }
+    if (reached) return shape_;
+  }
+  throw std::runtime_error(
+      "Cosserat rod: no tendon tensions meet the commanded lengths (largest length error " +
+      std::to_string(largest_error) + " m)");
+}
+
+bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_error) {
+  const int size = 3 * manipulator_.num_segments;
+  const RodShape saved_shape = shape_;  // restored if this state is out of reach
+  const std::vector<Eigen::Vector3d> saved_curvatures = node_curvatures_;
   const Eigen::VectorXd commanded = commandedLengths(deviations);
   // The unknowns are the tendons' stretches e, T = k softplus(e) >= 0 whatever e is: Newton on
   // G(e) = e - (path(T(e)) - commanded) needs no bounds. The path's response to T comes from
   // differences of 1e-4 N (a path moves by about 1e-7 m, far above the shape's tolerance).
   constexpr double kProbe = 1e-4;      // [N]
-  constexpr double kTolerance = 1e-9;  // [m] of stretch
+  constexpr double kTolerance = 1e-8;  // [m] of stretch: 2e-4 N at the default stiffness
   Eigen::VectorXd e = stretch_;
   Eigen::VectorXd g = lengthResidual(e, commanded);
   for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= kTolerance;
@@ -423,16 +445,18 @@ const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
     e = candidate;
     g = candidate_g;
   }
+  *largest_error = g.cwiseAbs().maxCoeff();
+  if (!(*largest_error < kTolerance)) {
+    shape_ = saved_shape;
+    node_curvatures_ = saved_curvatures;
+    return false;
+  }
   Eigen::VectorXd slopes;
   tensions_ = tensionsOf(e, &slopes);
   solve(tensions_);  // the shape of the tensions returned, not of the last line-search probe
-  if (!(g.cwiseAbs().maxCoeff() < kTolerance)) {
-    throw std::runtime_error(
-        "Cosserat rod: no tendon tensions meet the commanded lengths (largest length error " +
-        std::to_string(g.cwiseAbs().maxCoeff()) + " m)");
-  }
   stretch_ = e;
-  return shape_;
+  solved_state_ = deviations;
+  return true;
 }
 
 }  // namespace continuum_navigation

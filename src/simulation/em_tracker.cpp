@@ -41,9 +41,14 @@ TrackerFrame EmTracker::measure(const Eigen::VectorXd& true_state) {
 
 TrackerFrame EmTracker::measure(const ChainState& true_chain) {
   validation::requireSize("true tendon state", true_chain.stateSize(), kinematics_->stateSize());
+  return measureAt(true_chain.tipPositions());
+}
+
+TrackerFrame EmTracker::measureAt(const Eigen::VectorXd& sensor_positions) {
   const int n = kinematics_->numSegments();
+  validation::requireSize("sensor positions", sensor_positions.size(), 3 * n);
   TrackerFrame frame;
-  frame.positions = true_chain.tipPositions();
+  frame.positions = sensor_positions;
   frame.valid.assign(n, true);
   last_outliers_.assign(n, false);
   for (int i = 0; i < n; ++i) {

@@ -34,6 +34,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 void EvaluationConfig::bind(ParameterTable* table) {
   table->bindFields(&manipulator);
   table->bindFields(&plant);
+  table->bindFields(&cosserat);
   // Each trial seeds its own tracker (trialSeed), so tracker.seed is not a parameter here.
   table->bindFields(&tracker, {"seed"});
   table->bindFields(&estimator);
@@ -44,12 +45,22 @@ void EvaluationConfig::bind(ParameterTable* table) {
 void EvaluationConfig::validate() const {
   manipulator.validate();
   plant.validate(manipulator.segment_length);
+  cosserat.validate();
   tracker.validate();
   estimator.validate(manipulator.segment_length);
   requireSharedQuantitiesAgree(
       {sharedFields(manipulator), sharedFields(plant), sharedFields(estimator)});
   validation::requireInRange("scenario.duration", duration, 1e-6, 1e5);
   validation::requireInRange("scenario.convergence_tolerance", convergence_tolerance, 1e-12, 1.0);
+}
+
+void requireConstantCurvatureBody(const EvaluationConfig& config, const std::string& what) {
+  if (config.plant.model == PlantParameters::Model::kCosserat) {
+    throw std::invalid_argument(
+        "parameter 'plant.model' = 'cosserat' is not supported by " + what +
+        ": collisions are measured on the constant-curvature body so far (zero_input, circle "
+        "and scenario files without obstacles run on the Cosserat rod)");
+  }
 }
 
 void Metrics::set(const std::string& key, double value) {

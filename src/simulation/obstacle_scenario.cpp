@@ -231,6 +231,7 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
 }
 
 void ObstacleScenario::validate(const EvaluationConfig& config) const {
+  requireConstantCurvatureBody(config, "the obstacle scenarios");
   scenario_.validate();
   avoidance_.validate();
   requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});

@@ -13,6 +13,20 @@ void PlantParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("tendon_min", &tendon_min);
   visitor.field("tendon_max", &tendon_max);
   visitor.field("process_noise", &process_noise);
+  visitor.choice(
+      "model", [this] { return modelName(model); },
+      [this](const std::string& name) { model = parseModel(name); });
+}
+
+std::string PlantParameters::modelName(Model model) {
+  return model == Model::kCosserat ? "cosserat" : "constant_curvature";
+}
+
+PlantParameters::Model PlantParameters::parseModel(const std::string& name) {
+  if (name == "constant_curvature") return Model::kConstantCurvature;
+  if (name == "cosserat") return Model::kCosserat;
+  throw std::invalid_argument("parameter 'plant.model' = '" + name +
+                              "' is not valid: expected one of constant_curvature, cosserat");
 }
 
 void PlantParameters::validate(double segment_length) const {

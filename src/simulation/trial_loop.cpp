@@ -1,5 +1,6 @@
 #include "continuum_navigation/simulation/trial_loop.hpp"
 
+#include "continuum_navigation/simulation/true_body.hpp"
 #include "continuum_navigation/validation.hpp"
 
 #include <Eigen/Cholesky>
@@ -44,15 +45,15 @@ std::vector<std::string> timeseriesColumns(int big_n, const std::vector<std::str
 /// Normalised estimation error squared at the end of a trial (fully active estimate only, else
 /// NaN): nees_state = e^T P^-1 e (e = x_hat - x, 3N; chi^2(3N) for an honest covariance) and
 /// nees_tip_<i> = e_i^T Sigma_i^-1 e_i of each tip (Sigma_i = tipCovariance(i); chi^2(3)).
-/// @param truth the chain at the true state x.
-void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x, const ChainState& truth,
-             Metrics* m) {
+/// @param true_tips the true body's tips [m].
+void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x,
+             const Eigen::VectorXd& true_tips, Metrics* m) {
   const bool full = estimator.fullyActive();
   const Eigen::VectorXd e = estimator.fullState() - x;
   m->set("nees_state", full ? e.dot(estimator.covariance().ldlt().solve(e)) : kNaN);
   for (int i = 0; i < estimator.numSegments(); ++i) {
     const Eigen::Vector3d e_i =
-        estimator.tipPositions().segment<3>(3 * i) - truth.tipPositions().segment<3>(3 * i);
+        estimator.tipPositions().segment<3>(3 * i) - true_tips.segment<3>(3 * i);
     m->set("nees_tip_" + std::to_string(i + 1),
            full ? e_i.dot(estimator.tipCovariance(i).ldlt().solve(e_i)) : kNaN);
   }
@@ -62,10 +63,12 @@ void setNees(const MultiStageEkf& estimator, const Eigen::VectorXd& x, const Cha
 class EstimationMetrics {
  public:
   EstimationMetrics(const Kinematics& kinematics, const EvaluationConfig& config)
-      : config_(&config), big_n_(kinematics.numSegments()), truth_(kinematics) {}
+      : config_(&config), big_n_(kinematics.numSegments()), estimate_(kinematics) {}
 
-  /// After the estimator processed a step; n_before: active segments before it.
-  void add(const MultiStageEkf& estimator, const Eigen::VectorXd& x, int n_before) {
+  /// After the estimator processed a step; n_before: active segments before it; body: the true
+  /// body at the true state x.
+  void add(const MultiStageEkf& estimator, const Eigen::VectorXd& x, const TrueBody& body,
+           int n_before) {
     if (estimator.activeSegments() > n_before) {
       const Eigen::Index m = 3 * n_before;
       if ((estimator.state().head(m) - x.head(m)).cwiseAbs().maxCoeff() >
@@ -78,20 +81,16 @@ class EstimationMetrics {
         x_hat.minCoeff() < config_->plant.tendon_min) {
       impossible_ = true;
     }
-    truth_.update(x);
     // After full activation: from the first update that used all N segments (the step that
     // activates the last segment still outputs its InitState()).
     if (n_before == big_n_) {
-      sq_sum_ += (estimator.tipPositions() - truth_.tipPositions()).squaredNorm();
+      sq_sum_ += (estimator.tipPositions() - body.tipPositions()).squaredNorm();
       sq_samples_ += big_n_;
     }
   }
 
-  /// The true tip positions of the last add() [m].
-  Eigen::VectorXd trueTips() const { return truth_.tipPositions(); }
-
-  void finish(const MultiStageEkf& estimator, const Eigen::VectorXd& x, int limit_steps,
-              TrialResult* result) {
+  void finish(const MultiStageEkf& estimator, const Eigen::VectorXd& x, const TrueBody& body,
+              int limit_steps, TrialResult* result) {
     const double dt = config_->plant.dt;
     const double tol = config_->convergence_tolerance;
     const double state_error_max = (estimator.fullState() - x).cwiseAbs().maxCoeff();
@@ -108,27 +107,28 @@ class EstimationMetrics {
       m.set("activation_time_" + std::to_string(i + 1), s >= 0 ? s * dt : kInf);
     }
     m.set("final_estimation_error", estimator.estimationError());
-    truth_.update(x);
     double tip_max = 0.0;
     for (int i = 0; i < big_n_; ++i) {
       tip_max = std::max(tip_max, (estimator.tipPositions().segment<3>(3 * i) -
-                                   truth_.tipPositions().segment<3>(3 * i))
+                                   body.tipPositions().segment<3>(3 * i))
                                       .norm());
     }
     m.set("final_tip_error_max", tip_max);
-    setNees(estimator, x, truth_, &m);
+    setNees(estimator, x, body.tipPositions(), &m);
     // Sec. IV-A's failure mode: every tip estimate within tolerance, the state not.
     m.set("tip_converged", tip_max < tol ? 1.0 : 0.0);
     m.set("rejected_measurements", static_cast<double>(estimator.rejectedMeasurements()));
     m.set("limit_steps", limit_steps);
     result->tip_squared_error_sum = sq_sum_;
     result->tip_error_samples = sq_samples_;
+    estimate_.update(estimator.fullState());
+    m.set("final_shape_error", body.shapeError(estimate_));
   }
 
  private:
   const EvaluationConfig* config_;
   int big_n_;
-  ChainState truth_;
+  ChainState estimate_;
   bool impossible_ = false;
   int premature_ = 0;
   double sq_sum_ = 0.0;
@@ -205,6 +205,7 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
   Plant plant(config.plant, config.manipulator.segment_length, setup.true_state,
               plantNoiseSeed(tracker_parameters.seed));
   EmTracker tracker(kinematics, tracker_parameters);
+  TrueBody body(kinematics, config.plant, config.cosserat);
   MultiStageEkf estimator(kinematics, config.estimator);
   estimator.reset(setup.initial_estimate);
   EstimationMetrics metrics(kinematics, config);
@@ -229,7 +230,8 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     const Eigen::VectorXd u = trial->command(ctx);
     validation::requireSize("scenario command", u.size(), size);
     if (plant.step(u)) ++limit_steps;
-    frame = tracker.measure(plant.state());
+    body.update(plant.state());
+    frame = tracker.measureAt(body.sensorPositions());
     const int n_before = estimator.activeSegments();
     if (hasOutlier(tracker)) {
       const Eigen::VectorXd tips_before = estimator.tipPositions();
@@ -242,14 +244,14 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
     ctx.time = k * config.plant.dt;
     ctx.frame = &frame;
 
-    metrics.add(estimator, plant.state(), n_before);
+    metrics.add(estimator, plant.state(), body, n_before);
     trial->observe(ctx);
     if (timeseries != nullptr) {
       timeseries->rows.push_back(
-          timeseriesRow(ctx, u, metrics.trueTips(), *trial, extra.size()));
+          timeseriesRow(ctx, u, body.tipPositions(), *trial, extra.size()));
     }
   }
-  metrics.finish(estimator, plant.state(), limit_steps, result);
+  metrics.finish(estimator, plant.state(), body, limit_steps, result);
   Metrics& m = result->metrics;
   m.set("outliers", static_cast<double>(tracker.outliers()));
   m.set("gated_measurements", static_cast<double>(estimator.gatedMeasurements()));

@@ -213,7 +213,8 @@ TEST(CosseratRod, LengthDrivenRodAgreesWithTheKinematicsUpToTheTendonStretch) {
   const Eigen::VectorXd stretch = soft_rod.pathLengths() - soft_rod.commandedLengths(state);
   for (int k = 0; k < 9; ++k) {
     if (soft_rod.tensions()[k] > 1e-6) {
-      EXPECT_NEAR(stretch[k], soft_rod.tensions()[k] / soft.tendon_stiffness, 1e-9) << k;
+      // Within the solve's tolerance on the stretch (1e-8 m).
+      EXPECT_NEAR(stretch[k], soft_rod.tensions()[k] / soft.tendon_stiffness, 2e-8) << k;
     } else {
       EXPECT_LE(stretch[k], 1e-9) << "a slack tendon is not longer than commanded: " << k;
     }

@@ -27,6 +27,9 @@ CASES = {
     "plant_recording_as_fast_as_possible": (
         "plant_simulator", {"publish_clock": True, "recording": True, "speed": 0.0},
         ["speed", "= 0", "recording", "speed:=4"]),
+    "plant_cosserat_model_not_in_the_node": (
+        "plant_simulator", {"plant/model": "cosserat"},
+        ["plant/model", "'cosserat'", "not supported by this node"]),
     "estimator_negative_measurement_noise": (
         "pose_estimator", {"estimator/measurement_noise": -1.0},
         ["estimator/measurement_noise", "-1"]),

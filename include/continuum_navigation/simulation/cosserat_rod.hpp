@@ -109,9 +109,10 @@ class CosseratRod {
    *        of segment i is commanded to the length its path has on the constant-curvature arm,
    *        sum_{k <= i} (L + l_kj) (it runs beside tendon j of every proximal segment), and
    *        pulls with T = tendon_stiffness max(0, path - commanded): taut when the rod's path is
-   *        longer than commanded, slack (T = 0) when shorter (the switch smoothed over 0.1 um,
+   *        longer than commanded, slack (T = 0) when shorter (the switch smoothed over 1 um,
    *        so that T is smooth in the path). Newton on the 3N stretches (finite-difference
-   *        sensitivities of the paths to the tensions), warm-started from the last solution.
+   *        sensitivities of the paths to the tensions), warm-started from the last solution; a
+   *        state out of its reach from there is approached in 2, 4, ... 64 equal steps.
    * @param deviations l [m], finite, each within (-L, L).
    * @throws std::invalid_argument on a wrong size or a value out of range;
    *         std::runtime_error if no equilibrium is found.
@@ -167,6 +168,9 @@ class CosseratRod {
   std::vector<Step> steps_;
   std::vector<double> node_mass_;  // lumped, trapezoidal [kg]
   Eigen::VectorXd pathLengths(const RodShape& shape) const;
+  /// solveForState() from the last solved state: Newton on the stretches; false (and nothing
+  /// changed) if it does not converge, with the largest length error reached [m].
+  bool solveNear(const Eigen::VectorXd& deviations, double* largest_error);
   /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
   Eigen::VectorXd tensionsOf(const Eigen::VectorXd& stretch, Eigen::VectorXd* slopes) const;
   /// e - (path - commanded) for the shape that the stretches' tensions give [m].
@@ -174,7 +178,8 @@ class CosseratRod {
 
   RodShape shape_;
   Eigen::VectorXd tensions_;
-  Eigen::VectorXd stretch_;  // e of the last solveForState() (warm start)
+  Eigen::VectorXd stretch_;       // e of the last solveForState() (warm start)
+  Eigen::VectorXd solved_state_;  // its deviations
   std::vector<Eigen::Vector3d> node_curvatures_;  // u at the start of each step [1/m]
   int iterations_ = 0;
   double residual_ = 0.0;

@@ -54,6 +54,9 @@ class EmTracker {
   /// a caller that needs the chain anyway does not evaluate the kinematics twice.
   /// @throws std::invalid_argument if the chain does not hold all N segments.
   TrackerFrame measure(const ChainState& true_chain);
+  /// As measure(), of sensors at given positions (3N [m], e.g. a Cosserat rod's): the same
+  /// noise, dropout and outlier draws.
+  TrackerFrame measureAt(const Eigen::VectorXd& sensor_positions);
 
   const TrackerParameters& parameters() const { return parameters_; }
 

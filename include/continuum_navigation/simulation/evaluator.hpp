@@ -39,6 +39,7 @@
  */
 #pragma once
 
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
 #include "continuum_navigation/kinematics.hpp"
@@ -64,6 +65,7 @@ namespace continuum_navigation {
 struct EvaluationConfig {
   ManipulatorParameters manipulator;
   PlantParameters plant;
+  CosseratRodParameters cosserat;  ///< the true body with plant.model: cosserat
   TrackerParameters tracker;  ///< its seed is replaced per trial
   EstimatorParameters estimator;
   double duration = 10.0;  ///< scenario.duration: simulated time per trial [s], (0, 1e5]
@@ -71,12 +73,20 @@ struct EvaluationConfig {
   /// below this at the end [m] (2 mm), > 0.
   double convergence_tolerance = 2e-3;
 
-  /// Binds manipulator.*, plant.*, tracker.* (not seed), estimator.*, scenario.duration and
-  /// scenario.convergence_tolerance. The struct must outlive the table.
+  /// Binds manipulator.*, plant.*, cosserat.*, tracker.* (not seed), estimator.*,
+  /// scenario.duration and scenario.convergence_tolerance. The struct must outlive the table.
   void bind(ParameterTable* table);
   /// @throws std::invalid_argument naming the first parameter out of range.
   void validate() const;
 };
+
+/**
+ * @brief Refuses plant.model: cosserat for what measures collisions, which is done on the
+ *        constant-curvature body so far.
+ * @param what the scenario, for the message.
+ * @throws std::invalid_argument naming plant.model.
+ */
+void requireConstantCurvatureBody(const EvaluationConfig& config, const std::string& what);
 
 /// Named values in insertion order: JSON keys and CSV columns. Non-finite values print as null.
 class Metrics {

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
 
 namespace continuum_navigation {
 
@@ -22,6 +23,15 @@ struct PlantParameters {
   /// Variance of an independent random walk of every tendon per sample [m^2], >= 0: the truth
   /// the estimator's Q (estimator.process_noise) describes. 0 = the plant is Eq. 6 exactly.
   double process_noise = 0.0;
+  /// The true body for the state (simulation/true_body.hpp): the constant-curvature model
+  /// itself, or the Cosserat rod of docs/cosserat.md (group `cosserat`; in the evaluator's
+  /// estimation scenarios only, so far).
+  enum class Model { kConstantCurvature, kCosserat };
+  /// `plant.model`: `constant_curvature` (default) | `cosserat`.
+  Model model = Model::kConstantCurvature;
+  static std::string modelName(Model model);
+  /// @throws std::invalid_argument naming `plant.model` and the accepted names.
+  static Model parseModel(const std::string& name);
 
   /// @param segment_length L [m], used to check tendon_min > -L (a tendon of positive length).
   /// @throws std::invalid_argument naming the parameter, its value and the allowed range.

@@ -16,9 +16,11 @@ namespace continuum_navigation {
  * scenario.setup() draws the initial true state and InitState, scenario.startTrial() the
  * scenario's own randomness, then the tracker's seed is drawn. Then, for ScenarioTrial::steps()
  * samples (re-read every step, so that a trial may lengthen itself):
- *   u = command(ctx); plant.step(u); frame = tracker.measure(x); estimator.step(u, frame);
- *   observe(ctx)
- * with ctx.time the time of the state the command acts on before, and of the new state after.
+ *   u = command(ctx); plant.step(u); body.update(x); frame = tracker.measureAt(body sensors);
+ *   estimator.step(u, frame); observe(ctx)
+ * with ctx.time the time of the state the command acts on before, and of the new state after,
+ * and body the true body of plant.model (TrueBody: the constant-curvature chain, or the
+ * Cosserat rod); p_i(x) below is its tip i.
  *
  * Per-trial metrics of every scenario (SI units): state_error_max (final max |x_hat - x| over all
  * 3N tendons, with inactive segments at their placeholder), converged (0/1), tip_rmse (RMS over
@@ -28,7 +30,8 @@ namespace continuum_navigation {
  * premature_activations (activations at which an already active segment's max tendon error
  * exceeded convergence_tolerance), activation_time_<i> [s] for segments i = 2..N,
  * final_estimation_error (epsilon of Eq. 15 at the end, measured tips) [m],
- * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m], tip_converged (0/1:
+ * final_tip_error_max (max over tips of |y_hat_i - p_i(x)| at the end) [m], final_shape_error
+ * (TrueBody::shapeError of the final estimate) [m], tip_converged (0/1:
  * final_tip_error_max below convergence_tolerance), rejected_measurements, limit_steps (steps at
  * which a tendon limit stopped the plant), outliers (tracker readings displaced by
  * tracker.outlier_magnitude), gated_measurements and reacquisitions (the estimator's outlier

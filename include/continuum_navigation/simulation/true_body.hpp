@@ -1,0 +1,52 @@
+/**
+ * @file true_body.hpp
+ * @brief The simulated arm's true body for a plant state: the constant-curvature model itself
+ *        (`plant.model: constant_curvature`, the estimator's own model) or the Cosserat rod
+ *        (`plant.model: cosserat`, docs/cosserat.md). What the tracker measures and what the
+ *        estimation metrics compare with.
+ */
+#pragma once
+
+#include "continuum_navigation/kinematics.hpp"
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
+#include "continuum_navigation/simulation/plant.hpp"
+
+#include <memory>
+
+namespace continuum_navigation {
+
+class TrueBody {
+ public:
+  /// @throws std::invalid_argument on invalid Cosserat parameters (plant.model: cosserat).
+  TrueBody(const Kinematics& kinematics, const PlantParameters& plant,
+           const CosseratRodParameters& cosserat);
+
+  /**
+   * @brief The body for the plant's state (tendon deviations l, 3N [m]): the chain at l, or the
+   *        rod's equilibrium for l (CosseratRod::solveForState, warm-started from the last one).
+   * @throws std::runtime_error if the rod finds no equilibrium.
+   */
+  void update(const Eigen::VectorXd& state);
+
+  /// Backbone tip of every segment, 3N [m].
+  const Eigen::VectorXd& tipPositions() const { return tips_; }
+  /// Where the tracker's sensors are, 3N [m]: the tips, or the rod's sensors on the end disks.
+  const Eigen::VectorXd& sensorPositions() const { return sensors_; }
+  /**
+   * @brief The backbone shape error [m]: the largest distance between the estimated body and
+   *        this one at the same backbone points (the base, samples_per_segment per segment, the
+   *        tips), the estimate's inactive segments at their placeholders.
+   */
+  double shapeError(const ChainState& estimate) const;
+
+  bool isCosserat() const { return rod_ != nullptr; }
+
+ private:
+  const Kinematics* kinematics_;
+  ChainState chain_;
+  std::unique_ptr<CosseratRod> rod_;
+  Eigen::VectorXd tips_;
+  Eigen::VectorXd sensors_;
+};
+
+}  // namespace continuum_navigation

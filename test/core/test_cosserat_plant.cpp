@@ -1,0 +1,81 @@
+// The evaluator on the Cosserat rod (plant.model: cosserat): the estimation scenarios run on it
+// and report what the constant-curvature estimator cannot know (the sensors beside the
+// backbone, the shape), the obstacle scenarios refuse it, the constant-curvature plant is as it
+// was.
+#include "continuum_navigation/simulation/evaluator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+using namespace continuum_navigation;
+
+namespace {
+double summary(const std::string& scenario_name, const std::string& key,
+               const std::function<void(EvaluationConfig*)>& configure) {
+  std::unique_ptr<Scenario> scenario = makeScenario(scenario_name);
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  configure(&config);
+  EvaluationOptions options;
+  options.scenario_name = scenario_name;
+  options.trials = 4;
+  options.seed = 1;
+  options.threads = 2;
+  return runEvaluation(*scenario, config, options).summary.get(key);
+}
+
+void cosserat(EvaluationConfig* config) {
+  config->plant.model = PlantParameters::Model::kCosserat;
+  config->duration = 8.0;
+}
+}  // namespace
+
+TEST(CosseratPlant, TheEstimatorSeesTheSensorsNotTheBackboneTips) {
+  // Zero input, upright: every segment is estimated; the tips are off by about the sensors' 4 mm
+  // offset (the estimator puts its tips at the sensors), and more with an 8 mm offset.
+  const auto with_offset = [](double offset) {
+    return [offset](EvaluationConfig* config) {
+      cosserat(config);
+      config->cosserat.sensor_offset_y = offset;
+    };
+  };
+  EXPECT_EQ(summary("zero_input", "fully_active_fraction", with_offset(0.004)), 1.0);
+  const double tip_4mm = summary("zero_input", "final_tip_error_max_p50", with_offset(0.004));
+  const double tip_8mm = summary("zero_input", "final_tip_error_max_p50", with_offset(0.008));
+  EXPECT_GT(tip_4mm, 0.003);
+  EXPECT_LT(tip_4mm, 0.008);
+  EXPECT_GT(tip_8mm, tip_4mm + 0.002);
+  const double shape = summary("zero_input", "final_shape_error_p50", with_offset(0.004));
+  EXPECT_GT(shape, 0.0);
+  EXPECT_LT(shape, 0.03);
+}
+
+TEST(CosseratPlant, TheCircleRunsOnTheRodMountedHorizontally) {
+  const double tip = summary("circle", "final_tip_error_max_p50", [](EvaluationConfig* config) {
+    cosserat(config);
+    config->cosserat.gravity_z = 0.0;
+    config->cosserat.gravity_x = -9.81;
+  });
+  EXPECT_GT(tip, 0.0);
+  EXPECT_LT(tip, 0.05);
+}
+
+TEST(CosseratPlant, ObstacleScenariosRefuseIt) {
+  try {
+    summary("obstacle_middle", "collision_fraction", cosserat);
+    ADD_FAILURE() << "an obstacle scenario ran on the rod";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("plant.model"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CosseratPlant, TheModelIsAChoiceByName) {
+  EXPECT_EQ(PlantParameters::parseModel("cosserat"), PlantParameters::Model::kCosserat);
+  EXPECT_EQ(PlantParameters::modelName(PlantParameters::Model::kConstantCurvature),
+            "constant_curvature");
+  EXPECT_THROW(PlantParameters::parseModel("rigid"), std::invalid_argument);
+}
