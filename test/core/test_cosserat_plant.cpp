@@ -3,6 +3,7 @@
 // backbone, the shape), the obstacle scenarios refuse it, the constant-curvature plant is as it
 // was.
 #include "continuum_navigation/simulation/evaluator.hpp"
+#include "continuum_navigation/simulation/true_body.hpp"
 
 #include <gtest/gtest.h>
 
@@ -78,4 +79,17 @@ TEST(CosseratPlant, TheModelIsAChoiceByName) {
   EXPECT_EQ(PlantParameters::modelName(PlantParameters::Model::kConstantCurvature),
             "constant_curvature");
   EXPECT_THROW(PlantParameters::parseModel("rigid"), std::invalid_argument);
+}
+
+TEST(CosseratPlant, ShapeErrorIsZeroForTheTruthAndTheLargestGapOtherwise) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  TrueBody body(kinematics, PlantParameters{}, CosseratRodParameters{});
+  Eigen::VectorXd state(9);
+  state << 0.004, -0.006, 0.002, -0.005, 0.008, -0.003, 0.006, -0.002, -0.004;
+  body.update(state);
+  EXPECT_EQ(body.shapeError(ChainState(kinematics, state)), 0.0);
+  // The straight arm: the largest gap is at the tip.
+  const ChainState straight(kinematics, Eigen::VectorXd::Zero(9));
+  const double tip_gap = (body.tipPositions().tail<3>() - straight.tipPositions().tail<3>()).norm();
+  EXPECT_NEAR(body.shapeError(straight), tip_gap, 1e-3 * tip_gap);
 }
