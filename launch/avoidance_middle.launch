@@ -23,6 +23,7 @@
   <arg name="controller" default="true"/>
   <arg name="node_prefix" default=""/>
   <arg name="estimator_input" default="command"/>
+  <arg name="model" default="constant_curvature"/>
   <arg name="workspace" default="false"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
     <arg name="scenario" value="obstacle_middle"/>

@@ -48,6 +48,9 @@
   <arg name="workspace" default="false"
        doc="the static workspace of workspace_config (a mounting plate at z = 0): avoided by the controller, counted in the plant's clearance"/>
   <arg name="workspace_config" default="$(arg config_dir)/workspace.yaml"/>
+  <arg name="model" default="constant_curvature"
+       doc="the plant's true body: constant_curvature (the estimator's own model) | cosserat (the Cosserat rod of cosserat_config, docs/cosserat.md; scenarios without obstacles only)"/>
+  <arg name="cosserat_config" default="$(arg config_dir)/cosserat.yaml"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's true_state stands in for the motors' encoders)"/>
 
@@ -64,6 +67,8 @@
            value="$(arg duration)"/>
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
+    <param name="plant/model" value="$(arg model)"/>
+    <rosparam if="$(eval model == 'cosserat')" command="load" file="$(arg cosserat_config)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" type="double" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>

@@ -29,11 +29,19 @@ BackboneTfPublisher::BackboneTfPublisher(const Kinematics& kinematics,
 }
 
 void BackboneTfPublisher::publish(const ChainState& chain, const ros::Time& stamp) {
-  const std::vector<BackbonePoint> samples = kinematics_->backboneSamples(chain.numSegments());
+  std::vector<Eigen::Isometry3d> poses;
+  for (const BackbonePoint& p : kinematics_->backboneSamples(chain.numSegments())) {
+    poses.push_back(chain.pose(p));
+  }
+  publish(poses, stamp);
+}
+
+void BackboneTfPublisher::publish(const std::vector<Eigen::Isometry3d>& sample_poses,
+                                  const ros::Time& stamp) {
   std::vector<geometry_msgs::TransformStamped> transforms;
-  transforms.reserve(samples.size());
-  for (size_t i = 0; i < samples.size(); ++i) {
-    geometry_msgs::TransformStamped t = tf2::eigenToTransform(chain.pose(samples[i]));
+  transforms.reserve(sample_poses.size());
+  for (size_t i = 0; i < sample_poses.size() && i < frame_names_.size(); ++i) {
+    geometry_msgs::TransformStamped t = tf2::eigenToTransform(sample_poses[i]);
     t.header.stamp = stamp;
     t.header.frame_id = base_frame_;
     t.child_frame_id = frame_names_[i];

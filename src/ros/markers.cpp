@@ -47,14 +47,23 @@ std::vector<visualization_msgs::Marker> bodyMarkers(const Kinematics& kinematics
                                                     const std_msgs::Header& header,
                                                     const std::string& ns, double radius,
                                                     const std_msgs::ColorRGBA& color) {
+  std::vector<Eigen::Vector3d> backbone, tips;
+  for (const BackbonePoint& p : kinematics.backboneSamples(chain.numSegments())) {
+    backbone.push_back(chain.position(p));
+  }
+  for (int i = 0; i < chain.numSegments(); ++i) tips.push_back(chain.position(tipOf(i)));
+  return bodyMarkers(backbone, tips, header, ns, radius, color);
+}
+
+std::vector<visualization_msgs::Marker> bodyMarkers(const std::vector<Eigen::Vector3d>& backbone,
+                                                    const std::vector<Eigen::Vector3d>& tips,
+                                                    const std_msgs::Header& header,
+                                                    const std::string& ns, double radius,
+                                                    const std_msgs::ColorRGBA& color) {
   visualization_msgs::Marker tube =
       makeMarker(header, ns, 0, visualization_msgs::Marker::LINE_STRIP, color);
   tube.scale.x = 2.0 * radius;
-  for (const BackbonePoint& p : kinematics.backboneSamples(chain.numSegments())) {
-    tube.points.push_back(toPoint(chain.position(p)));
-  }
-  std::vector<Eigen::Vector3d> tips;
-  for (int i = 0; i < chain.numSegments(); ++i) tips.push_back(chain.position(tipOf(i)));
+  for (const Eigen::Vector3d& p : backbone) tube.points.push_back(toPoint(p));
   return {tube, pointsMarker(header, ns, 1, tips, 3.0 * radius, color)};
 }
 

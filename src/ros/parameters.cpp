@@ -131,8 +131,9 @@ bool looksNumeric(const XmlRpc::XmlRpcValue& value) {
 [[noreturn]] void wrongType(const std::string& resolved, const XmlRpc::XmlRpcValue& v,
                             const std::string& expected) {
   const std::string hint =
-      looksNumeric(v) ? " (roslaunch and rosparam read a number without a '.' such as 3e-7 as a "
-                        "string: write 3.0e-7, or type=\"double\" in the <param> tag)"
+      looksNumeric(v) ? " (rosparam and roslaunch read YAML 1.1, where 3e-7 and 2.0e4 are "
+                        "strings: write 3.0e-7 and 2.0e+4, a '.' and a signed exponent, or "
+                        "type=\"double\" in a <param> tag)"
                       : "";
   throw ParameterError("parameter " + resolved + " = " + valueText(v) + " has type " + typeName(v) +
                        ", expected " + expected + hint);
@@ -447,6 +448,10 @@ ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader) {
 
 PlantParameters loadPlantParameters(const ParameterReader& reader, double segment_length) {
   return loadFields<PlantParameters>(reader, segment_length);
+}
+
+CosseratRodParameters loadCosseratRodParameters(const ParameterReader& reader) {
+  return loadFields<CosseratRodParameters>(reader);
 }
 
 TrackerParameters loadTrackerParameters(const ParameterReader& reader) {

@@ -16,6 +16,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   const ParameterReader reader(private_node_handle_);
   manipulator_parameters_ = loadManipulatorParameters(reader);
   plant_parameters_ = loadPlantParameters(reader, manipulator_parameters_.segment_length);
+  const CosseratRodParameters cosserat_parameters = loadCosseratRodParameters(reader);
   const TrackerParameters tracker_parameters = loadTrackerParameters(reader);
   scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
   workspace_ = loadWorkspace(reader);
@@ -40,16 +41,17 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requireNonNegative(reader.resolve("startup_timeout"), startup_timeout_);
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
     requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
-    if (plant_parameters_.model != PlantParameters::Model::kConstantCurvature) {
-      throw std::invalid_argument("parameter " + reader.resolve("plant/model") + " = '" +
-                                  PlantParameters::modelName(plant_parameters_.model) +
-                                  "' is not supported by this node yet: expected "
-                                  "constant_curvature (the evaluator runs the Cosserat rod)");
-    }
   });
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("scenario_start");  // written by this node at the start of the scenario
   reader.refuseUnknown();
+  if (plant_parameters_.model == PlantParameters::Model::kCosserat &&
+      !(scenario_.obstacles.empty() && workspace_.empty())) {
+    throw ParameterError("parameter " + reader.resolve("plant/model") +
+                         " = 'cosserat' with obstacles (scenario or ~workspace): the clearance "
+                         "is measured on the constant-curvature body so far, so the rod runs "
+                         "only the scenarios without obstacles (zero_input, circle)");
+  }
   if (publish_clock_ && recording_ && speed_ == 0.0) {
     // Lock step waits for the controller, not for rosbag record: at full pace the recorder's
     // clock falls behind and it drops messages (measured in docs/ros.md).
@@ -79,6 +81,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
       std::make_unique<CollisionWorld>(*kinematics_, manipulator_parameters_.body_radius);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
   chain_ = std::make_unique<ChainState>(*kinematics_);
+  body_ = std::make_unique<TrueBody>(*kinematics_, plant_parameters_, cosserat_parameters);
   command_ = Eigen::VectorXd::Zero(n);
 
   if (publish_clock_)
@@ -234,13 +237,14 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   header.stamp = stamp;
   header.frame_id = world_frame_;
 
-  chain_->update(plant_->state());
+  body_->update(plant_->state());
   std::vector<Obstacle> obstacles = obstaclesAt(scenario_.obstacles, tau);
   obstacle_publisher_.publish(toMsg(obstacles, header));
   // The true clearance counts the static workspace too (the controller has it from its own
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
+    chain_->update(plant_->state());  // constant curvature (the rod refuses obstacles)
     collision_world_->updateBody(*chain_);
     collision_world_->setObstacles(obstacles);
     std_msgs::Float64 clearance;
@@ -265,14 +269,23 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   TendonStateData truth;
   truth.num_segments = truth.active_segments = manipulator_parameters_.num_segments;
   truth.deviations = plant_->state();
-  truth.tip_positions = chain_->tipPositions();
+  truth.tip_positions = body_->tipPositions();
   state_publisher_.publish(toMsg(truth, header));
-  tf_publisher_->publish(*chain_, stamp);
+  std::vector<Eigen::Isometry3d> sample_poses;
+  for (const BackbonePoint& p : kinematics_->backboneSamples()) {
+    sample_poses.push_back(body_->pose(p));
+  }
+  tf_publisher_->publish(sample_poses, stamp);
 
   // Markers only for someone who looks (rviz, a recorder): building them costs every step.
   if (marker_publisher_.getNumSubscribers() > 0) {
     visualization_msgs::MarkerArray markers;
-    markers.markers = bodyMarkers(*kinematics_, *chain_, header, "true_body",
+    std::vector<Eigen::Vector3d> backbone, tips;
+    for (const Eigen::Isometry3d& pose : sample_poses) backbone.push_back(pose.translation());
+    for (int i = 0; i < kinematics_->numSegments(); ++i) {
+      tips.push_back(body_->tipPositions().segment<3>(3 * i));
+    }
+    markers.markers = bodyMarkers(backbone, tips, header, "true_body",
                                   collision_world_->bodyRadius(), colors::trueBody());
     if (scenario_.mode == ScenarioMode::kCircle) {
       markers.markers.push_back(circleMarker(header, scenario_.circle));
@@ -281,7 +294,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   }
 
   // Last: the tracker frame drives the estimator and, through it, the controller.
-  tracker_publisher_.publish(toMsg(tracker_->measure(*chain_), header));
+  tracker_publisher_.publish(toMsg(tracker_->measureAt(body_->sensorPositions()), header));
 
   if (publish_clock_) {
     waiting_for_command_ = true;

@@ -26,6 +26,23 @@ void TrueBody::update(const Eigen::VectorXd& state) {
   }
 }
 
+Eigen::Isometry3d TrueBody::pose(const BackbonePoint& point) const {
+  if (!rod_) return chain_.pose(point);
+  // The rod's nodes are evenly spaced in arc length: the same fraction of its segment.
+  const RodShape& shape = rod_->shape();
+  const std::size_t per =
+      (shape.positions.size() - 1) / static_cast<std::size_t>(kinematics_->numSegments());
+  const double node = (point.segment + point.fraction) * static_cast<double>(per);
+  const std::size_t below =
+      std::min(static_cast<std::size_t>(node), shape.positions.size() - 2);
+  const double w = node - static_cast<double>(below);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = (1.0 - w) * shape.positions[below] + w * shape.positions[below + 1];
+  const Eigen::Quaterniond a(shape.rotations[below]), b(shape.rotations[below + 1]);
+  pose.linear() = a.slerp(w, b).toRotationMatrix();
+  return pose;
+}
+
 double TrueBody::shapeError(const ChainState& estimate) const {
   const int n = kinematics_->numSegments();
   const int samples = kinematics_->parameters().samples_per_segment;
@@ -34,20 +51,7 @@ double TrueBody::shapeError(const ChainState& estimate) const {
     for (int k = 0; k <= samples; ++k) {
       if (i > 0 && k == 0) continue;  // the previous segment's tip
       const BackbonePoint point{i, static_cast<double>(k) / samples};
-      Eigen::Vector3d truth;
-      if (rod_) {
-        // The rod's nodes are evenly spaced in arc length: the same fraction of its segment.
-        const RodShape& shape = rod_->shape();
-        const std::size_t per = (shape.positions.size() - 1) / static_cast<std::size_t>(n);
-        const double node = (i + point.fraction) * static_cast<double>(per);
-        const std::size_t below = std::min(static_cast<std::size_t>(node),
-                                           shape.positions.size() - 2);
-        const double w = node - static_cast<double>(below);
-        truth = (1.0 - w) * shape.positions[below] + w * shape.positions[below + 1];
-      } else {
-        truth = chain_.position(point);
-      }
-      error = std::max(error, (estimate.position(point) - truth).norm());
+      error = std::max(error, (estimate.position(point) - pose(point).translation()).norm());
     }
   }
   return error;

@@ -87,7 +87,7 @@ TEST(CosseratPlant, ShapeErrorIsZeroForTheTruthAndTheLargestGapOtherwise) {
   Eigen::VectorXd state(9);
   state << 0.004, -0.006, 0.002, -0.005, 0.008, -0.003, 0.006, -0.002, -0.004;
   body.update(state);
-  EXPECT_EQ(body.shapeError(ChainState(kinematics, state)), 0.0);
+  EXPECT_LT(body.shapeError(ChainState(kinematics, state)), 1e-12);
   // The straight arm: the largest gap is at the tip.
   const ChainState straight(kinematics, Eigen::VectorXd::Zero(9));
   const double tip_gap = (body.tipPositions().tail<3>() - straight.tipPositions().tail<3>()).norm();

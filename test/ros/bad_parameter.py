@@ -27,9 +27,14 @@ CASES = {
     "plant_recording_as_fast_as_possible": (
         "plant_simulator", {"publish_clock": True, "recording": True, "speed": 0.0},
         ["speed", "= 0", "recording", "speed:=4"]),
-    "plant_cosserat_model_not_in_the_node": (
-        "plant_simulator", {"plant/model": "cosserat"},
-        ["plant/model", "'cosserat'", "not supported by this node"]),
+    "plant_cosserat_with_obstacles": (
+        "plant_simulator",
+        {"plant/model": "cosserat", "workspace/obstacles": [
+            {"id": "plate", "shape": "box", "dimensions": [0.6, 0.6, 0.02],
+             "position": [0.0, 0.0, -0.01], "touches_base": True}]},
+        ["plant/model", "'cosserat'", "obstacles"]),
+    "plant_unknown_model": (
+        "plant_simulator", {"plant/model": "rigid"}, ["plant.model", "rigid", "cosserat"]),
     "estimator_negative_measurement_noise": (
         "pose_estimator", {"estimator/measurement_noise": -1.0},
         ["estimator/measurement_noise", "-1"]),
@@ -40,7 +45,7 @@ CASES = {
         "avoidance_controller", {"avoidance/rho0": "far"}, ["avoidance/rho0", "string"]),
     "controller_number_as_string": (
         "avoidance_controller", {"avoidance/eta": "3e-7"},
-        ["avoidance/eta", "'3e-7'", "string", "write 3.0e-7"]),
+        ["avoidance/eta", "'3e-7'", "string", "write 3.0e-7 and 2.0e+4"]),
     "controller_rho0_out_of_range": (
         "avoidance_controller", {"avoidance/rho0": 0.0}, ["avoidance/rho0", "= 0 "]),
     "controller_unknown_combination": (

@@ -40,6 +40,9 @@ class BackboneTfPublisher {
 
   /// Publishes <prefix>/base -> <prefix>/sample_XX for every sample of the chain's segments.
   void publish(const ChainState& chain, const ros::Time& stamp);
+  /// The same frames from given poses of the backbone samples (Kinematics::backboneSamples(),
+  /// base frame), e.g. of a body that is not the chain (simulation/true_body.hpp).
+  void publish(const std::vector<Eigen::Isometry3d>& sample_poses, const ros::Time& stamp);
 
   const std::string& baseFrame() const { return base_frame_; }
 

@@ -50,6 +50,13 @@ std::vector<visualization_msgs::Marker> bodyMarkers(const Kinematics& kinematics
                                                     const std::string& ns, double radius,
                                                     const std_msgs::ColorRGBA& color);
 
+/// The same tube and tip spheres from given backbone points (base to tip) and tips [m].
+std::vector<visualization_msgs::Marker> bodyMarkers(const std::vector<Eigen::Vector3d>& backbone,
+                                                    const std::vector<Eigen::Vector3d>& tips,
+                                                    const std_msgs::Header& header,
+                                                    const std::string& ns, double radius,
+                                                    const std_msgs::ColorRGBA& color);
+
 /// SPHERE_LIST of points of the given diameter [m].
 visualization_msgs::Marker pointsMarker(const std_msgs::Header& header, const std::string& ns,
                                         int id, const std::vector<Eigen::Vector3d>& points,

@@ -11,6 +11,7 @@
  */
 #pragma once
 
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/estimator_parameters.hpp"
 #include "continuum_navigation/following_check.hpp"
@@ -121,6 +122,7 @@ std::uint32_t loadQueueSize(const ParameterReader& reader);
 /// Loaders: read every field, then validate. @throws ParameterError.
 ManipulatorParameters loadManipulatorParameters(const ParameterReader& reader);
 PlantParameters loadPlantParameters(const ParameterReader& reader, double segment_length);
+CosseratRodParameters loadCosseratRodParameters(const ParameterReader& reader);
 TrackerParameters loadTrackerParameters(const ParameterReader& reader);
 /// Also checks estimator.init_state against segment_length [m].
 EstimatorParameters loadEstimatorParameters(const ParameterReader& reader, double segment_length);

@@ -19,6 +19,7 @@
 #include "continuum_navigation/simulation/em_tracker.hpp"
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/simulation/plant.hpp"
+#include "continuum_navigation/simulation/true_body.hpp"
 #include "continuum_navigation/ros/backbone_tf.hpp"
 #include "continuum_navigation/ros/scenario.hpp"
 
@@ -65,6 +66,7 @@ class PlantSimulator {
   std::unique_ptr<CollisionWorld> collision_world_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
   std::unique_ptr<ChainState> chain_;
+  std::unique_ptr<TrueBody> body_;  // ~plant/model: the chain, or the Cosserat rod
 
   std::string world_frame_ = "world";
   bool publish_clock_ = false;

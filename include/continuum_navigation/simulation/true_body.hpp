@@ -11,6 +11,8 @@
 #include "continuum_navigation/simulation/cosserat_rod.hpp"
 #include "continuum_navigation/simulation/plant.hpp"
 
+#include <Eigen/Geometry>
+
 #include <memory>
 
 namespace continuum_navigation {
@@ -38,6 +40,10 @@ class TrueBody {
    *        tips), the estimate's inactive segments at their placeholders.
    */
   double shapeError(const ChainState& estimate) const;
+
+  /// Pose of a backbone point (base frame: z along the backbone) [m]: the chain's, or the rod's
+  /// at the same fraction of the segment (between nodes: position interpolated, rotation slerped).
+  Eigen::Isometry3d pose(const BackbonePoint& point) const;
 
   bool isCosserat() const { return rod_ != nullptr; }
 
