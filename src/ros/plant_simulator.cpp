@@ -80,7 +80,6 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   collision_world_ =
       std::make_unique<CollisionWorld>(*kinematics_, manipulator_parameters_.body_radius);
   tf_publisher_ = std::make_unique<BackboneTfPublisher>(*kinematics_, world_frame_, frame_prefix);
-  chain_ = std::make_unique<ChainState>(*kinematics_);
   body_ = std::make_unique<TrueBody>(*kinematics_, plant_parameters_, cosserat_parameters);
   command_ = Eigen::VectorXd::Zero(n);
 
@@ -244,8 +243,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
-    chain_->update(plant_->state());  // constant curvature (the rod refuses obstacles)
-    collision_world_->updateBody(*chain_);
+    collision_world_->updateBody(body_->chain());  // constant curvature: the rod refuses obstacles
     collision_world_->setObstacles(obstacles);
     std_msgs::Float64 clearance;
     clearance.data = collision_world_->minClearance();

@@ -408,6 +408,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
   constexpr double kTolerance = 1e-8;  // [m] of stretch: 2e-4 N at the default stiffness
   Eigen::VectorXd e = stretch_;
   Eigen::VectorXd g = lengthResidual(e, commanded);
+  bool shape_is_e = true;  // shape_ is that of T(e) (the probes do not touch it)
   for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= kTolerance;
        ++iteration) {
     // shape_ is that of T(e) here. The probes keep the loads of this shape (one integration
@@ -431,14 +432,19 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
     node_curvatures_ = warm_start;
     const Eigen::VectorXd step = jacobian.partialPivLu().solve(-g);
     double alpha = 1.0;
-    Eigen::VectorXd candidate, candidate_g;
+    Eigen::VectorXd candidate, candidate_g;  // the last step that could be evaluated
     for (int line = 0; line < 40; ++line, alpha *= 0.5) {
-      candidate = e + alpha * step;
+      const Eigen::VectorXd trial = e + alpha * step;
+      Eigen::VectorXd trial_g;
       try {
-        candidate_g = lengthResidual(candidate, commanded);
+        trial_g = lengthResidual(trial, commanded);
       } catch (const std::runtime_error&) {
+        shape_is_e = false;  // a solve broken off: shape_ is no longer any evaluated step's
         continue;  // tensions that fold a tendon (or have no equilibrium): a shorter step
       }
+      candidate = trial;
+      candidate_g = trial_g;
+      shape_is_e = true;
       if (candidate_g.norm() < g.norm()) break;
     }
     if (candidate_g.size() == 0) break;  // no step could be evaluated
@@ -453,7 +459,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
   }
   Eigen::VectorXd slopes;
   tensions_ = tensionsOf(e, &slopes);
-  solve(tensions_);  // the shape of the tensions returned, not of the last line-search probe
+  if (!shape_is_e) solve(tensions_);
   stretch_ = e;
   solved_state_ = deviations;
   return true;

@@ -65,7 +65,6 @@ class PlantSimulator {
   std::unique_ptr<EmTracker> tracker_;
   std::unique_ptr<CollisionWorld> collision_world_;
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
-  std::unique_ptr<ChainState> chain_;
   std::unique_ptr<TrueBody> body_;  // ~plant/model: the chain, or the Cosserat rod
 
   std::string world_frame_ = "world";

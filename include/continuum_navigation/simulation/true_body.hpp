@@ -46,6 +46,9 @@ class TrueBody {
   Eigen::Isometry3d pose(const BackbonePoint& point) const;
 
   bool isCosserat() const { return rod_ != nullptr; }
+  /// The chain at the last state (the body itself with the constant-curvature model; with the
+  /// rod it is not updated).
+  const ChainState& chain() const { return chain_; }
 
  private:
   const Kinematics* kinematics_;
