@@ -26,6 +26,7 @@ PKG = "continuum_navigation"
 CONTROLLER = "/avoidance_controller"
 ESTIMATOR = "/pose_estimator"
 SETTLE = 1.0        # simulated time a change gets before its effect is checked [s]
+WINDOW = 3.0        # simulated time after a change in which its effect must appear and hold [s]
 WALL_TIMEOUT = 60.0  # wall time any wait may take [s]
 
 
@@ -101,6 +102,15 @@ class LiveTuning(unittest.TestCase):
         wait_for(lambda: self.recorder.latest_stamp() > start + SETTLE, "simulated time to pass")
         return start
 
+    def window(self, values, start):
+        """The values stamped in [start, start + WINDOW] once that much simulated time has
+        passed: the recorder's queue may hold stamps from before a change made at start (it
+        lags the pipeline), so a check looks for the effect inside the window and then requires
+        it to hold to the window's end."""
+        wait_for(lambda: self.recorder.latest_stamp() > start + WINDOW, "simulated time to pass")
+        with self.recorder.lock:
+            return [v for v in values if start <= v[0] <= start + WINDOW]
+
     def wait_for_counts(self, suffix, key, count):
         def reached():
             d = self.recorder.diagnostic(suffix)
@@ -122,15 +132,16 @@ class LiveTuning(unittest.TestCase):
         self.assertNotIn("activation_window", estimator)
 
     def test_2_gate_closes_and_opens(self):
+        start = self.recorder.latest_stamp()
         result = self.controller.update_configuration({"omega": 1e-9})
         self.assertAlmostEqual(result["omega"], 1e-9, delta=1e-18)
         self.assertAlmostEqual(rospy.get_param(CONTROLLER + "/avoidance/omega"), 1e-9,
                                delta=1e-18)
-        start = self.after_change()
-        with self.recorder.lock:
-            closed = [u for stamp, u in self.recorder.commands if stamp > start]
+        commands = [u for _, u in self.window(self.recorder.commands, start)]
+        self.assertIn(0.0, commands, "the gate of Eq. 15 closes: u = 0")
+        closed = commands[commands.index(0.0):]
         self.assertGreater(len(closed), 20)
-        self.assertEqual(max(closed), 0.0, "the gate of Eq. 15 is closed: u = 0")
+        self.assertEqual(max(closed), 0.0, "the gate of Eq. 15 stays closed: u = 0")
         self.wait_for_counts("avoidance controller", "live tuning changes", 1)
         wait_for(lambda: "gate closed" in self.recorder.diagnostic("avoidance controller")[0],
                  "'gate closed' on /diagnostics")
@@ -172,12 +183,16 @@ class LiveTuning(unittest.TestCase):
         start = self.after_change()
         with self.recorder.lock:
             low = [t for stamp, n, t in self.recorder.estimates if stamp > start and n == 3]
+        start = self.recorder.latest_stamp()
         self.estimator.update_configuration({"process_noise": 1e-6})
-        start = self.after_change()
-        with self.recorder.lock:
-            high = [t for stamp, n, t in self.recorder.estimates if stamp > start and n == 3]
-        self.assertGreater(min(high), 5.0 * max(low), "Q 1e-10 -> 1e-6 m^2 widens the tip "
-                           "covariance: %g m^2 after, %g m^2 before" % (min(high), max(low)))
+        traces = [t for _, n, t in self.window(self.recorder.estimates, start) if n == 3]
+        widened = [k for k, t in enumerate(traces) if t > 5.0 * max(low)]
+        self.assertTrue(widened, "Q 1e-10 -> 1e-6 m^2 widens the tip covariance more than 5x "
+                        "(before: %g m^2, largest after: %g m^2)" % (max(low), max(traces)))
+        high = traces[widened[0]:]
+        self.assertGreater(len(high), 20)
+        self.assertGreater(min(high), 5.0 * max(low), "Q 1e-10 -> 1e-6 m^2 keeps the tip "
+                           "covariance wide: %g m^2 after, %g m^2 before" % (min(high), max(low)))
         self.assertEqual(max(n for _, n, _ in self.recorder.estimates[-10:]), 3,
                          "the stage is kept")
         self.assertAlmostEqual(rospy.get_param(ESTIMATOR + "/estimator/process_noise"), 1e-6,
