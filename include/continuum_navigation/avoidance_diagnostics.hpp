@@ -26,6 +26,8 @@ struct ObstacleInfluence {
   /// the step holds (u = 0).
   bool inside = false;
   bool active = false;       ///< rho < rho0 and gate open: repulsion applied
+  double range_of_influence = 0.0;  ///< rho0 of Eq. 13 for this obstacle [m]
+  bool moves = false;               ///< the obstacle moves (Obstacle::moves)
   Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]
   Eigen::Vector3d obstacle_point = Eigen::Vector3d::Zero();  ///< nearest obstacle point [m]
   Eigen::Vector3d gradient = Eigen::Vector3d::UnitX();       ///< d rho / d p, unit

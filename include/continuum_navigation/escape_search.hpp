@@ -35,7 +35,7 @@ constexpr double kPinnedPushFraction = 0.25;
 
 /// What the pin test found among the active obstacles.
 struct PinTest {
-  bool near = false;    ///< an active obstacle within kPinRangeFraction rho0
+  bool near = false;    ///< an active moving obstacle within kPinRangeFraction of its rho0
   bool pinned = false;  ///< one of those has its push pinned (pushPinned)
 };
 
@@ -52,7 +52,9 @@ bool pushPinned(const Eigen::Vector3d& gradient, const Eigen::Matrix3Xd& psp_jac
                 double tendon_velocity_max, const Eigen::VectorXd& u);
 
 /**
- * @brief The pin test over every active obstacle within kPinRangeFraction rho0.
+ * @brief The pin test over every active moving obstacle within kPinRangeFraction of its range of
+ *        influence (ObstacleInfluence::range_of_influence). A fixed obstacle does not count: it
+ *        cannot run into an arm that stands still.
  * @param psp_jacobians J_a of obstacle i at index first + i.
  */
 PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
@@ -72,10 +74,12 @@ class EscapeSearch {
   void moveAhead(const std::vector<Obstacle>& obstacles);
 
   /**
-   * @brief The smallest clearance to the obstacles moved ahead (moveAhead) of the poses that u
-   *        held for h/8, 2h/8, ..., h leads to (tendons clamped to their limits) [m]. Stops at the
-   *        first instant at or below `give_up` [m] and returns that clearance; -inf for a pose the
-   *        kinematics cannot represent.
+   * @brief The smallest clearance to the moving obstacles moved ahead (moveAhead) of the poses
+   *        that u held for h/8, 2h/8, ..., h leads to (tendons clamped to their limits) [m].
+   *        Stops at the first instant at or below `give_up` [m] and returns that clearance; -inf
+   *        for a pose the kinematics cannot represent or that comes within avoidance.min_distance
+   *        of a fixed obstacle (Obstacle::moves): those are constraints of the escape, not what
+   *        it gets away from, so a move is not traded toward the sphere for room from a plate.
    * @param estimated_state q_hat [m]; @param u command [m/s].
    */
   double predictedClearance(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,

@@ -58,11 +58,19 @@ struct Obstacle {
   /// within one body radius of the base (by arc length), which touch it in every configuration,
   /// are not checked against it.
   bool touches_base = false;
+  /// Its own range of influence rho0 of Eq. 13 [m]; 0: the controller's avoidance.rho0. A
+  /// surface the body is always near (a mounting plate, a table under a low arm) needs a range
+  /// shorter than the body's usual clearance to it, or its push reshapes every motion.
+  double range_of_influence = 0.0;
+
+  /// Whether a point of it moves: a fixed one cannot run into an arm that stands still.
+  bool moves() const { return !linear_velocity.isZero(0.0) || !angular_velocity.isZero(0.0); }
 
   /**
    * @brief Checks shape, dimension count, dimensions (in [kMinObstacleSize, kMaxObstacleSize];
    *        a capsule's length may be 0), pose (within kMaxObstacleDistance of the origin, rotation
-   *        orthonormal) and velocities (at most kMaxObstacleSpeed).
+   *        orthonormal), velocities (at most kMaxObstacleSpeed) and range_of_influence (0 or
+   *        in [kMinObstacleSize, kMaxObstacleSize]).
    * @throws std::invalid_argument naming the obstacle id, the field, its value and the range.
    */
   void validate() const;

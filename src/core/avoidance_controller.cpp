@@ -147,6 +147,15 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
   }
   validation::requireFinite("target", target);
   validateObstacles(obstacles);
+  for (const Obstacle& o : obstacles) {
+    // Eq. 13 pushes only where rho0 lies beyond its floor min_distance.
+    if (o.range_of_influence != 0.0 && !(o.range_of_influence > parameters_.min_distance)) {
+      throw std::invalid_argument("obstacle '" + o.id + "'.range_of_influence = " +
+                                  validation::formatValue(o.range_of_influence) +
+                                  " m is out of range: expected 0 or > avoidance.min_distance = " +
+                                  validation::formatValue(parameters_.min_distance) + " m");
+    }
+  }
 }
 
 Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& estimated_state,
@@ -225,8 +234,10 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
   Eigen::Vector3d psp;
   chain_.positionAndJacobian(psps_[inf.psp_index], &psp, psp_jacobian);
   inf.psp_position = psp;
-  inf.repulsive_velocity =
-      potential_field::repulsiveVelocity(d.distance, d.normal, p.eta, p.rho0, p.min_distance, w);
+  inf.range_of_influence = obstacle.range_of_influence > 0.0 ? obstacle.range_of_influence : p.rho0;
+  inf.moves = obstacle.moves();
+  inf.repulsive_velocity = potential_field::repulsiveVelocity(
+      d.distance, d.normal, p.eta, inf.range_of_influence, p.min_distance, w);
   inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
   if (inf.active && p.approach_gain > 0.0) {
     // Velocity feed-forward: the body point also moves away as fast as the obstacle approaches.
@@ -281,7 +292,13 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
                                             const std::vector<Obstacle>& obstacles,
                                             bool any_active, AvoidanceDiagnostics* diag) {
   Eigen::VectorXd command = u;
-  if (parameters_.escape_horizon > 0.0 && any_active) {
+  // Held near a fixed surface, a one-tendon move at full speed leaves the body at its limits
+  // against it, where the ordinary command can no longer bend it away from a moving obstacle
+  // (docs/avoidance.md#the-static-workspace): the escape waits until the surface is out of range.
+  const bool fixed_active =
+      std::any_of(diag->obstacles.begin(), diag->obstacles.end(),
+                  [](const ObstacleInfluence& inf) { return inf.active && !inf.moves; });
+  if (parameters_.escape_horizon > 0.0 && any_active && !fixed_active) {
     // An escape under way is searched again every step while an active obstacle is near, so
     // that the ordinary command (no longer pinned once a tendon left its limit) does not undo it.
     const PinTest pin = pinTest(diag->obstacles, terms_.jacobians, 1, diag->limits.velocity_scale,

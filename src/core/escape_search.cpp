@@ -27,7 +27,10 @@ PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
   PinTest test;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const ObstacleInfluence& inf = obstacles[i];
-    if (!inf.active || !(inf.rho < kPinRangeFraction * parameters.rho0)) continue;
+    // A fixed obstacle cannot run into an arm that stands still: only a moving one pins it.
+    if (!inf.active || !inf.moves || !(inf.rho < kPinRangeFraction * inf.range_of_influence)) {
+      continue;
+    }
     test.near = true;
     if (pushPinned(inf.gradient, psp_jacobians[first + i], inf.repulsive_velocity, velocity_scale,
                    parameters.tendon_velocity_max, u)) {
@@ -71,7 +74,14 @@ double EscapeSearch::predictedClearance(const Eigen::VectorXd& estimated_state,
     }
     predicted_world_.updateBody(predicted_chain_);
     predicted_world_.setObstacles(ahead_[k]);
-    worst = std::min(worst, predicted_world_.minClearance());
+    for (std::size_t i = 0; i < ahead_[k].size(); ++i) {
+      const double clearance = predicted_world_.clearance(i);
+      if (ahead_[k][i].moves()) {
+        worst = std::min(worst, clearance);
+      } else if (!(clearance > p.min_distance)) {
+        return -std::numeric_limits<double>::infinity();
+      }
+    }
     // The candidate can no longer beat the best one.
     if (worst <= give_up) break;
   }

@@ -97,6 +97,13 @@ void Obstacle::validate() const {
                                 " m/s, " + formatValue(angular_velocity.norm()) +
                                 " rad/s: beyond " + formatValue(kMaxObstacleSpeed));
   }
+  if (range_of_influence != 0.0 &&
+      !(range_of_influence >= kMinObstacleSize && range_of_influence <= kMaxObstacleSize)) {
+    throw std::invalid_argument(name + ".range_of_influence = " + formatValue(range_of_influence) +
+                                " m is out of range: expected 0 (the controller's rho0) or [" +
+                                formatValue(kMinObstacleSize) + ", " +
+                                formatValue(kMaxObstacleSize) + "]");
+  }
   if (!std::isfinite(reference_time)) {
     throw std::invalid_argument(name + ".reference_time = " + formatValue(reference_time) +
                                 " is not finite");

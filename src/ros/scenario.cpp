@@ -55,7 +55,11 @@ std::vector<Obstacle> loadWorkspace(const ParameterReader& reader) {
     const Obstacle& o = obstacles[i];
     ROS_INFO_STREAM("parameter " << base << "/obstacles[" << i << "] = static " << shapeName(o.shape)
                                  << " '" << o.id << "' at [" << o.pose.translation().transpose()
-                                 << "] m" << (o.touches_base ? ", touching the base" : ""));
+                                 << "] m" << (o.touches_base ? ", touching the base" : "")
+                                 << ", range of influence "
+                                 << (o.range_of_influence > 0.0
+                                         ? std::to_string(o.range_of_influence) + " m"
+                                         : std::string("avoidance/rho0")));
   }
   return obstacles;
 }

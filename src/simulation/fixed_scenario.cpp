@@ -190,16 +190,17 @@ class ScenarioParser {
     if (node["period"]) c.period = number(node["period"], child(key, "period"));
     return c;
   }
-  /// {id, shape, dimensions, position, orientation, velocity, start_time, touches_base}; a
-  /// static one (the workspace) without velocity and start_time.
+  /// {id, shape, dimensions, position, orientation, velocity, start_time, touches_base,
+  /// range_of_influence}; a static one (the workspace) without velocity and start_time.
   Obstacle obstacle(const YAML::Node& node, const std::string& key, bool moving = true) const {
     requireMap(node, key);
     if (moving) {
       requireKnown(node, key, {"id", "shape", "dimensions", "position", "orientation", "velocity",
-                               "start_time", "touches_base"});
+                               "start_time", "touches_base", "range_of_influence"});
     } else {
       requireKnown(node, key,
-                   {"id", "shape", "dimensions", "position", "orientation", "touches_base"});
+                   {"id", "shape", "dimensions", "position", "orientation", "touches_base",
+                    "range_of_influence"});
     }
     Obstacle o;
     o.id = node["id"] ? text(node["id"], child(key, "id")) : key;
@@ -222,6 +223,9 @@ class ScenarioParser {
     }
     if (node["touches_base"]) {
       o.touches_base = boolean(node["touches_base"], child(key, "touches_base"));
+    }
+    if (node["range_of_influence"]) {
+      o.range_of_influence = number(node["range_of_influence"], child(key, "range_of_influence"));
     }
     if (node["velocity"]) o.linear_velocity = vector3(node["velocity"], child(key, "velocity"));
     if (node["start_time"]) o.reference_time = number(node["start_time"], child(key, "start_time"));

@@ -136,6 +136,30 @@ TEST(AvoidanceController, RepulsionActsThroughTheClosestPsp) {
   EXPECT_GT(world.distance(0).distance, 0.02);
 }
 
+TEST(AvoidanceController, AnObstaclesOwnRangeOfInfluenceReplacesRho0) {
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.c = 0.0;  // repulsion only
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  Obstacle o = Obstacle::sphere("s", 0.01, {0.045, 0.0, 0.174});  // 2 cm from the body
+  AvoidanceDiagnostics diag;
+  o.range_of_influence = 0.015;  // beyond it: not felt, though within avoidance.rho0
+  EXPECT_EQ(controller.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag),
+            Eigen::VectorXd::Zero(9));
+  EXPECT_FALSE(diag.obstacles[0].active);
+  EXPECT_EQ(diag.obstacles[0].range_of_influence, 0.015);
+  o.range_of_influence = 0.03;  // Eq. 13 with rho0 = 3 cm
+  controller.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  ASSERT_TRUE(diag.obstacles[0].active);
+  const double magnitude = 2e-7 * (1.0 / 0.02 - 1.0 / 0.03) / (0.02 * 0.02);
+  EXPECT_LT((diag.obstacles[0].repulsive_velocity - magnitude * Eigen::Vector3d(-1, 0, 0)).norm(),
+            1e-9);
+  o.range_of_influence = 0.0;  // the controller's rho0
+  controller.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  EXPECT_EQ(diag.obstacles[0].range_of_influence, p.rho0);
+}
+
 TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();
@@ -648,6 +672,35 @@ TEST(AvoidanceController, EscapesAPinnedPose) {
             clearanceAhead(kinematics, on, q, blocked, obstacles, on.escape_horizon) + 1e-3);
 }
 
+TEST(AvoidanceController, TheEscapeWaitsWhileAFixedObstacleIsInRange) {
+  // PinnedCase with a fixed box 1 cm beside the bottom segment, inside avoidance.rho0: the
+  // pinned pose is not escaped from while the box is felt; the pin test ignores the box itself.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const PinnedCase pinned_case;
+  std::vector<Obstacle> obstacles = pinned_case.obstacles;
+  const ChainState chain(kinematics, pinned_case.q);
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.02, 0.02};
+  box.pose.translation() = chain.position({0, 0.3}) + Eigen::Vector3d(0.0, 0.035, 0.0);
+  obstacles.push_back(box);
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  AvoidanceDiagnostics diag;
+  controller.step(pinned_case.q, 0.027, pinned_case.target, obstacles, &diag);
+  ASSERT_TRUE(diag.obstacles[3].active);
+  EXPECT_NEAR(diag.obstacles[3].rho, 0.01, 1e-3);
+  EXPECT_FALSE(diag.obstacles[3].moves);
+  EXPECT_FALSE(diag.escape_searched);
+  EXPECT_FALSE(diag.escaping);
+  // Out of its range of influence the box no longer holds the escape back.
+  obstacles[3].range_of_influence = 0.5 * diag.obstacles[3].rho;
+  AvoidanceController again(kinematics, AvoidanceParameters{});
+  again.step(pinned_case.q, 0.027, pinned_case.target, obstacles, &diag);
+  EXPECT_FALSE(diag.obstacles[3].active);
+  EXPECT_TRUE(diag.escape_searched);
+}
+
 TEST(AvoidanceController, AnEscapeIsSearchedAgainWhileItsObstacleIsNear) {
   // The pinned state above, one step later: the escape moved a tendon off its limit, so the
   // ordinary command is no longer pinned and would send it back; a controller that escaped the
@@ -741,6 +794,17 @@ TEST(AvoidanceController, RejectsBadInputs) {
   EXPECT_THROW(controller.step(q, 0.0, target, {o}), std::invalid_argument);
   o = Obstacle::sphere("s", 0.01, {std::nan(""), 0.0, 0.1});
   EXPECT_THROW(controller.step(q, 0.0, target, {o}), std::invalid_argument);
+  o = Obstacle::sphere("s", 0.01, {0.03, 0.0, 0.1});
+  o.range_of_influence = 0.5e-3;  // within avoidance.min_distance: Eq. 13 would pull
+  try {
+    controller.step(q, 0.0, target, {o});
+    ADD_FAILURE() << "a range of influence below min_distance was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("obstacle 's'.range_of_influence = 0.0005 m is out of "
+                                         "range: expected 0 or > avoidance.min_distance"),
+              std::string::npos)
+        << e.what();
+  }
   try {
     controller.step(Eigen::VectorXd::Zero(8), 0.0, target, none);
   } catch (const std::invalid_argument& e) {

@@ -23,10 +23,13 @@ bool pinnedAt(double u_x, double velocity_scale = 1.0,
   return pushPinned(Eigen::Vector3d::UnitX(), j, repulsion, velocity_scale, kVmax, u);
 }
 
-ObstacleInfluence influenceAt(double rho, bool active) {
+ObstacleInfluence influenceAt(double rho, bool active, bool moves = true,
+                              double range_of_influence = 0.07) {
   ObstacleInfluence inf;
   inf.rho = rho;
   inf.active = active;
+  inf.moves = moves;
+  inf.range_of_influence = range_of_influence;
   inf.gradient = Eigen::Vector3d::UnitX();
   inf.repulsive_velocity = Eigen::Vector3d::UnitX();
   return inf;
@@ -39,7 +42,8 @@ struct Case {
     const Eigen::Vector3d centre =
         beside_tip ? Eigen::Vector3d(tip + Eigen::Vector3d(0.04, 0.0, 0.0))
                    : Eigen::Vector3d(0.0, 0.0, -0.5);
-    obstacles = {Obstacle::sphere("s", 0.01, centre)};
+    // Slowly approaching: a fixed obstacle is a constraint of the search, not its subject.
+    obstacles = {Obstacle::sphere("s", 0.01, centre, Eigen::Vector3d(-1e-4, 0.0, 0.0))};
     u.head(3) << 0.001, -0.002, 0.001;
   }
   Kinematics kinematics{ManipulatorParameters{}};
@@ -77,6 +81,23 @@ TEST(EscapeSearch, PinTestSeesOnlyActiveObstaclesWithinHalfOfRho0) {
                                Eigen::Vector3d(0.02, 0.0, 0.0));
   EXPECT_TRUE(free.near);
   EXPECT_FALSE(free.pinned);
+}
+
+TEST(EscapeSearch, PinTestCountsMovingObstaclesWithinHalfOfTheirOwnRange) {
+  const AvoidanceParameters p;  // rho0 = 0.07 m
+  const std::vector<Eigen::Matrix3Xd> jacobians(4, Eigen::Matrix3Xd::Identity(3, 3));
+  const Eigen::VectorXd u = Eigen::Vector3d(-0.01, 0.0, 0.0);  // every push pinned
+  // A fixed obstacle (a plate) pinning the push does not trigger the search.
+  const PinTest fixed = pinTest({influenceAt(0.036, true), influenceAt(0.005, true, false)},
+                                jacobians, 1, 1.0, p, u);
+  EXPECT_FALSE(fixed.near);
+  EXPECT_FALSE(fixed.pinned);
+  // A range of influence of 2 cm: near within 1 cm, whatever avoidance.rho0 says.
+  EXPECT_FALSE(pinTest({influenceAt(0.011, true, true, 0.02)}, jacobians, 1, 1.0, p, u).near);
+  const PinTest short_range =
+      pinTest({influenceAt(0.009, true, true, 0.02)}, jacobians, 1, 1.0, p, u);
+  EXPECT_TRUE(short_range.near);
+  EXPECT_TRUE(short_range.pinned);
 }
 
 TEST(EscapeSearch, InstantsSpanTheHorizonEvenly) {
@@ -126,4 +147,29 @@ TEST(EscapeSearch, PredictedClearanceIsTheWorstOverTheInstantsUnlessItGivesUp) {
               now - 0.005 * c.p.escape_horizon, 1e-9);
   // Giving up above every clearance: the first instant is already at or below it.
   EXPECT_NEAR(search.predictedClearance(c.q, c.u, 1.0), now - 0.005 * search.instant(0), 1e-9);
+}
+
+TEST(EscapeSearch, AFixedObstacleIsAConstraintNotAClearanceToGain) {
+  // The moving sphere beside the tip sets the clearance; a fixed plate far below the base does
+  // not lower it, and one the body comes within min_distance of rules the candidate out.
+  Case c(true);
+  c.u.setZero();
+  EscapeSearch search(c.kinematics, c.p);
+  const double no_limit = -std::numeric_limits<double>::infinity();
+  c.obstacles[0].linear_velocity = Eigen::Vector3d(-0.005, 0.0, 0.0);
+  search.moveAhead(c.obstacles);
+  const double alone = search.predictedClearance(c.q, c.u, no_limit);
+  Obstacle plate;
+  plate.id = "plate";
+  plate.shape = ObstacleShape::BOX;
+  plate.dimensions = {0.6, 0.6, 0.02};
+  plate.pose.translation() = Eigen::Vector3d(0.0, 0.0, -0.06);  // 5 cm below the base plane
+  std::vector<Obstacle> with_plate = c.obstacles;
+  with_plate.push_back(plate);
+  search.moveAhead(with_plate);
+  EXPECT_DOUBLE_EQ(search.predictedClearance(c.q, c.u, no_limit), alone);
+  // Raised into the body's bottom capsules: every candidate touches it.
+  with_plate[1].pose.translation().z() = 0.0;
+  search.moveAhead(with_plate);
+  EXPECT_EQ(search.predictedClearance(c.q, c.u, no_limit), no_limit);
 }

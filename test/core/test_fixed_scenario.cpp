@@ -150,12 +150,14 @@ TEST(FixedScenario, ReadsTheWorkspace) {
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0].id, "plate");
   EXPECT_TRUE(w[0].touches_base);
+  EXPECT_GT(w[0].range_of_influence, 0.0);
   EXPECT_EQ(w[0].linear_velocity, Eigen::Vector3d::Zero());
   const std::vector<Obstacle> turned = parseWorkspace(
       "workspace: {obstacles: [{id: bar, shape: cylinder, dimensions: [0.01, 0.2],"
       " position: [0.1, 0, 0.1], orientation: [1.5707963267948966, 0, 0]}]}");
   ASSERT_EQ(turned.size(), 1u);
   EXPECT_FALSE(turned[0].touches_base);
+  EXPECT_EQ(turned[0].range_of_influence, 0.0);  // the controller's rho0
   // Rolled 90 deg about x: the cylinder's axis lies along -y.
   EXPECT_TRUE(turned[0].pose.linear().col(2).isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
 }
@@ -174,6 +176,9 @@ TEST(FixedScenario, TheWorkspaceHoldsStaticObstaclesOnly) {
             std::string::npos);
   EXPECT_NE(error("workspace: {obstacles: [{id: a, touches_base: maybe}]}")
                 .find("'workspace.obstacles[0].touches_base' is not true or false"),
+            std::string::npos);
+  EXPECT_NE(error("workspace: {obstacles: [{id: a, range_of_influence: -0.01}]}")
+                .find("obstacle 'a'.range_of_influence = -0.01 m is out of range"),
             std::string::npos);
   EXPECT_NE(error("workspace: {walls: []}").find("'workspace.walls' is unknown"),
             std::string::npos);
