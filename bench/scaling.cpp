@@ -3,7 +3,8 @@
 // (EKF step, then the control step on its estimate), N in {1, 2, 3, 4, 6, 8, 10} and M in
 // {1, 3, 10, 30, 100} obstacles. A tenth of the obstacles (at least one) lie within rho0 of the
 // body, 4 cm from backbone points spread along it and approaching at 2 cm/s; the others are
-// static, 0.5-1 m from the base. Shapes cycle sphere, box, capsule.
+// static, 0.5-1 m from the base. Shapes cycle sphere, box, capsule. The far-only scenes (every
+// obstacle static, 0.5-1 m away) measure what obstacles beyond rho0 cost.
 // Run: .catkin_ws/devel/lib/continuum_navigation/bench_scaling
 //      (scripts/plot_scaling.py turns its JSON output into the table and figure of BENCHMARKS.md)
 #include "continuum_navigation/avoidance_controller.hpp"
@@ -51,10 +52,11 @@ Obstacle shaped(int k, const std::string& id, const Eigen::Vector3d& centre,
   return o;
 }
 
-/// The scene of M obstacles about the arm at state q (see the file comment).
-std::vector<Obstacle> scene(const Kinematics& kinematics, const Eigen::VectorXd& q, int m) {
+/// The scene of M obstacles about the arm at state q (see the file comment); far_only: none near.
+std::vector<Obstacle> scene(const Kinematics& kinematics, const Eigen::VectorXd& q, int m,
+                            bool far_only = false) {
   const ChainState chain(kinematics, q);
-  const int near = std::max(1, m / 10);
+  const int near = far_only ? 0 : std::max(1, m / 10);
   const int n = kinematics.numSegments();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> unit(-1.0, 1.0), far(0.5, 1.0);
@@ -155,6 +157,25 @@ static void BM_ScalingControlStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ScalingControlStep)->Apply(sceneArgs)->Unit(benchmark::kMicrosecond);
+
+/// One control step with every obstacle far beyond rho0 (the far-only scene). Args: N, M.
+static void BM_ScalingControlStepFar(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Kinematics kinematics(arm(n));
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  const Eigen::VectorXd q = benchState(n);
+  const std::vector<Obstacle> obstacles =
+      scene(kinematics, q, static_cast<int>(state.range(1)), /*far_only=*/true);
+  const Eigen::Vector3d target =
+      ChainState(kinematics, q).position(tipOf(n - 1)) + Eigen::Vector3d(0.01, 0.0, 0.0);
+  for (auto _ : state) {
+    Eigen::VectorXd u = controller.step(q, 0.0, target, obstacles);
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+BENCHMARK(BM_ScalingControlStepFar)
+    ->ArgsProduct({{3, 10}, {1, 100}})
+    ->Unit(benchmark::kMicrosecond);
 
 /// The full cycle of one tracker frame: the EKF step, then the control step on its estimate,
 /// whose command the next EKF step predicts with. Args: N, M.

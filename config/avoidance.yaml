@@ -15,3 +15,5 @@ avoidance:
   repulsion_weight: 1000000.0 # weight of a repulsion inequality against the tip task, combination qp only [-]
   lateral_escape: 0.5         # fraction of the push along an approaching obstacle's velocity removed: give way sideways, not ahead of it [-] (not in the paper; 0 = d rho / d p)
   escape_horizon: 2.0         # pinned by the tendon limits within rho0/2 of an obstacle: try one tendon at full speed, keep the move whose pose held for up to T seconds stays clearest [s] (not in the paper; 0 = off)
+  uncertainty_margin: 0.0     # rho of Eq. 13 lowered by this many standard deviations of the PSP's estimated position along the push [-] (not in the paper; 0 = off)
+  model_error_margin: 0.0     # rho of Eq. 13 lowered by this much more, for model error the covariance does not hold (a real arm is not constant curvature) [m] (not in the paper; 0 = off)

@@ -79,6 +79,20 @@ class AvoidanceController {
                        const std::vector<Obstacle>& obstacles,
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
+  /**
+   * @brief step() with the estimate's covariance: each obstacle's rho in Eq. 13 is lowered by
+   *        the margin uncertainty_margin sigma_n + model_error_margin (AvoidanceParameters),
+   *        sigma_n [m] the standard deviation of the PSP's position along the push direction.
+   * @param covariance P of the estimate, 3 n x 3 n [m^2] (MultiStageEkf::covariance()), or empty
+   *        (sigma_n = 0).
+   * @throws std::invalid_argument as step(), and on a covariance of another size or not finite.
+   */
+  Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
+                       double epsilon, const Eigen::Vector3d& target,
+                       const Eigen::Vector3d& target_velocity,
+                       const std::vector<Obstacle>& obstacles,
+                       AvoidanceDiagnostics* diagnostics = nullptr);
+
   /// Forgets what step() carries from one step to the next (the count of steps with the
   /// attraction blocked, the unwinding, the best blocked pose and a stall, an escape under way,
   /// the obstacles that were near the body), e.g. on a new target: the next step is that of a
@@ -115,6 +129,8 @@ class AvoidanceController {
   /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).
   ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d, double w,
                               Eigen::Matrix3Xd* psp_jacobian) const;
+  /// What rho is lowered by at a PSP with Jacobian J_a, pushed along n [m] (uncertainty_margin).
+  double distanceMargin(const Eigen::Matrix3Xd& psp_jacobian, const Eigen::Vector3d& n) const;
   /// The centering velocity k w (l_mid - l) [m/s], zero with the gate closed or k = 0.
   Eigen::VectorXd centering(const Eigen::VectorXd& estimated_state, double w) const;
   /// u = 0: while an obstacle is inside the body, or the attraction is stalled.
@@ -148,6 +164,7 @@ class AvoidanceController {
   InsideObstacles inside_obstacles_;
   std::vector<BodyDistance> measured_;  // this step's distance to each obstacle (or its volume)
   bool escaping_ = false;  // the last step's command was an escape move
+  const Eigen::MatrixXd* covariance_ = nullptr;  // P of this step's estimate, or nullptr
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
 };
 

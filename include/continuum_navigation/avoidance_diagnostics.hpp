@@ -18,7 +18,10 @@ namespace continuum_navigation {
 /// How one obstacle acts on the manipulator in one step (for markers and logs).
 struct ObstacleInfluence {
   std::string id;            ///< obstacle id
-  double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap)
+  double rho = 0.0;          ///< body surface to obstacle surface [m] (<= 0: overlap), minus margin
+  /// What rho was lowered by for what the estimate does not know [m]
+  /// (AvoidanceParameters::uncertainty_margin); 0 when off.
+  double margin = 0.0;
   bool overlapping = false;  ///< estimated body intersects the obstacle (its swept volume with
                              ///< the look-ahead)
   /// The obstacle as it is now reaches the backbone of the estimated body, first seen there or

@@ -88,6 +88,15 @@ struct AvoidanceParameters {
   /// instants) without coming within min_distance of a fixed one replaces the command if it beats
   /// the command's own prediction by 1 mm. Not run while a fixed obstacle is within its range.
   double escape_horizon = 2.0;
+  /// What the estimate does not know, not in the paper: rho of Eq. 13 is lowered by
+  /// uncertainty_margin sigma_n + model_error_margin, sigma_n = sqrt(n^T J_a P J_a^T n) [m] the
+  /// standard deviation of the PSP's position along the gradient n under the estimate's
+  /// covariance P (when step() is given P), so that an uncertain body keeps more distance.
+  /// [-] (standard deviations), >= 0; 0: off.
+  double uncertainty_margin = 0.0;
+  /// Model error the covariance does not contain (a real arm is not constant curvature) [m],
+  /// >= 0; 0: off. See uncertainty_margin.
+  double model_error_margin = 0.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

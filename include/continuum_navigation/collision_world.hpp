@@ -81,6 +81,17 @@ class CollisionWorld {
   void updateBody(const ChainState& chain);
 
   /**
+   * @brief Moves the body to given backbone samples, world [m]: the points of samplePoints() on
+   *        another model of the arm (a Cosserat rod), in that order.
+   * @throws std::invalid_argument if the count is not samplePoints().size() or a sample is not
+   *         finite.
+   */
+  void updateBody(const std::vector<Eigen::Vector3d>& samples);
+
+  /// The backbone points the capsules run between: the base, then samples_per_segment per segment.
+  const std::vector<BackbonePoint>& samplePoints() const { return sample_points_; }
+
+  /**
    * @brief Sets the obstacles (validated). FCL shapes are rebuilt only for obstacles whose shape
    *        or dimensions changed; otherwise they are only moved.
    * @throws std::invalid_argument on an invalid obstacle (see Obstacle::validate).
@@ -125,6 +136,8 @@ class CollisionWorld {
   bool body_set_ = false;
   int base_capsules_ = 0;
   std::unique_ptr<Impl> impl_;
+
+  void placeCapsules();  // the capsules between consecutive samples_
 };
 
 }  // namespace continuum_navigation

@@ -78,6 +78,30 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   return step(estimated_state, epsilon, target, Eigen::Vector3d::Zero(), obstacles, diagnostics);
 }
 
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state,
+                                          const Eigen::MatrixXd& covariance, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const Eigen::Vector3d& target_velocity,
+                                          const std::vector<Obstacle>& obstacles,
+                                          AvoidanceDiagnostics* diagnostics) {
+  if (covariance.size() != 0) {
+    if (covariance.rows() != estimated_state.size() || covariance.cols() != estimated_state.size()) {
+      throw std::invalid_argument("estimate covariance is " + std::to_string(covariance.rows()) +
+                                  " x " + std::to_string(covariance.cols()) + ", expected " +
+                                  std::to_string(estimated_state.size()) + " x " +
+                                  std::to_string(estimated_state.size()));
+    }
+    validation::requireFinite("estimate covariance", covariance);
+  }
+  covariance_ = covariance.size() != 0 ? &covariance : nullptr;
+  // The pointer lives for this call only.
+  struct Forget {
+    const Eigen::MatrixXd** p;
+    ~Forget() { *p = nullptr; }
+  } forget{&covariance_};
+  return step(estimated_state, epsilon, target, target_velocity, obstacles, diagnostics);
+}
+
 Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state, double epsilon,
                                           const Eigen::Vector3d& target,
                                           const Eigen::Vector3d& target_velocity,
@@ -224,7 +248,6 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
   const AvoidanceParameters& p = parameters_;
   ObstacleInfluence inf;
   inf.id = obstacle.id;
-  inf.rho = d.distance;
   inf.overlapping = d.overlapping;
   inf.body_point = d.body_point;
   inf.obstacle_point = d.obstacle_point;
@@ -236,8 +259,10 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
   inf.psp_position = psp;
   inf.range_of_influence = obstacle.range_of_influence > 0.0 ? obstacle.range_of_influence : p.rho0;
   inf.moves = obstacle.moves();
+  inf.margin = distanceMargin(*psp_jacobian, d.normal);
+  inf.rho = d.distance - inf.margin;
   inf.repulsive_velocity = potential_field::repulsiveVelocity(
-      d.distance, d.normal, p.eta, inf.range_of_influence, p.min_distance, w);
+      inf.rho, d.normal, p.eta, inf.range_of_influence, p.min_distance, w);
   inf.active = inf.repulsive_velocity.squaredNorm() > 0.0;
   if (inf.active && p.approach_gain > 0.0) {
     // Velocity feed-forward: the body point also moves away as fast as the obstacle approaches.
@@ -245,6 +270,19 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
     inf.repulsive_velocity += w * p.approach_gain * std::max(0.0, v_o.dot(d.normal)) * d.normal;
   }
   return inf;
+}
+
+double AvoidanceController::distanceMargin(const Eigen::Matrix3Xd& psp_jacobian,
+                                           const Eigen::Vector3d& n) const {
+  const AvoidanceParameters& p = parameters_;
+  double margin = p.model_error_margin;
+  if (covariance_ != nullptr && p.uncertainty_margin > 0.0) {
+    // n^T J_a P J_a^T n: the variance of the PSP's position along n.
+    const Eigen::RowVectorXd along = n.transpose() * psp_jacobian;
+    const double variance = along * (*covariance_) * along.transpose();
+    margin += p.uncertainty_margin * std::sqrt(std::max(0.0, variance));
+  }
+  return margin;
 }
 
 Eigen::VectorXd AvoidanceController::centering(const Eigen::VectorXd& estimated_state,

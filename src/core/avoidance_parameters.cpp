@@ -40,6 +40,8 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.repulsion_weight", repulsion_weight, 1e-6, 1e9);
   requireInRange("avoidance.lateral_escape", lateral_escape, 0.0, 1.0);
   requireInRange("avoidance.escape_horizon", escape_horizon, 0.0, 60.0);
+  requireInRange("avoidance.uncertainty_margin", uncertainty_margin, 0.0, 10.0);
+  requireInRange("avoidance.model_error_margin", model_error_margin, 0.0, 1.0);
   combinationName(combination);  // throws on a value outside the enum
 }
 
@@ -76,6 +78,8 @@ void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("repulsion_weight", &repulsion_weight);
   visitor.field("lateral_escape", &lateral_escape);
   visitor.field("escape_horizon", &escape_horizon);
+  visitor.field("uncertainty_margin", &uncertainty_margin);
+  visitor.field("model_error_margin", &model_error_margin);
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });

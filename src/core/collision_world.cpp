@@ -153,6 +153,20 @@ void CollisionWorld::updateBody(const ChainState& chain) {
   for (std::size_t k = 0; k < sample_points_.size(); ++k) {
     samples_[k] = chain.position(sample_points_[k]);
   }
+  placeCapsules();
+}
+
+void CollisionWorld::updateBody(const std::vector<Eigen::Vector3d>& samples) {
+  validation::requireSize("collision body samples", static_cast<Eigen::Index>(samples.size()),
+                          static_cast<Eigen::Index>(sample_points_.size()));
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    validation::requireFinite("collision body sample " + std::to_string(k), samples[k]);
+  }
+  samples_ = samples;
+  placeCapsules();
+}
+
+void CollisionWorld::placeCapsules() {
   for (int k = 0; k < numCapsules(); ++k) {
     const Eigen::Vector3d& a = samples_[k];
     const Eigen::Vector3d& b = samples_[k + 1];

@@ -352,7 +352,8 @@ void AvoidanceControllerNode::restartAfterClockJump(const ros::Time& now) {
 }
 
 Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
-                                                 const Eigen::VectorXd& state, double epsilon,
+                                                 const Eigen::VectorXd& state,
+                                                 const Eigen::MatrixXd& covariance, double epsilon,
                                                  Eigen::Vector3d* desired) {
   diagnostics_ = AvoidanceDiagnostics{};
   diagnostics_.epsilon = epsilon;
@@ -365,8 +366,8 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   // The static workspace is avoided like the moving obstacles.
   std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
-  const Eigen::VectorXd u =
-      controller_->step(state, epsilon, *desired, target_velocity_, obstacles, &diagnostics_);
+  const Eigen::VectorXd u = controller_->step(state, covariance, epsilon, *desired,
+                                              target_velocity_, obstacles, &diagnostics_);
   if (diagnostics_.escape_searched) ++escape_search_steps_;
   if (diagnostics_.escaping) ++escape_steps_;
   return u;
@@ -409,7 +410,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
       u = Eigen::VectorXd::Zero(kinematics_->stateSize());
       ++hold_commands_;
     } else {
-      u = command(*msg, data.deviations, data.estimation_error, &desired);
+      u = command(*msg, data.deviations, data.covariance, data.estimation_error, &desired);
     }
   } catch (const std::exception& e) {
     // Not a bad input (those were checked above): hold still rather than die mid-run.

@@ -45,13 +45,6 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("scenario_start");  // written by this node at the start of the scenario
   reader.refuseUnknown();
-  if (plant_parameters_.model == PlantParameters::Model::kCosserat &&
-      !(scenario_.obstacles.empty() && workspace_.empty())) {
-    throw ParameterError("parameter " + reader.resolve("plant/model") +
-                         " = 'cosserat' with obstacles (scenario or ~workspace): the clearance "
-                         "is measured on the constant-curvature body so far, so the rod runs "
-                         "only the scenarios without obstacles (zero_input, circle)");
-  }
   if (publish_clock_ && recording_ && speed_ == 0.0) {
     // Lock step waits for the controller, not for rosbag record: at full pace the recorder's
     // clock falls behind and it drops messages (measured in docs/ros.md).
@@ -243,7 +236,11 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
-    collision_world_->updateBody(body_->chain());  // constant curvature: the rod refuses obstacles
+    if (body_->isCosserat()) {
+      collision_world_->updateBody(body_->positions(collision_world_->samplePoints()));
+    } else {
+      collision_world_->updateBody(body_->chain());
+    }
     collision_world_->setObstacles(obstacles);
     std_msgs::Float64 clearance;
     clearance.data = collision_world_->minClearance();

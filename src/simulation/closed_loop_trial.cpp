@@ -3,6 +3,7 @@
 #include "continuum_navigation/avoidance_controller.hpp"
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/shared_quantities.hpp"
+#include "continuum_navigation/simulation/true_body.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -51,7 +52,7 @@ class ClosedLoopTrial : public ScenarioTrial {
   long steps(const StepContext&) const override { return steps_; }
 
   Eigen::VectorXd command(const StepContext& ctx) override {
-    spawnDue(ctx.time);
+    spawnDue(ctx);
     Eigen::Vector3d target_velocity;
     if (!task_.task.targetAt(ctx.time, &target_, &target_velocity)) {
       diag_ = AvoidanceDiagnostics{};
@@ -60,8 +61,9 @@ class ClosedLoopTrial : public ScenarioTrial {
     // Fig. 2: the controller sees the estimate and the obstacles, never the true state.
     const MultiStageEkf& estimator = *ctx.estimator;
     const std::vector<Obstacle> now = obstaclesAt(placed_, ctx.time);
-    const Eigen::VectorXd u = controller_.step(estimator.state(), estimator.estimationError(),
-                                               target_, target_velocity, now, &diag_);
+    const Eigen::VectorXd u =
+        controller_.step(estimator.state(), estimator.covariance(), estimator.estimationError(),
+                         target_, target_velocity, now, &diag_);
     if (diag_.gate > 0.0 && std::isnan(gate_open_time_)) gate_open_time_ = ctx.time;
     if (diag_.limits.length_limited > 0 || diag_.limits.velocity_scale < 1.0 ||
         diag_.limits.velocity_limited > 0 || diag_.limits.saturated > 0) {
@@ -74,10 +76,16 @@ class ClosedLoopTrial : public ScenarioTrial {
 
   void observe(const StepContext& ctx) override {
     true_chain_.update(*ctx.true_state);
-    true_world_.updateBody(true_chain_);
+    Eigen::Vector3d tip;
+    if (rod(ctx)) {
+      true_world_.updateBody(ctx.true_body->positions(true_world_.samplePoints()));
+      tip = ctx.true_body->tipPositions().tail<3>();
+    } else {
+      true_world_.updateBody(true_chain_);
+      tip = true_chain_.position(tipOf(kinematics_->numSegments() - 1));
+    }
     const std::vector<Obstacle> next = obstaclesAt(placed_, ctx.time);
     true_world_.setObstacles(next);
-    const Eigen::Vector3d tip = true_chain_.position(tipOf(kinematics_->numSegments() - 1));
     Eigen::Vector3d target = target_, velocity;
     if (task_.task.mode == ScenarioMode::kCircle) {
       task_.task.targetAt(ctx.time, &target, &velocity);
@@ -174,15 +182,18 @@ class ClosedLoopTrial : public ScenarioTrial {
 
  private:
   /// Places every aimed obstacle whose spawn time has come, relative to the TRUE body at t.
-  void spawnDue(double t) {
+  void spawnDue(const StepContext& ctx) {
+    const double t = ctx.time;
     const ObstacleScenarioParameters& s = task_.placement;
     const std::size_t fixed = task_.task.obstacles.size();
     for (std::size_t a = 0; a < task_.aims.size(); ++a) {
       ObstacleAim& aim = task_.aims[a];
       if (spawned_[a] || t < aim.spawn_time) continue;
       spawned_[a] = true;
-      placed_.push_back(placeObstacle(&aim, true_chain_, s, avoidance_.rho0,
-                                      avoidance_.body_radius, static_cast<int>(a)));
+      placed_.push_back(rod(ctx) ? placeObstacle(&aim, *ctx.true_body, s, avoidance_.rho0,
+                                                 avoidance_.body_radius, static_cast<int>(a))
+                                 : placeObstacle(&aim, true_chain_, s, avoidance_.rho0,
+                                                 avoidance_.body_radius, static_cast<int>(a)));
       // A start moved back delays the pass: the trial still ends settle_time after it.
       steps_ = std::max(
           steps_,
@@ -194,6 +205,11 @@ class ClosedLoopTrial : public ScenarioTrial {
       if (first_spawn_) gate_open_at_spawn_ = std::isfinite(gate_open_time_);
       first_spawn_ = false;
     }
+  }
+
+  /// The true body is a Cosserat rod: clearances and placement on its backbone, not the chain's.
+  static bool rod(const StepContext& ctx) {
+    return ctx.true_body != nullptr && ctx.true_body->isCosserat();
   }
 
   /// Index in placed_ of the obstacle of slot k, -1 if not placed.
@@ -244,9 +260,6 @@ class FixedScenarioEvaluation : public Scenario {
   void bindParameters(ParameterTable* table) override { table->bindFields(&avoidance_); }
 
   void validate(const EvaluationConfig& config) const override {
-    if (!scenario_.obstacles.empty()) {
-      requireConstantCurvatureBody(config, "scenario '" + scenario_.name + "' (it has obstacles)");
-    }
     avoidance_.validate();
     requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});
     if (!(scenario_.duration > 0.0)) {

@@ -54,15 +54,6 @@ void EvaluationConfig::validate() const {
   validation::requireInRange("scenario.convergence_tolerance", convergence_tolerance, 1e-12, 1.0);
 }
 
-void requireConstantCurvatureBody(const EvaluationConfig& config, const std::string& what) {
-  if (config.plant.model == PlantParameters::Model::kCosserat) {
-    throw std::invalid_argument(
-        "parameter 'plant.model' = 'cosserat' is not supported by " + what +
-        ": collisions are measured on the constant-curvature body so far (zero_input, circle "
-        "and scenario files without obstacles run on the Cosserat rod)");
-  }
-}
-
 void Metrics::set(const std::string& key, double value) {
   for (auto& e : entries_) {
     if (e.first == key) {

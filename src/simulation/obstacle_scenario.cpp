@@ -1,6 +1,7 @@
 #include "continuum_navigation/simulation/obstacle_scenario.hpp"
 
 #include "continuum_navigation/simulation/closed_loop_trial.hpp"
+#include "continuum_navigation/simulation/true_body.hpp"
 
 #include "continuum_navigation/collision_world.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
@@ -50,28 +51,32 @@ std::vector<AimRange> aimRanges(ObstacleScenarioKind kind, const ObstacleScenari
 }
 
 /// Smallest distance from a point to the TRUE backbone (sampled finely) [m].
-double backboneDistance(const ChainState& chain, const Eigen::Vector3d& point) {
+/// Body: ChainState or TrueBody (numSegments via segments, pose and position of backbone points).
+template <class Body>
+double backboneDistance(const Body& body, int segments, const Eigen::Vector3d& point) {
   constexpr int kSamples = 60;  // per segment: < 2 mm apart for 0.12 m segments
   double best = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < chain.numSegments(); ++i) {
+  for (int i = 0; i < segments; ++i) {
     for (int k = 0; k <= kSamples; ++k) {
       best =
-          std::min(best, (chain.position({i, static_cast<double>(k) / kSamples}) - point).norm());
+          std::min(best, (body.position({i, static_cast<double>(k) / kSamples}) - point).norm());
     }
   }
   return best;
 }
 
-}  // namespace
+Eigen::Isometry3d basePose(const ChainState& chain) { return chain.segmentBase(0); }
+Eigen::Isometry3d basePose(const TrueBody& body) { return body.pose({0, 0.0}); }
 
-Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
-                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
-                       int index) {
-  const Eigen::Isometry3d pose = true_chain.pose({aim->segment, aim->fraction});
+template <class Body>
+Obstacle placeObstacleOn(ObstacleAim* aim, const Body& true_body, int segments,
+                         const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                         int index) {
+  const Eigen::Isometry3d pose = true_body.pose({aim->segment, aim->fraction});
   const Eigen::Vector3d b = pose.translation();
   const Eigen::Vector3d tangent = pose.linear().col(2);
   // The first base_keepout of the base axis: the body near its fixed base hugs it in any pose.
-  const Eigen::Isometry3d& base = true_chain.segmentBase(0);
+  const Eigen::Isometry3d base = basePose(true_body);
   const Eigen::Vector3d base0 = base.translation();
   const Eigen::Vector3d base1 = base0 + s.base_keepout * base.linear().col(2);
   constexpr double kStep = 0.005, kMaxExtension = 1.0;  // [m]
@@ -88,7 +93,7 @@ Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
     side.normalize();
     start = b + aim->miss * side - s.approach_distance * dir;
     aim->extension = 0.0;
-    while (backboneDistance(true_chain, start) - s.obstacle_radius - body_radius < rho0 &&
+    while (backboneDistance(true_body, segments, start) - s.obstacle_radius - body_radius < rho0 &&
            aim->extension < kMaxExtension) {
       start -= kStep * dir;
       aim->extension += kStep;
@@ -100,6 +105,20 @@ Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
   }
   return Obstacle::sphere("obstacle_" + std::to_string(index), s.obstacle_radius, start,
                           aim->speed * dir, aim->spawn_time);
+}
+
+}  // namespace
+
+Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
+                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                       int index) {
+  return placeObstacleOn(aim, true_chain, true_chain.numSegments(), s, rho0, body_radius, index);
+}
+
+Obstacle placeObstacle(ObstacleAim* aim, const TrueBody& true_body,
+                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                       int index) {
+  return placeObstacleOn(aim, true_body, true_body.numSegments(), s, rho0, body_radius, index);
 }
 
 const char* scenarioName(ObstacleScenarioKind kind) {
@@ -231,7 +250,6 @@ void ObstacleScenario::bindParameters(ParameterTable* table) {
 }
 
 void ObstacleScenario::validate(const EvaluationConfig& config) const {
-  requireConstantCurvatureBody(config, "the obstacle scenarios");
   scenario_.validate();
   avoidance_.validate();
   requireSharedQuantitiesAgree({sharedFields(config.manipulator), sharedFields(avoidance_)});

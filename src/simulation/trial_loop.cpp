@@ -216,6 +216,7 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
   ctx.config = &config;
   ctx.estimator = &estimator;
   ctx.true_state = &plant.state();
+  ctx.true_body = &body;
 
   const std::vector<std::string> extra = trial->timeseriesColumns();
   if (timeseries != nullptr) {

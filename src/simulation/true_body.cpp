@@ -43,6 +43,17 @@ Eigen::Isometry3d TrueBody::pose(const BackbonePoint& point) const {
   return pose;
 }
 
+Eigen::Vector3d TrueBody::position(const BackbonePoint& point) const {
+  return rod_ ? pose(point).translation() : chain_.position(point);
+}
+
+std::vector<Eigen::Vector3d> TrueBody::positions(const std::vector<BackbonePoint>& points) const {
+  std::vector<Eigen::Vector3d> result;
+  result.reserve(points.size());
+  for (const BackbonePoint& point : points) result.push_back(position(point));
+  return result;
+}
+
 double TrueBody::shapeError(const ChainState& estimate) const {
   const int n = kinematics_->numSegments();
   const int samples = kinematics_->parameters().samples_per_segment;

@@ -160,6 +160,48 @@ TEST(AvoidanceController, AnObstaclesOwnRangeOfInfluenceReplacesRho0) {
   EXPECT_EQ(diag.obstacles[0].range_of_influence, p.rho0);
 }
 
+TEST(AvoidanceController, AnUncertainBodyKeepsMoreDistance) {
+  // The sphere 2 cm from the straight arm's segment 2; P = s^2 I. rho of Eq. 13 is lowered by
+  // k sqrt(n^T J_a P J_a^T n) + m = k s |J_a^T n| + m.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.c = 0.0;
+  p.uncertainty_margin = 2.0;
+  p.model_error_margin = 0.003;
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  const Obstacle o = Obstacle::sphere("s", 0.01, {0.045, 0.0, 0.174});
+  const double s = 2e-4;  // [m] per tendon
+  const Eigen::MatrixXd covariance = s * s * Eigen::MatrixXd::Identity(9, 9);
+  AvoidanceDiagnostics diag;
+  controller.step(q, covariance, 0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {o},
+                  &diag);
+  const ObstacleInfluence& inf = diag.obstacles[0];
+  const Eigen::Matrix3Xd j = ChainState(kinematics, q).jacobian(controller.psps()[inf.psp_index]);
+  const double margin = 2.0 * s * (j.transpose() * inf.gradient).norm() + 0.003;
+  EXPECT_GT(margin, 0.003 + 1e-4);
+  EXPECT_NEAR(inf.margin, margin, 1e-12);
+  EXPECT_NEAR(inf.rho, 0.02 - margin, 1e-9);
+  const double r = 0.02 - margin;
+  const double magnitude = 2e-7 * (1.0 / r - 1.0 / 0.07) / (r * r);
+  EXPECT_NEAR(inf.repulsive_velocity.norm(), magnitude, 1e-9);
+  // Without a covariance only the model-error margin is left; a wrong size is refused.
+  controller.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  EXPECT_NEAR(diag.obstacles[0].margin, 0.003, 1e-15);
+  EXPECT_THROW(controller.step(q, Eigen::MatrixXd::Identity(6, 6), 0.0, Eigen::Vector3d::Zero(),
+                               Eigen::Vector3d::Zero(), {o}),
+               std::invalid_argument);
+  Eigen::MatrixXd bad = covariance;
+  bad(3, 4) = std::nan("");
+  EXPECT_THROW(controller.step(q, bad, 0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {o}),
+               std::invalid_argument);
+  // Off (the default): the measured distance.
+  AvoidanceController plain(kinematics, unlimited());
+  plain.step(q, covariance, 0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {o}, &diag);
+  EXPECT_EQ(diag.obstacles[0].margin, 0.0);
+  EXPECT_NEAR(diag.obstacles[0].rho, 0.02, 1e-9);
+}
+
 TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();

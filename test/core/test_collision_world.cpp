@@ -376,3 +376,30 @@ TEST(CollisionWorld, APlateUnderTheBaseIgnoresTheCapsulesAtTheBase) {
   EXPECT_LT(world.clearance(0), 0.0);
   EXPECT_TRUE(std::isfinite(world.distance(0).distance));
 }
+
+TEST(CollisionWorld, ABodyGivenByItsSamplesIsTheBodyOfThoseSamples) {
+  // The chain's own samples give the chain's distances; the samples shifted 1 cm away from a
+  // sphere (another model's body, e.g. a sagging rod) give 1 cm more.
+  Fixture f;
+  f.setState(bentState());
+  const std::vector<Obstacle> sphere = {Obstacle::sphere("s", 0.01, {0.05, 0.01, 0.18})};
+  f.world.setObstacles(sphere);
+  const BodyDistance from_chain = f.world.distance(0);
+  std::vector<Eigen::Vector3d> samples;
+  for (const BackbonePoint& p : f.world.samplePoints()) samples.push_back(f.chain.position(p));
+  CollisionWorld given(f.kinematics, kBody);
+  given.setObstacles(sphere);
+  given.updateBody(samples);
+  EXPECT_DOUBLE_EQ(given.distance(0).distance, from_chain.distance);
+  EXPECT_EQ(given.distance(0).backbone_point.segment, from_chain.backbone_point.segment);
+  EXPECT_DOUBLE_EQ(given.distance(0).backbone_point.fraction, from_chain.backbone_point.fraction);
+  for (Eigen::Vector3d& p : samples) p.x() -= 0.01;
+  given.updateBody(samples);
+  EXPECT_GT(given.distance(0).distance, from_chain.distance + 0.009);
+  EXPECT_LT(given.distance(0).distance, from_chain.distance + 0.0101);
+  // The wrong number of samples, or one not finite, is refused.
+  samples.pop_back();
+  EXPECT_THROW(given.updateBody(samples), std::invalid_argument);
+  samples.push_back(Eigen::Vector3d(0.0, std::nan(""), 0.3));
+  EXPECT_THROW(given.updateBody(samples), std::invalid_argument);
+}

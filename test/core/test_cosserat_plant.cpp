@@ -1,12 +1,13 @@
 // The evaluator on the Cosserat rod (plant.model: cosserat): the estimation scenarios run on it
 // and report what the constant-curvature estimator cannot know (the sensors beside the
-// backbone, the shape), the obstacle scenarios refuse it, the constant-curvature plant is as it
-// was.
+// backbone, the shape), the obstacle scenarios measure their clearances on the rod's backbone,
+// the constant-curvature plant is as it was.
 #include "continuum_navigation/simulation/evaluator.hpp"
 #include "continuum_navigation/simulation/true_body.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -65,13 +66,23 @@ TEST(CosseratPlant, TheCircleRunsOnTheRodMountedHorizontally) {
   EXPECT_LT(tip, 0.05);
 }
 
-TEST(CosseratPlant, ObstacleScenariosRefuseIt) {
-  try {
-    summary("obstacle_middle", "collision_fraction", cosserat);
-    ADD_FAILURE() << "an obstacle scenario ran on the rod";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("plant.model"), std::string::npos) << e.what();
-  }
+TEST(CosseratPlant, ObstacleClearancesAreTheRodsOwn) {
+  // Mounted horizontally the rod sags away from its constant-curvature chain: the same scenario
+  // measures other clearances on it (obstacles aimed at the rod's own backbone).
+  const auto off = [](bool rod) {
+    return [rod](EvaluationConfig* config) {
+      if (rod) {
+        cosserat(config);
+        config->cosserat.gravity_z = 0.0;
+        config->cosserat.gravity_x = -9.81;
+      }
+      config->duration = 8.0;
+    };
+  };
+  const double chain = summary("obstacle_middle", "min_clearance_p50", off(false));
+  const double rod = summary("obstacle_middle", "min_clearance_p50", off(true));
+  EXPECT_TRUE(std::isfinite(rod));
+  EXPECT_GT(std::abs(rod - chain), 1e-3);
 }
 
 TEST(CosseratPlant, TheModelIsAChoiceByName) {

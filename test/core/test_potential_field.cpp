@@ -211,13 +211,15 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("repulsion_weight", 0.0, "'avoidance.repulsion_weight' = 0");
   expectRejected("lateral_escape", 1.5, "'avoidance.lateral_escape' = 1.5");
   expectRejected("escape_horizon", -1.0, "'avoidance.escape_horizon' = -1");
+  expectRejected("uncertainty_margin", -1.0, "'avoidance.uncertainty_margin' = -1");
+  expectRejected("model_error_margin", 2.0, "'avoidance.model_error_margin' = 2");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
   EXPECT_THROW(table.set("avoidance.rho_0", "1"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
-  EXPECT_EQ(table.keys().size(), 19u);  // 18 numbers and the combination
+  EXPECT_EQ(table.keys().size(), 21u);  // 20 numbers and the combination
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);

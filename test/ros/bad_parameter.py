@@ -27,12 +27,6 @@ CASES = {
     "plant_recording_as_fast_as_possible": (
         "plant_simulator", {"publish_clock": True, "recording": True, "speed": 0.0},
         ["speed", "= 0", "recording", "speed:=4"]),
-    "plant_cosserat_with_obstacles": (
-        "plant_simulator",
-        {"plant/model": "cosserat", "workspace/obstacles": [
-            {"id": "plate", "shape": "box", "dimensions": [0.6, 0.6, 0.02],
-             "position": [0.0, 0.0, -0.01], "touches_base": True}]},
-        ["plant/model", "'cosserat'", "obstacles"]),
     "plant_unknown_model": (
         "plant_simulator", {"plant/model": "rigid"}, ["plant.model", "rigid", "cosserat"]),
     "estimator_negative_measurement_noise": (

@@ -82,7 +82,8 @@ class AvoidanceControllerNode {
   void createInteractiveMarker(const Eigen::Vector3d& position);
   /// u toward the target at the estimate's stamp (0 in zero mode or without a target); fills
   /// diagnostics_ and the desired tip position.
-  Eigen::VectorXd command(const TendonState& msg, const Eigen::VectorXd& state, double epsilon,
+  Eigen::VectorXd command(const TendonState& msg, const Eigen::VectorXd& state,
+                          const Eigen::MatrixXd& covariance, double epsilon,
                           Eigen::Vector3d* desired);
   void publishMarkers(const std_msgs::Header& header, const Eigen::VectorXd& state,
                       const Eigen::Vector3d& desired, const std::vector<Obstacle>& obstacles);

@@ -61,6 +61,8 @@
 
 namespace continuum_navigation {
 
+class TrueBody;
+
 /// Everything shared by the trials of one evaluation (read-only while trials run).
 struct EvaluationConfig {
   ManipulatorParameters manipulator;
@@ -79,14 +81,6 @@ struct EvaluationConfig {
   /// @throws std::invalid_argument naming the first parameter out of range.
   void validate() const;
 };
-
-/**
- * @brief Refuses plant.model: cosserat for what measures collisions, which is done on the
- *        constant-curvature body so far.
- * @param what the scenario, for the message.
- * @throws std::invalid_argument naming plant.model.
- */
-void requireConstantCurvatureBody(const EvaluationConfig& config, const std::string& what);
 
 /// Named values in insertion order: JSON keys and CSV columns. Non-finite values print as null.
 class Metrics {
@@ -115,6 +109,9 @@ struct StepContext {
   const EvaluationConfig* config = nullptr;
   const MultiStageEkf* estimator = nullptr;     ///< the estimate a controller must use
   const Eigen::VectorXd* true_state = nullptr;  ///< 3N [m]: for metrics only, never for control
+  /// The true body at true_state (the chain or the Cosserat rod): for metrics and for placing
+  /// obstacles relative to it, never for control. nullptr outside the evaluator's trial loop.
+  const TrueBody* true_body = nullptr;
   const TrackerFrame* frame = nullptr;          ///< latest frame; nullptr before the first
 };
 

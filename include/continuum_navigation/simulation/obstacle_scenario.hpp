@@ -114,6 +114,12 @@ Obstacle placeObstacle(ObstacleAim* aim, const ChainState& true_chain,
                        const ObstacleScenarioParameters& s, double rho0, double body_radius,
                        int index);
 
+/// The same relative to the true body of another model (the Cosserat rod: its backbone, not the
+/// constant-curvature chain of its tendon lengths).
+Obstacle placeObstacle(ObstacleAim* aim, const TrueBody& true_body,
+                       const ObstacleScenarioParameters& s, double rho0, double body_radius,
+                       int index);
+
 /**
  * @brief The evaluator scenarios obstacle_bottom, obstacle_middle, obstacles_multi (registered in
  *        src/simulation/scenario_<name>.cpp). Parameters: scenario.* of ObstacleScenarioParameters

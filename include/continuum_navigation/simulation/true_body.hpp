@@ -45,7 +45,14 @@ class TrueBody {
   /// at the same fraction of the segment (between nodes: position interpolated, rotation slerped).
   Eigen::Isometry3d pose(const BackbonePoint& point) const;
 
+  /// Position of a backbone point [m]: the chain's (ChainState::position) or the rod's (pose()).
+  Eigen::Vector3d position(const BackbonePoint& point) const;
+
+  /// Positions of the given backbone points [m], in order (e.g. CollisionWorld::samplePoints()).
+  std::vector<Eigen::Vector3d> positions(const std::vector<BackbonePoint>& points) const;
+
   bool isCosserat() const { return rod_ != nullptr; }
+  int numSegments() const { return kinematics_->numSegments(); }
   /// The chain at the last state (the body itself with the constant-curvature model; with the
   /// rod it is not updated).
   const ChainState& chain() const { return chain_; }
