@@ -11,7 +11,11 @@
 #include <string>
 
 namespace continuum_navigation {
+
 namespace {
+/// Tendon length error [m] the length solve aims at: 1e-8 m of stretch, 2e-4 N at the default
+/// stiffness.
+constexpr double kExactLength = 1e-8;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -379,24 +383,37 @@ const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
     validation::requireInRange("Cosserat rod state[" + std::to_string(k) + "]", deviations[k],
                                std::nextafter(-length, 0.0), std::nextafter(length, 0.0));
   }
-  // A state far from the last solved one (the first of a trial, a jump) may be out of Newton's
-  // reach from there: then the way is walked in 2, 4, ... steps, each from the one before.
-  const Eigen::VectorXd from = solved_state_;
   double largest_error = 0.0;
-  for (int pieces = 1; pieces <= 64; pieces *= 2) {
-    bool reached = true;
-    for (int k = 1; k <= pieces && reached; ++k) {
-      const Eigen::VectorXd waypoint = from + (deviations - from) * (double(k) / pieces);
-      reached = solveNear(waypoint, &largest_error);
-    }
-    if (reached) return shape_;
+  if (walkTo(deviations, kExactLength, &largest_error)) return shape_;
+  // Newton stalled short of the exact lengths (a tendon on the slack-taut switch): the nearest
+  // shape within an actuator's resolution is taken, and counted.
+  if (walkTo(deviations, kLengthResolution, &largest_error)) {
+    ++approximate_solves_;
+    return shape_;
   }
   throw std::runtime_error(
       "Cosserat rod: no tendon tensions meet the commanded lengths (largest length error " +
       std::to_string(largest_error) + " m)");
 }
 
-bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_error) {
+bool CosseratRod::walkTo(const Eigen::VectorXd& deviations, double tolerance,
+                         double* largest_error) {
+  // A state far from the last solved one (the first of a trial, a jump) may be out of Newton's
+  // reach from there: then the way is walked in 2, 4, ... steps, each from the one before.
+  const Eigen::VectorXd from = solved_state_;
+  for (int pieces = 1; pieces <= 64; pieces *= 2) {
+    bool reached = true;
+    for (int k = 1; k <= pieces && reached; ++k) {
+      const Eigen::VectorXd waypoint = from + (deviations - from) * (double(k) / pieces);
+      reached = solveNear(waypoint, tolerance, largest_error);
+    }
+    if (reached) return true;
+  }
+  return false;
+}
+
+bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
+                            double* largest_error) {
   const int size = 3 * manipulator_.num_segments;
   const RodShape saved_shape = shape_;  // restored if this state is out of reach
   const std::vector<Eigen::Vector3d> saved_curvatures = node_curvatures_;
@@ -404,12 +421,11 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
   // The unknowns are the tendons' stretches e, T = k softplus(e) >= 0 whatever e is: Newton on
   // G(e) = e - (path(T(e)) - commanded) needs no bounds. The path's response to T comes from
   // differences of 1e-4 N (a path moves by about 1e-7 m, far above the shape's tolerance).
-  constexpr double kProbe = 1e-4;      // [N]
-  constexpr double kTolerance = 1e-8;  // [m] of stretch: 2e-4 N at the default stiffness
+  constexpr double kProbe = 1e-4;  // [N]
   Eigen::VectorXd e = stretch_;
   Eigen::VectorXd g = lengthResidual(e, commanded);
   bool shape_is_e = true;  // shape_ is that of T(e) (the probes do not touch it)
-  for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= kTolerance;
+  for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= tolerance;
        ++iteration) {
     // shape_ is that of T(e) here. The probes keep the loads of this shape (one integration
     // each instead of a fixed point): the Jacobian leaves out how the weights' moments follow
@@ -452,7 +468,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
     g = candidate_g;
   }
   *largest_error = g.cwiseAbs().maxCoeff();
-  if (!(*largest_error < kTolerance)) {
+  if (!(*largest_error < tolerance)) {
     shape_ = saved_shape;
     node_curvatures_ = saved_curvatures;
     return false;
@@ -462,6 +478,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double* largest_e
   if (!shape_is_e) solve(tensions_);
   stretch_ = e;
   solved_state_ = deviations;
+  length_error_ = *largest_error;
   return true;
 }
 

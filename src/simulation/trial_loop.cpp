@@ -123,6 +123,10 @@ class EstimationMetrics {
     result->tip_error_samples = sq_samples_;
     estimate_.update(estimator.fullState());
     m.set("final_shape_error", body.shapeError(estimate_));
+    if (body.rod() != nullptr) {
+      // Steps whose rod stopped within kLengthResolution of the commanded tendon lengths.
+      m.set("rod_approximate_solves", static_cast<double>(body.rod()->approximateSolves()));
+    }
   }
 
  private:

@@ -259,3 +259,21 @@ TEST(CosseratRod, SensorsSitOnTheEndDisksOffTheBackbone) {
   const Eigen::Vector3d tip = rod.shape().tip(0);
   EXPECT_LT((rod.sensorPositions() - (tip + Eigen::Vector3d(0.0, 0.0, -0.004))).norm(), 1e-9);
 }
+
+TEST(CosseratRod, WhereNewtonStallsTheLengthsAreMetWithinTheActuatorsResolution) {
+  // Tendons a hundred times stiffer than the default: the length solve stalls a few um short of
+  // its 1e-8 m, and the shape within kLengthResolution is taken and counted.
+  CosseratRodParameters p = weightless();
+  p.tendon_stiffness = 2e6;
+  CosseratRod rod(arm(3), p);
+  rod.solveForState(balancedState(3, 9, 0.006));
+  EXPECT_EQ(rod.approximateSolves(), 1);
+  EXPECT_GT(rod.lengthError(), 1e-8);
+  EXPECT_LT(rod.lengthError(), kLengthResolution);
+  EXPECT_LT(rod.residual(), 1e-9);
+  // The default stiffness meets the lengths exactly.
+  CosseratRod soft(arm(3), weightless());
+  soft.solveForState(balancedState(3, 9, 0.006));
+  EXPECT_EQ(soft.approximateSolves(), 0);
+  EXPECT_LT(soft.lengthError(), 1e-8);
+}

@@ -88,6 +88,11 @@ struct RodShape {
   Eigen::Vector3d tip(int segment) const;
 };
 
+/// Tendon length error [m] that solveForState() accepts where Newton stalls short of its 1e-8 m
+/// (a tendon switching between slack and taut, stiff tendons): 50 um, about the resolution of a
+/// tendon actuator.
+constexpr double kLengthResolution = 5e-5;
+
 class CosseratRod {
  public:
   /// @throws std::invalid_argument on invalid parameters.
@@ -120,6 +125,11 @@ class CosseratRod {
   const RodShape& solveForState(const Eigen::VectorXd& deviations);
   /// Tensions of the last solve [N].
   const Eigen::VectorXd& tensions() const { return tensions_; }
+  /// Largest |path - commanded - stretch| of the last solveForState() [m]: below 1e-8 m, or below
+  /// kLengthResolution where Newton stalled short of that.
+  double lengthError() const { return length_error_; }
+  /// solveForState() calls that stopped at kLengthResolution, not at 1e-8 m, since construction.
+  long approximateSolves() const { return approximate_solves_; }
   /// Every segment's sensor on the last shape, p(tip) + R(tip) sensorOffset(), 3N [m].
   Eigen::VectorXd sensorPositions() const;
   /// Length of every tendon's path from the base to its end disk on the last shape [m].
@@ -170,7 +180,10 @@ class CosseratRod {
   Eigen::VectorXd pathLengths(const RodShape& shape) const;
   /// solveForState() from the last solved state: Newton on the stretches; false (and nothing
   /// changed) if it does not converge, with the largest length error reached [m].
-  bool solveNear(const Eigen::VectorXd& deviations, double* largest_error);
+  bool solveNear(const Eigen::VectorXd& deviations, double tolerance, double* largest_error);
+  /// The walk of solveForState() from the last solved state to `deviations` in 1, 2, ... 64
+  /// pieces, each solved to `tolerance` [m]; false if none reached it.
+  bool walkTo(const Eigen::VectorXd& deviations, double tolerance, double* largest_error);
   /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
   Eigen::VectorXd tensionsOf(const Eigen::VectorXd& stretch, Eigen::VectorXd* slopes) const;
   /// e - (path - commanded) for the shape that the stretches' tensions give [m].
@@ -178,6 +191,8 @@ class CosseratRod {
 
   RodShape shape_;
   Eigen::VectorXd tensions_;
+  double length_error_ = 0.0;
+  long approximate_solves_ = 0;
   Eigen::VectorXd stretch_;       // e of the last solveForState() (warm start)
   Eigen::VectorXd solved_state_;  // its deviations
   std::vector<Eigen::Vector3d> node_curvatures_;  // u at the start of each step [1/m]

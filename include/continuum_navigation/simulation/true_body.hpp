@@ -52,6 +52,8 @@ class TrueBody {
   std::vector<Eigen::Vector3d> positions(const std::vector<BackbonePoint>& points) const;
 
   bool isCosserat() const { return rod_ != nullptr; }
+  /// The rod (plant.model: cosserat), else nullptr.
+  const CosseratRod* rod() const { return rod_.get(); }
   int numSegments() const { return kinematics_->numSegments(); }
   /// The chain at the last state (the body itself with the constant-curvature model; with the
   /// rod it is not updated).
