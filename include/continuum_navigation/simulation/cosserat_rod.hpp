@@ -89,9 +89,9 @@ struct RodShape {
 };
 
 /// Tendon length error [m] that solveForState() accepts where Newton stalls short of its 1e-8 m
-/// (a tendon switching between slack and taut, stiff tendons): 50 um, about the resolution of a
-/// tendon actuator.
-constexpr double kLengthResolution = 5e-5;
+/// (a tendon switching between slack and taut, stiff tendons): 0.1 mm, about the resolution of a
+/// tendon actuator, and far below what the tracker resolves.
+constexpr double kLengthResolution = 1e-4;
 
 class CosseratRod {
  public:
