@@ -114,7 +114,8 @@ class AvoidanceController {
                                        double lateral);
 
  private:
-  void validateInputs(const Eigen::VectorXd& estimated_state, double epsilon,
+  void validateInputs(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
+                      double epsilon,
                       const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;
   /// While n < N: u = 0, the gate closed, no distances (the body pose is not known yet).
   Eigen::VectorXd partialStateCommand(const Eigen::VectorXd& estimated_state,
@@ -125,12 +126,17 @@ class AvoidanceController {
                   std::size_t num_obstacles, AvoidanceDiagnostics* diag);
   /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_;
   /// marks the obstacles inside the body.
-  void repulsions(const std::vector<Obstacle>& obstacles, double w, AvoidanceDiagnostics* diag);
+  void repulsions(const std::vector<Obstacle>& obstacles, const Eigen::MatrixXd& covariance,
+                  double w, AvoidanceDiagnostics* diag);
   /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).
-  ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d, double w,
+  /// covariance: P of the estimate, or empty (distanceMargin).
+  ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d,
+                              const Eigen::MatrixXd& covariance, double w,
                               Eigen::Matrix3Xd* psp_jacobian) const;
-  /// What rho is lowered by at a PSP with Jacobian J_a, pushed along n [m] (uncertainty_margin).
-  double distanceMargin(const Eigen::Matrix3Xd& psp_jacobian, const Eigen::Vector3d& n) const;
+  /// What rho is lowered by at a PSP with Jacobian J_a, pushed along n [m] (uncertainty_margin);
+  /// P empty: the model-error margin alone.
+  double distanceMargin(const Eigen::Matrix3Xd& psp_jacobian, const Eigen::Vector3d& n,
+                        const Eigen::MatrixXd& covariance) const;
   /// The centering velocity k w (l_mid - l) [m/s], zero with the gate closed or k = 0.
   Eigen::VectorXd centering(const Eigen::VectorXd& estimated_state, double w) const;
   /// u = 0: while an obstacle is inside the body, or the attraction is stalled.
@@ -164,7 +170,6 @@ class AvoidanceController {
   InsideObstacles inside_obstacles_;
   std::vector<BodyDistance> measured_;  // this step's distance to each obstacle (or its volume)
   bool escaping_ = false;  // the last step's command was an escape move
-  const Eigen::MatrixXd* covariance_ = nullptr;  // P of this step's estimate, or nullptr
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
 };
 

@@ -79,10 +79,10 @@ struct AvoidanceParameters {
   /// of fleeing ahead of it along the path (which a body fixed at its base cannot do for long).
   double lateral_escape = 0.5;
   /// Escape from a pinned pose, not in the paper [s], >= 0 (0: off). When an active repulsion
-  /// of a moving obstacle within half its rho0 is realised by less than a quarter of the push the velocity limit alone
-  /// would leave (the smaller of Eq. 13's push after uniform scaling and v_max |n^T J_a|_1, the
-  /// most any command within the limit gives), i.e. the tendon length limits block the directions
-  /// that would increase rho, each tendon in turn is set to full
+  /// of a moving obstacle within half its rho0 is realised by less than a quarter of the push
+  /// the velocity limit alone would leave (the smaller of Eq. 13's push after uniform scaling and
+  /// v_max |n^T J_a|_1, the most any command within the limit gives), i.e. the tendon length
+  /// limits block the directions that would increase rho, each tendon in turn is set to full
   /// speed in either direction on top of the command; the candidate whose pose, held for up to
   /// escape_horizon, keeps the largest clearance to the moving obstacles moved ahead as far (8
   /// instants) without coming within min_distance of a fixed one replaces the command if it beats

@@ -78,36 +78,22 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   return step(estimated_state, epsilon, target, Eigen::Vector3d::Zero(), obstacles, diagnostics);
 }
 
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const Eigen::Vector3d& target_velocity,
+                                          const std::vector<Obstacle>& obstacles,
+                                          AvoidanceDiagnostics* diagnostics) {
+  return step(estimated_state, Eigen::MatrixXd(), epsilon, target, target_velocity, obstacles,
+              diagnostics);
+}
+
 Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state,
                                           const Eigen::MatrixXd& covariance, double epsilon,
                                           const Eigen::Vector3d& target,
                                           const Eigen::Vector3d& target_velocity,
                                           const std::vector<Obstacle>& obstacles,
                                           AvoidanceDiagnostics* diagnostics) {
-  if (covariance.size() != 0) {
-    if (covariance.rows() != estimated_state.size() || covariance.cols() != estimated_state.size()) {
-      throw std::invalid_argument("estimate covariance is " + std::to_string(covariance.rows()) +
-                                  " x " + std::to_string(covariance.cols()) + ", expected " +
-                                  std::to_string(estimated_state.size()) + " x " +
-                                  std::to_string(estimated_state.size()));
-    }
-    validation::requireFinite("estimate covariance", covariance);
-  }
-  covariance_ = covariance.size() != 0 ? &covariance : nullptr;
-  // The pointer lives for this call only.
-  struct Forget {
-    const Eigen::MatrixXd** p;
-    ~Forget() { *p = nullptr; }
-  } forget{&covariance_};
-  return step(estimated_state, epsilon, target, target_velocity, obstacles, diagnostics);
-}
-
-Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state, double epsilon,
-                                          const Eigen::Vector3d& target,
-                                          const Eigen::Vector3d& target_velocity,
-                                          const std::vector<Obstacle>& obstacles,
-                                          AvoidanceDiagnostics* diagnostics) {
-  validateInputs(estimated_state, epsilon, target, obstacles);
+  validateInputs(estimated_state, covariance, epsilon, target, obstacles);
   validation::requireFinite("target velocity", target_velocity);
   AvoidanceDiagnostics diag;
   diag.epsilon = epsilon;
@@ -123,7 +109,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   // The base of segment 1 is the world origin.
   const bool reachable = target.norm() <= reach_radius_;
   diag.target_unreachable = !reachable;
-  repulsions(obstacles, w, &diag);
+  repulsions(obstacles, covariance, w, &diag);
   if (diag.obstacle_inside) {
     // Eq. 13 has no direction out of an obstacle that reaches the backbone (none at all out of
     // one that contains the arm), and the true body cannot be inside a solid: hold until it is
@@ -144,7 +130,8 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   return finish(std::move(u), &diag, diagnostics);
 }
 
-void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state, double epsilon,
+void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
+                                         const Eigen::MatrixXd& covariance, double epsilon,
                                          const Eigen::Vector3d& target,
                                          const std::vector<Obstacle>& obstacles) const {
   const int big_n = kinematics_->numSegments();
@@ -164,6 +151,15 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
                                   " m is out of range: expected (-L, L), L = " +
                                   validation::formatValue(length) + " m");
     }
+  }
+  if (covariance.size() != 0) {
+    const Eigen::Index m = estimated_state.size();
+    if (covariance.rows() != m || covariance.cols() != m) {
+      throw std::invalid_argument("estimate covariance is " + std::to_string(covariance.rows()) +
+                                  " x " + std::to_string(covariance.cols()) + ", expected " +
+                                  std::to_string(m) + " x " + std::to_string(m));
+    }
+    validation::requireFinite("estimate covariance", covariance);
   }
   if (!std::isfinite(epsilon) || epsilon < 0.0) {
     throw std::invalid_argument("estimation error epsilon = " + validation::formatValue(epsilon) +
@@ -219,7 +215,8 @@ void AvoidanceController::attraction(const Eigen::Vector3d& target,
   terms_.velocities[0] = diag->attractive_velocity;
 }
 
-void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles, double w,
+void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
+                                     const Eigen::MatrixXd& covariance, double w,
                                      AvoidanceDiagnostics* diag) {
   world_.updateBody(chain_);
   look_ahead_.setObstacles(obstacles, &world_);
@@ -231,7 +228,7 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles, dou
     if (parameters_.lateral_escape > 0.0) {
       d.normal = lateral_escape::lateralNormal(obstacles[i], d, parameters_.lateral_escape);
     }
-    ObstacleInfluence inf = influence(obstacles[i], d, w, &terms_.jacobians[1 + i]);
+    ObstacleInfluence inf = influence(obstacles[i], d, covariance, w, &terms_.jacobians[1 + i]);
     terms_.velocities[1 + i] = inf.repulsive_velocity;
     diag->obstacles.push_back(std::move(inf));
   }
@@ -244,6 +241,7 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles, dou
 }
 
 ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const BodyDistance& d,
+                                                 const Eigen::MatrixXd& covariance,
                                                  double w, Eigen::Matrix3Xd* psp_jacobian) const {
   const AvoidanceParameters& p = parameters_;
   ObstacleInfluence inf;
@@ -259,7 +257,7 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
   inf.psp_position = psp;
   inf.range_of_influence = obstacle.range_of_influence > 0.0 ? obstacle.range_of_influence : p.rho0;
   inf.moves = obstacle.moves();
-  inf.margin = distanceMargin(*psp_jacobian, d.normal);
+  inf.margin = distanceMargin(*psp_jacobian, d.normal, covariance);
   inf.rho = d.distance - inf.margin;
   inf.repulsive_velocity = potential_field::repulsiveVelocity(
       inf.rho, d.normal, p.eta, inf.range_of_influence, p.min_distance, w);
@@ -273,13 +271,14 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
 }
 
 double AvoidanceController::distanceMargin(const Eigen::Matrix3Xd& psp_jacobian,
-                                           const Eigen::Vector3d& n) const {
+                                           const Eigen::Vector3d& n,
+                                           const Eigen::MatrixXd& covariance) const {
   const AvoidanceParameters& p = parameters_;
   double margin = p.model_error_margin;
-  if (covariance_ != nullptr && p.uncertainty_margin > 0.0) {
+  if (covariance.size() != 0 && p.uncertainty_margin > 0.0) {
     // n^T J_a P J_a^T n: the variance of the PSP's position along n.
     const Eigen::RowVectorXd along = n.transpose() * psp_jacobian;
-    const double variance = along * (*covariance_) * along.transpose();
+    const double variance = along * covariance * along.transpose();
     margin += p.uncertainty_margin * std::sqrt(std::max(0.0, variance));
   }
   return margin;

@@ -236,11 +236,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
-    if (body_->isCosserat()) {
-      collision_world_->updateBody(body_->positions(collision_world_->samplePoints()));
-    } else {
-      collision_world_->updateBody(body_->chain());
-    }
+    collision_world_->updateBody(body_->positions(collision_world_->samplePoints()));
     collision_world_->setObstacles(obstacles);
     std_msgs::Float64 clearance;
     clearance.data = collision_world_->minClearance();

@@ -75,15 +75,10 @@ class ClosedLoopTrial : public ScenarioTrial {
   }
 
   void observe(const StepContext& ctx) override {
-    true_chain_.update(*ctx.true_state);
-    Eigen::Vector3d tip;
-    if (rod(ctx)) {
-      true_world_.updateBody(ctx.true_body->positions(true_world_.samplePoints()));
-      tip = ctx.true_body->tipPositions().tail<3>();
-    } else {
-      true_world_.updateBody(true_chain_);
-      tip = true_chain_.position(tipOf(kinematics_->numSegments() - 1));
-    }
+    true_chain_.update(*ctx.true_state);  // for spawnDue on the constant-curvature plant
+    const TrueBody& body = *ctx.true_body;
+    true_world_.updateBody(body.positions(true_world_.samplePoints()));
+    const Eigen::Vector3d tip = body.tipPositions().tail<3>();
     const std::vector<Obstacle> next = obstaclesAt(placed_, ctx.time);
     true_world_.setObstacles(next);
     Eigen::Vector3d target = target_, velocity;
