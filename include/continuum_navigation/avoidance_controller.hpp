@@ -133,6 +133,15 @@ class AvoidanceController {
   ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d,
                               const Eigen::MatrixXd& covariance, double w,
                               Eigen::Matrix3Xd* psp_jacobian) const;
+  /// The influence of an obstacle culled by the broad phase: rho_bound a lower bound on its rho
+  /// [m]; J_a zero, no push.
+  ObstacleInfluence culledInfluence(const Obstacle& obstacle, double rho_bound,
+                                    Eigen::Matrix3Xd* psp_jacobian) const;
+  /// rho0 of Eq. 13 for an obstacle: its own range of influence, or AvoidanceParameters::rho0.
+  double rangeOfInfluence(const Obstacle& obstacle) const;
+  /// An upper bound on distanceMargin() over every PSP and push direction [m]:
+  /// n^T J_a P J_a^T n <= trace(J_a P J_a^T).
+  double largestMargin(const Eigen::MatrixXd& covariance) const;
   /// What rho is lowered by at a PSP with Jacobian J_a, pushed along n [m] (uncertainty_margin);
   /// P empty: the model-error margin alone.
   double distanceMargin(const Eigen::Matrix3Xd& psp_jacobian, const Eigen::Vector3d& n,

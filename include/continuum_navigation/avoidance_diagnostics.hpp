@@ -29,6 +29,9 @@ struct ObstacleInfluence {
   /// the step holds (u = 0).
   bool inside = false;
   bool active = false;       ///< rho < rho0 and gate open: repulsion applied
+  /// Beyond its reach by the broad phase (its bounding sphere against boxes around the body):
+  /// rho is then a lower bound and the points, gradient and PSP are not measured.
+  bool culled = false;
   double range_of_influence = 0.0;  ///< rho0 of Eq. 13 for this obstacle [m]
   bool moves = false;               ///< the obstacle moves (Obstacle::moves)
   Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      ///< nearest body point [m]

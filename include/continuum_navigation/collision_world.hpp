@@ -5,9 +5,10 @@
  *
  * The body is a chain of capsules of radius body_radius, one between each pair of consecutive
  * backbone samples (Kinematics::backboneSamples(), M per segment). FCL objects are built once;
- * update() only moves and resizes them (setTransform + computeAABB). FCL's quirks are handled
- * here and nowhere else: sphere-capsule distance returns -1 on overlap (not a signed distance),
- * DistanceResult keeps the minimum so it is cleared before every query.
+ * after updateBody() a capsule is moved and resized (setTransform + computeAABB) when a distance
+ * query first needs it. FCL's quirks are handled here and nowhere else: sphere-capsule distance
+ * returns -1 on overlap (not a signed distance), DistanceResult keeps the minimum so it is
+ * cleared before every query.
  */
 #pragma once
 
@@ -15,6 +16,7 @@
 #include "continuum_navigation/obstacle.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <memory>
 #include <vector>
@@ -92,8 +94,8 @@ class CollisionWorld {
   const std::vector<BackbonePoint>& samplePoints() const { return sample_points_; }
 
   /**
-   * @brief Sets the obstacles (validated). FCL shapes are rebuilt only for obstacles whose shape
-   *        or dimensions changed; otherwise they are only moved.
+   * @brief Sets the obstacles (each validated; their ids need not be unique). FCL shapes are
+   *        rebuilt only for obstacles whose shape or dimensions changed, moved only if they moved.
    * @throws std::invalid_argument on an invalid obstacle (see Obstacle::validate).
    */
   void setObstacles(const std::vector<Obstacle>& obstacles);
@@ -116,6 +118,15 @@ class CollisionWorld {
   std::vector<BodyDistance> distances() const;
 
   /**
+   * @brief A lower bound on distance(i).distance [m], from obstacle i's bounding sphere to the
+   *        axis-aligned boxes around each segment's backbone samples, less the body radius: a few
+   *        nanoseconds per segment, for a broad phase that skips the exact query of an obstacle
+   *        beyond its range of influence.
+   * @throws std::out_of_range if i >= numObstacles(); std::logic_error before updateBody().
+   */
+  double distanceLowerBound(std::size_t i) const;
+
+  /**
    * @brief Body surface to obstacle surface clearance [m] of obstacle i: distance(i).distance.
    *        <= 0 means the body touches the obstacle (collision metric of the evaluator).
    */
@@ -133,11 +144,15 @@ class CollisionWorld {
   double body_radius_;
   std::vector<BackbonePoint> sample_points_;
   std::vector<Eigen::Vector3d> samples_;
+  std::vector<Eigen::AlignedBox3d> segment_boxes_;  // around each segment's samples (and its base)
   bool body_set_ = false;
   int base_capsules_ = 0;
   std::unique_ptr<Impl> impl_;
 
-  void placeCapsules();  // the capsules between consecutive samples_
+  void bodyMoved();             // after samples_ changed
+  void placeSegmentBoxes();     // segment_boxes_ around samples_
+  void placeCapsule(int k) const;  // FCL capsule k (body and axis) between samples_ k and k + 1
+  mutable std::vector<bool> capsule_placed_;  // FCL capsule k is where samples_ put it
 };
 
 }  // namespace continuum_navigation

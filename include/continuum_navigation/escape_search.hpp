@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace continuum_navigation {
@@ -97,7 +98,9 @@ class EscapeSearch {
  private:
   AvoidanceParameters parameters_;
   ChainState predicted_chain_;  // the pose a candidate command leads to
-  CollisionWorld predicted_world_;
+  // One world per instant, holding the obstacles moved there: set once per search, only the
+  // body moves from candidate to candidate.
+  std::vector<std::unique_ptr<CollisionWorld>> predicted_worlds_;
   std::vector<std::vector<Obstacle>> ahead_;  // the obstacles at each instant
 };
 

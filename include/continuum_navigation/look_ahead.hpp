@@ -29,12 +29,17 @@ class LookAhead {
    */
   BodyDistance distance(const CollisionWorld& world, std::size_t i) const;
 
+  /// A lower bound on distance(world, i).distance [m] (CollisionWorld::distanceLowerBound of
+  /// its pieces).
+  double distanceLowerBound(const CollisionWorld& world, std::size_t i) const;
+
   double horizon() const { return horizon_; }
 
  private:
   double horizon_;
-  std::vector<Obstacle> swept_;           // pieces of the swept volumes (h > 0)
-  std::vector<std::size_t> swept_owner_;  // obstacle index of each piece
+  std::vector<Obstacle> swept_;  // pieces of the swept volumes (h > 0)
+  // Obstacle i's pieces are swept_[first_piece_[i]] to swept_[first_piece_[i + 1] - 1].
+  std::vector<std::size_t> first_piece_;
 };
 
 }  // namespace continuum_navigation

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -222,8 +223,24 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
   look_ahead_.setObstacles(obstacles, &world_);
   diag->obstacles.reserve(obstacles.size());
   measured_.resize(obstacles.size());
+  std::optional<double> largest_margin;  // computed once, when first needed
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     BodyDistance& d = measured_[i];
+    // Broad phase: an obstacle whose bounding sphere lies beyond its reach cannot push (Eq. 13
+    // is zero for rho >= rho0), nor be near for InsideObstacles, so its exact query is skipped.
+    const double reach = std::max(rangeOfInfluence(obstacles[i]), parameters_.rho0);
+    const double bound = look_ahead_.distanceLowerBound(world_, i);
+    if (bound - parameters_.model_error_margin >= reach) {
+      if (!largest_margin) largest_margin = largestMargin(covariance);
+      if (bound - *largest_margin >= reach) {
+        d = BodyDistance();
+        d.distance = bound;
+        terms_.velocities[1 + i].setZero();
+        diag->obstacles.push_back(
+            culledInfluence(obstacles[i], bound - *largest_margin, &terms_.jacobians[1 + i]));
+        continue;
+      }
+    }
     d = look_ahead_.distance(world_, i);
     if (parameters_.lateral_escape > 0.0) {
       d.normal = lateral_escape::lateralNormal(obstacles[i], d, parameters_.lateral_escape);
@@ -255,7 +272,7 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
   Eigen::Vector3d psp;
   chain_.positionAndJacobian(psps_[inf.psp_index], &psp, psp_jacobian);
   inf.psp_position = psp;
-  inf.range_of_influence = obstacle.range_of_influence > 0.0 ? obstacle.range_of_influence : p.rho0;
+  inf.range_of_influence = rangeOfInfluence(obstacle);
   inf.moves = obstacle.moves();
   inf.margin = distanceMargin(*psp_jacobian, d.normal, covariance);
   inf.rho = d.distance - inf.margin;
@@ -268,6 +285,36 @@ ObstacleInfluence AvoidanceController::influence(const Obstacle& obstacle, const
     inf.repulsive_velocity += w * p.approach_gain * std::max(0.0, v_o.dot(d.normal)) * d.normal;
   }
   return inf;
+}
+
+ObstacleInfluence AvoidanceController::culledInfluence(const Obstacle& obstacle, double rho_bound,
+                                                       Eigen::Matrix3Xd* psp_jacobian) const {
+  ObstacleInfluence inf;
+  inf.id = obstacle.id;
+  inf.culled = true;
+  inf.rho = rho_bound;
+  inf.range_of_influence = rangeOfInfluence(obstacle);
+  inf.moves = obstacle.moves();
+  psp_jacobian->setZero(3, terms_.jacobians[0].cols());
+  return inf;
+}
+
+double AvoidanceController::rangeOfInfluence(const Obstacle& obstacle) const {
+  return obstacle.range_of_influence > 0.0 ? obstacle.range_of_influence : parameters_.rho0;
+}
+
+double AvoidanceController::largestMargin(const Eigen::MatrixXd& covariance) const {
+  const AvoidanceParameters& p = parameters_;
+  if (covariance.size() == 0 || !(p.uncertainty_margin > 0.0)) return p.model_error_margin;
+  double largest_variance = 0.0;
+  Eigen::Vector3d position;
+  Eigen::Matrix3Xd jacobian;
+  for (const BackbonePoint& psp : psps_) {
+    chain_.positionAndJacobian(psp, &position, &jacobian);
+    const double trace = ((jacobian * covariance).cwiseProduct(jacobian)).sum();
+    largest_variance = std::max(largest_variance, trace);
+  }
+  return p.model_error_margin + p.uncertainty_margin * std::sqrt(largest_variance);
 }
 
 double AvoidanceController::distanceMargin(const Eigen::Matrix3Xd& psp_jacobian,

@@ -68,6 +68,14 @@ double fclDistance(const fcl::CollisionObjectd& body, const fcl::CollisionObject
   return result.min_distance;
 }
 
+/// Every field Obstacle::validate() checks is equal.
+bool sameExceptId(const Obstacle& a, const Obstacle& b) {
+  return a.shape == b.shape && a.dimensions == b.dimensions &&
+         a.pose.matrix() == b.pose.matrix() && a.linear_velocity == b.linear_velocity &&
+         a.angular_velocity == b.angular_velocity && a.reference_time == b.reference_time &&
+         a.range_of_influence == b.range_of_influence;
+}
+
 }  // namespace
 
 void closestPoints(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const Eigen::Vector3d& b0,
@@ -117,6 +125,7 @@ struct CollisionWorld::Impl {
 
   struct Entry {
     Obstacle obstacle;
+    double bounding_radius = 0.0;  // Obstacle::boundingRadius() [m]
     std::unique_ptr<fcl::CollisionObjectd> object;
   };
   std::vector<Entry> obstacles;
@@ -127,6 +136,7 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, double body_radius)
   validation::requirePositive("avoidance.body_radius", body_radius);
   sample_points_ = kinematics.backboneSamples();
   samples_.assign(sample_points_.size(), Eigen::Vector3d::Zero());
+  segment_boxes_.resize(kinematics.numSegments());
   const int capsules = static_cast<int>(sample_points_.size()) - 1;
   const double length = kinematics.parameters().segment_length;
   for (int k = 0; k < capsules; ++k) {
@@ -153,7 +163,7 @@ void CollisionWorld::updateBody(const ChainState& chain) {
   for (std::size_t k = 0; k < sample_points_.size(); ++k) {
     samples_[k] = chain.position(sample_points_[k]);
   }
-  placeCapsules();
+  bodyMoved();
 }
 
 void CollisionWorld::updateBody(const std::vector<Eigen::Vector3d>& samples) {
@@ -163,46 +173,73 @@ void CollisionWorld::updateBody(const std::vector<Eigen::Vector3d>& samples) {
     validation::requireFinite("collision body sample " + std::to_string(k), samples[k]);
   }
   samples_ = samples;
-  placeCapsules();
+  bodyMoved();
 }
 
-void CollisionWorld::placeCapsules() {
-  for (int k = 0; k < numCapsules(); ++k) {
-    const Eigen::Vector3d& a = samples_[k];
-    const Eigen::Vector3d& b = samples_[k + 1];
-    const double length = (b - a).norm();
-    fcl::Transform3d t = fcl::Transform3d::Identity();
-    t.translation() = 0.5 * (a + b);
-    if (length > 0.0) {
-      t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), (b - a) / length)
-                       .toRotationMatrix();
-    }
-    // Arc lengths change with the tendons, so the capsules are resized, not only moved.
-    impl_->body_shapes[k]->lz = length;
-    impl_->axis_shapes[k]->lz = length;
-    impl_->body_shapes[k]->computeLocalAABB();
-    impl_->axis_shapes[k]->computeLocalAABB();
-    impl_->body[k]->setTransform(t);
-    impl_->axis[k]->setTransform(t);
-    impl_->body[k]->computeAABB();
-    impl_->axis[k]->computeAABB();
-  }
+void CollisionWorld::bodyMoved() {
+  placeSegmentBoxes();
+  // The FCL capsules are moved when a query first needs them: most queries need one or two.
+  capsule_placed_.assign(numCapsules(), false);
   body_set_ = true;
 }
 
+void CollisionWorld::placeCapsule(int k) const {
+  if (capsule_placed_[k]) return;
+  const Eigen::Vector3d& a = samples_[k];
+  const Eigen::Vector3d& b = samples_[k + 1];
+  const double length = (b - a).norm();
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.translation() = 0.5 * (a + b);
+  if (length > 0.0) {
+    t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), (b - a) / length)
+                     .toRotationMatrix();
+  }
+  // Arc lengths change with the tendons, so the capsules are resized, not only moved.
+  impl_->body_shapes[k]->lz = length;
+  impl_->axis_shapes[k]->lz = length;
+  impl_->body_shapes[k]->computeLocalAABB();
+  impl_->axis_shapes[k]->computeLocalAABB();
+  impl_->body[k]->setTransform(t);
+  impl_->axis[k]->setTransform(t);
+  impl_->body[k]->computeAABB();
+  impl_->axis[k]->computeAABB();
+  capsule_placed_[k] = true;
+}
+
+void CollisionWorld::placeSegmentBoxes() {
+  const int per_segment = kinematics_->parameters().samples_per_segment;
+  for (std::size_t s = 0; s < segment_boxes_.size(); ++s) {
+    // Segment s runs from sample s m (its base) to sample (s + 1) m.
+    Eigen::AlignedBox3d& box = segment_boxes_[s];
+    box.setEmpty();
+    const std::size_t first = s * per_segment;
+    for (std::size_t k = first; k <= first + per_segment; ++k) box.extend(samples_[k]);
+  }
+}
+
 void CollisionWorld::setObstacles(const std::vector<Obstacle>& obstacles) {
-  validateObstacles(obstacles);
   auto& entries = impl_->obstacles;
+  // Each is checked before anything changes (FCL must not see a degenerate shape), unless it
+  // equals the one already held in its place, which was; ids need not be unique here.
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    if (!(i < entries.size() && sameExceptId(entries[i].obstacle, obstacles[i]))) {
+      obstacles[i].validate();
+    }
+  }
   entries.resize(obstacles.size());
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     Impl::Entry& e = entries[i];
     const Obstacle& o = obstacles[i];
     const bool same_geometry =
         e.object && e.obstacle.shape == o.shape && e.obstacle.dimensions == o.dimensions;
+    const bool same_pose = same_geometry && e.obstacle.pose.matrix() == o.pose.matrix();
     if (!same_geometry) e.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(o));
     e.obstacle = o;
-    e.object->setTransform(toFcl(o.pose));
-    e.object->computeAABB();
+    e.bounding_radius = o.boundingRadius();
+    if (!same_pose) {
+      e.object->setTransform(toFcl(o.pose));
+      e.object->computeAABB();
+    }
   }
 }
 
@@ -239,6 +276,7 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
   for (int k : order) {
     if (lower[k] >= best.distance) break;
     Eigen::Vector3d pb, po;
+    placeCapsule(k);
     const double d = fclDistance(*impl_->body[k], *entry.object, &pb, &po);
     if (d <= 0.0) {
       overlap = true;
@@ -279,6 +317,7 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
     for (int k : order) {
       if (lower[k] + body_radius_ >= axis_best) break;
       Eigen::Vector3d pa, po;
+      placeCapsule(k);
       const double d = fclDistance(*impl_->axis[k], *entry.object, &pa, &po);
       if (d <= 0.0) {
         axis_overlap = true;
@@ -349,6 +388,24 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
   const double f0 = start.segment == end.segment ? start.fraction : 0.0;
   best.backbone_point.fraction = std::clamp(f0 + t * (end.fraction - f0), 0.0, 1.0);
   return best;
+}
+
+double CollisionWorld::distanceLowerBound(std::size_t i) const {
+  if (!body_set_) {
+    throw std::logic_error("CollisionWorld::distanceLowerBound() called before updateBody()");
+  }
+  if (i >= impl_->obstacles.size()) {
+    throw std::out_of_range("obstacle index " + std::to_string(i) +
+                            " >= " + std::to_string(impl_->obstacles.size()));
+  }
+  const Impl::Entry& entry = impl_->obstacles[i];
+  // The capsule axes lie in the boxes, so no body point is nearer the centre than the boxes.
+  const Eigen::Vector3d centre = entry.obstacle.pose.translation();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Eigen::AlignedBox3d& box : segment_boxes_) {
+    nearest = std::min(nearest, box.exteriorDistance(centre));
+  }
+  return nearest - entry.bounding_radius - body_radius_;
 }
 
 std::vector<BodyDistance> CollisionWorld::distances() const {

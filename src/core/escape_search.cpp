@@ -41,9 +41,11 @@ PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
 }
 
 EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParameters& parameters)
-    : parameters_(parameters),
-      predicted_chain_(kinematics),
-      predicted_world_(kinematics, parameters.body_radius) {}
+    : parameters_(parameters), predicted_chain_(kinematics) {
+  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+    predicted_worlds_.push_back(std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
+  }
+}
 
 double EscapeSearch::instant(std::size_t k) const {
   return double(k + 1) / kEscapeInstants * parameters_.escape_horizon;
@@ -55,6 +57,7 @@ void EscapeSearch::moveAhead(const std::vector<Obstacle>& obstacles) {
     const double tau = instant(k);
     ahead_[k].clear();
     for (const Obstacle& o : obstacles) ahead_[k].push_back(o.at(o.reference_time + tau));
+    predicted_worlds_[k]->setObstacles(ahead_[k]);
   }
 }
 
@@ -72,13 +75,15 @@ double EscapeSearch::predictedClearance(const Eigen::VectorXd& estimated_state,
       // Limits so wide that a segment would shrink to nothing: not a pose to escape to.
       return -std::numeric_limits<double>::infinity();
     }
-    predicted_world_.updateBody(predicted_chain_);
-    predicted_world_.setObstacles(ahead_[k]);
+    CollisionWorld& world = *predicted_worlds_[k];
+    world.updateBody(predicted_chain_);
     for (std::size_t i = 0; i < ahead_[k].size(); ++i) {
-      const double clearance = predicted_world_.clearance(i);
+      // Broad phase: an obstacle whose lower bound cannot lower `worst` (a moving one) or reach
+      // min_distance (a fixed one) needs no exact distance.
+      const double bound = world.distanceLowerBound(i);
       if (ahead_[k][i].moves()) {
-        worst = std::min(worst, clearance);
-      } else if (!(clearance > p.min_distance)) {
+        if (bound < worst) worst = std::min(worst, world.clearance(i));
+      } else if (!(bound > p.min_distance) && !(world.clearance(i) > p.min_distance)) {
         return -std::numeric_limits<double>::infinity();
       }
     }

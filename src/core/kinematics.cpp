@@ -105,9 +105,8 @@ Eigen::Vector3d ChainState::position(const BackbonePoint& point) const {
   checkPoint(point);
   const Segment& seg = segments_[point.segment];
   if (point.fraction == 1.0) return seg.tip_position;
-  const SegmentTransform t =
-      segment::transform(seg.curvature.u, seg.curvature.v, point.fraction * seg.curvature.s, false);
-  return seg.base * t.translation;
+  return seg.base *
+         segment::translation(seg.curvature.u, seg.curvature.v, point.fraction * seg.curvature.s);
 }
 
 void ChainState::positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d* position,

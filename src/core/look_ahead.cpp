@@ -1,5 +1,6 @@
 #include "continuum_navigation/look_ahead.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <utility>
 
@@ -10,14 +11,27 @@ void LookAhead::setObstacles(const std::vector<Obstacle>& obstacles, CollisionWo
     world->setObstacles(obstacles);
     return;
   }
-  swept_.clear();
-  swept_owner_.clear();
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    for (Obstacle& piece : obstacles[i].sweptVolume(horizon_)) {
-      swept_.push_back(std::move(piece));
-      swept_owner_.push_back(i);
+  // The pieces are assigned into the last step's, whose strings and vectors keep their storage.
+  std::size_t count = 0;
+  const auto put = [this, &count](const Obstacle& piece) {
+    if (count < swept_.size()) {
+      swept_[count] = piece;
+    } else {
+      swept_.push_back(piece);
+    }
+    ++count;
+  };
+  first_piece_.clear();
+  for (const Obstacle& obstacle : obstacles) {
+    first_piece_.push_back(count);
+    if (obstacle.moves()) {
+      for (const Obstacle& piece : obstacle.sweptVolume(horizon_)) put(piece);
+    } else {
+      put(obstacle);  // a resting obstacle sweeps only itself
     }
   }
+  first_piece_.push_back(count);
+  swept_.resize(count);
   world->setObstacles(swept_);
 }
 
@@ -26,12 +40,20 @@ BodyDistance LookAhead::distance(const CollisionWorld& world, std::size_t i) con
   // rho to where the obstacle goes over the horizon: the closest of its swept pieces.
   BodyDistance d;
   d.distance = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < swept_.size(); ++k) {
-    if (swept_owner_[k] != i) continue;
+  for (std::size_t k = first_piece_.at(i); k < first_piece_.at(i + 1); ++k) {
     BodyDistance piece = world.distance(k);
     if (piece.distance < d.distance) d = piece;
   }
   return d;
+}
+
+double LookAhead::distanceLowerBound(const CollisionWorld& world, std::size_t i) const {
+  if (!(horizon_ > 0.0)) return world.distanceLowerBound(i);
+  double bound = std::numeric_limits<double>::infinity();
+  for (std::size_t k = first_piece_.at(i); k < first_piece_.at(i + 1); ++k) {
+    bound = std::min(bound, world.distanceLowerBound(k));
+  }
+  return bound;
 }
 
 }  // namespace continuum_navigation

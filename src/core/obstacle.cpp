@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <stdexcept>
 
 namespace continuum_navigation {
@@ -56,56 +55,60 @@ std::size_t dimensionCount(ObstacleShape shape) {
 
 void Obstacle::validate() const {
   using namespace validation;
-  const std::string name = "obstacle '" + id + "'";
+  // The messages are built only on failure: the controller validates every obstacle every step.
+  const auto name = [this] { return "obstacle '" + id + "'"; };
   const int code = static_cast<int>(shape);
   shapeFromCode(code);
   if (dimensions.size() != dimensionCount(shape)) {
-    throw std::invalid_argument(name + " (" + shapeName(shape) + ") has " +
+    throw std::invalid_argument(name() + " (" + shapeName(shape) + ") has " +
                                 std::to_string(dimensions.size()) + " dimensions, expected " +
                                 std::to_string(dimensionCount(shape)));
   }
   // Beyond the physical range below, FCL's GJK (Debian's build keeps its assertions) can abort
   // the process instead of answering: a box of 1e248 x 1e214 x 1e-65 m did.
   for (std::size_t k = 0; k < dimensions.size(); ++k) {
-    const std::string field = name + ".dimensions[" + std::to_string(k) + "]";
     // A capsule's cylindrical part may vanish (it is then a sphere); everything else is solid.
-    if (shape == ObstacleShape::CAPSULE && k == 1) {
-      requireInRange(field, dimensions[k], 0.0, kMaxObstacleSize);
-    } else {
-      requireInRange(field, dimensions[k], kMinObstacleSize, kMaxObstacleSize);
+    const double min = shape == ObstacleShape::CAPSULE && k == 1 ? 0.0 : kMinObstacleSize;
+    if (!(dimensions[k] >= min && dimensions[k] <= kMaxObstacleSize)) {
+      requireInRange(name() + ".dimensions[" + std::to_string(k) + "]", dimensions[k], min,
+                     kMaxObstacleSize);
     }
   }
-  requireFinite(name + ".pose.translation", pose.translation());
+  if (!pose.translation().allFinite()) {
+    requireFinite(name() + ".pose.translation", pose.translation());
+  }
   if (!(pose.translation().norm() <= kMaxObstacleDistance)) {
-    throw std::invalid_argument(name + ".pose.translation is " +
+    throw std::invalid_argument(name() + ".pose.translation is " +
                                 formatValue(pose.translation().norm()) +
                                 " m from the origin, beyond " + formatValue(kMaxObstacleDistance) +
                                 " m");
   }
-  requireFinite(name + ".pose.rotation", Eigen::Matrix3d(pose.linear()));
+  const Eigen::Matrix3d rotation = pose.linear();
+  if (!rotation.allFinite()) requireFinite(name() + ".pose.rotation", rotation);
   const double orthogonality =
-      (pose.linear() * pose.linear().transpose() - Eigen::Matrix3d::Identity()).norm();
-  if (!(orthogonality < 1e-6) || pose.linear().determinant() < 0.0) {
-    throw std::invalid_argument(name + ".pose.rotation is not a rotation (|R R^T - I| = " +
+      (rotation * rotation.transpose() - Eigen::Matrix3d::Identity()).norm();
+  if (!(orthogonality < 1e-6) || rotation.determinant() < 0.0) {
+    throw std::invalid_argument(name() + ".pose.rotation is not a rotation (|R R^T - I| = " +
                                 formatValue(orthogonality) + ")");
   }
-  requireFinite(name + ".linear_velocity", linear_velocity);
-  requireFinite(name + ".angular_velocity", angular_velocity);
+  if (!linear_velocity.allFinite()) requireFinite(name() + ".linear_velocity", linear_velocity);
+  if (!angular_velocity.allFinite()) requireFinite(name() + ".angular_velocity", angular_velocity);
   if (!(linear_velocity.norm() <= kMaxObstacleSpeed) ||
       !(angular_velocity.norm() <= kMaxObstacleSpeed)) {
-    throw std::invalid_argument(name + " moves at " + formatValue(linear_velocity.norm()) +
+    throw std::invalid_argument(name() + " moves at " + formatValue(linear_velocity.norm()) +
                                 " m/s, " + formatValue(angular_velocity.norm()) +
                                 " rad/s: beyond " + formatValue(kMaxObstacleSpeed));
   }
   if (range_of_influence != 0.0 &&
       !(range_of_influence >= kMinObstacleSize && range_of_influence <= kMaxObstacleSize)) {
-    throw std::invalid_argument(name + ".range_of_influence = " + formatValue(range_of_influence) +
+    throw std::invalid_argument(name() + ".range_of_influence = " +
+                                formatValue(range_of_influence) +
                                 " m is out of range: expected 0 (the controller's rho0) or [" +
                                 formatValue(kMinObstacleSize) + ", " +
                                 formatValue(kMaxObstacleSize) + "]");
   }
   if (!std::isfinite(reference_time)) {
-    throw std::invalid_argument(name + ".reference_time = " + formatValue(reference_time) +
+    throw std::invalid_argument(name() + ".reference_time = " + formatValue(reference_time) +
                                 " is not finite");
   }
 }
@@ -206,12 +209,19 @@ Obstacle Obstacle::sphere(const std::string& id, double radius, const Eigen::Vec
 }
 
 void validateObstacles(const std::vector<Obstacle>& obstacles) {
-  std::set<std::string> ids;
+  std::vector<const std::string*> ids;
+  ids.reserve(obstacles.size());
   for (const Obstacle& o : obstacles) {
     o.validate();
-    if (!o.id.empty() && !ids.insert(o.id).second) {
-      throw std::invalid_argument("obstacle id '" + o.id + "' is used twice");
-    }
+    if (!o.id.empty()) ids.push_back(&o.id);
+  }
+  // Sorted, a repeated id is next to its twin.
+  std::sort(ids.begin(), ids.end(),
+            [](const std::string* a, const std::string* b) { return *a < *b; });
+  const auto twin = std::adjacent_find(
+      ids.begin(), ids.end(), [](const std::string* a, const std::string* b) { return *a == *b; });
+  if (twin != ids.end()) {
+    throw std::invalid_argument("obstacle id '" + **twin + "' is used twice");
   }
 }
 

@@ -36,6 +36,20 @@ void series(double x, int m, double* value, double* derivative) {
   *derivative = dv;
 }
 
+/// The value of series() alone, by the same operations.
+double seriesValue(double x, int m) {
+  double factorial = 1.0;
+  for (int i = 2; i <= m; ++i) factorial *= i;
+  double power = 1.0;
+  double v = 0.0;
+  for (int k = 0; k < kSeriesTerms; ++k) {
+    if (k > 0) factorial *= (2.0 * k + m - 1) * (2.0 * k + m);
+    v += power / factorial;
+    power *= -x;
+  }
+  return v;
+}
+
 struct ArcFunctions {
   double f0, f1, f2;  // sin(t)/t, (1-cos t)/t^2, (t-sin t)/t^3 with t^2 = x
   double df0, df1;    // derivatives with respect to x = t^2
@@ -164,6 +178,20 @@ SegmentTransform transform(double u, double v, double s, bool with_derivatives) 
   d_omega.col(2) << -v, u, 0.0;
   out.d_rotation = left_jacobian * d_omega;
   return out;
+}
+
+Eigen::Vector3d translation(double u, double v, double s) {
+  const double x = s * s * (u * u + v * v);
+  double f0, f1;
+  if (x < kSeriesThreshold) {
+    f0 = seriesValue(x, 1);
+    f1 = seriesValue(x, 2);
+  } else {
+    const double t = std::sqrt(x);
+    f0 = std::sin(t) / t;
+    f1 = (1.0 - std::cos(t)) / x;
+  }
+  return Eigen::Vector3d(s * s * f1 * u, s * s * f1 * v, s * f0);
 }
 
 }  // namespace segment

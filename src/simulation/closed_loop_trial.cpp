@@ -161,7 +161,8 @@ class ClosedLoopTrial : public ScenarioTrial {
       row->push_back(clearances_[k]);
       // The controller's view, of the obstacles placed when it ran (NaN before).
       const int i = placedIndex(k);
-      const bool seen = i >= 0 && static_cast<std::size_t>(i) < diag_.obstacles.size();
+      const bool seen = i >= 0 && static_cast<std::size_t>(i) < diag_.obstacles.size() &&
+                        !diag_.obstacles[i].culled;
       row->push_back(seen ? diag_.obstacles[i].rho : kNaN);
       row->push_back(seen ? double(diag_.obstacles[i].psp_index) : kNaN);
     }

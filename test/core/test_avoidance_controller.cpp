@@ -2,6 +2,8 @@
 // the closest PSP of each obstacle, limits, overlap and bad inputs.
 #include "continuum_navigation/avoidance_controller.hpp"
 
+#include "continuum_navigation/collision_world.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -200,6 +202,93 @@ TEST(AvoidanceController, AnUncertainBodyKeepsMoreDistance) {
   plain.step(q, covariance, 0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {o}, &diag);
   EXPECT_EQ(diag.obstacles[0].margin, 0.0);
   EXPECT_NEAR(diag.obstacles[0].rho, 0.02, 1e-9);
+}
+
+TEST(AvoidanceController, ObstaclesBeyondReachAreCulledWithoutChangingTheCommand) {
+  // One sphere within rho0 and 60 obstacles of every shape 0.4-0.8 m away (and one just beyond
+  // rho0): the broad phase culls the far ones, and the command is the one without them, bit for
+  // bit, for each combination and with the look-ahead.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  const ChainState chain(kinematics, q);
+  const Eigen::Vector3d target = chain.position(tipOf(2)) + Eigen::Vector3d(0.01, 0, 0);
+  const Obstacle near =
+      Obstacle::sphere("near", 0.01, chain.position({1, 0.5}) + Eigen::Vector3d(0.04, 0.0, 0.0));
+  std::vector<Obstacle> all = {near};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), range(0.4, 0.8);
+  for (int i = 0; i < 60; ++i) {
+    Obstacle o;
+    o.id = "far" + std::to_string(i);
+    o.shape = static_cast<ObstacleShape>(i % 4);
+    o.dimensions = o.shape == ObstacleShape::SPHERE ? std::vector<double>{0.02}
+                   : o.shape == ObstacleShape::BOX  ? std::vector<double>{0.03, 0.02, 0.05}
+                                                    : std::vector<double>{0.01, 0.04};
+    const Eigen::Vector3d direction = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+    o.pose.translation() = chain.position({1, 0.5}) + range(rng) * direction;
+    o.linear_velocity = 0.01 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    all.push_back(o);
+  }
+  for (const auto combination :
+       {AvoidanceParameters::Combination::Qp, AvoidanceParameters::Combination::PaperSum,
+        AvoidanceParameters::Combination::Priority}) {
+    for (const double horizon : {0.0, 0.5}) {
+      AvoidanceParameters p = unlimited();
+      p.combination = combination;
+      p.prediction_horizon = horizon;
+      AvoidanceController controller(kinematics, p);
+      AvoidanceDiagnostics alone, crowded;
+      const Eigen::VectorXd u_alone = controller.step(q, 0.0, target, {near}, &alone);
+      const Eigen::VectorXd u_crowded = controller.step(q, 0.0, target, all, &crowded);
+      EXPECT_EQ(u_alone, u_crowded);
+      ASSERT_EQ(crowded.obstacles.size(), all.size());
+      EXPECT_TRUE(crowded.obstacles[0].active);
+      EXPECT_FALSE(crowded.obstacles[0].culled);
+      EXPECT_EQ(crowded.obstacles[0].rho, alone.obstacles[0].rho);
+      CollisionWorld exact(kinematics, p.body_radius);
+      exact.updateBody(chain);
+      exact.setObstacles(all);
+      for (std::size_t i = 1; i < all.size(); ++i) {
+        const ObstacleInfluence& inf = crowded.obstacles[i];
+        EXPECT_TRUE(inf.culled) << inf.id;
+        EXPECT_FALSE(inf.active) << inf.id;
+        EXPECT_EQ(inf.tendon_velocity, Eigen::VectorXd::Zero(9)) << inf.id;
+        EXPECT_GE(inf.rho, p.rho0) << inf.id;
+        if (horizon == 0.0) {
+          EXPECT_LE(inf.rho, exact.distance(i).distance + 1e-12) << inf.id;  // rounding
+        }
+      }
+    }
+  }
+}
+
+TEST(AvoidanceController, TheBroadPhaseKeepsObstaclesTheMarginBringsIntoReach) {
+  // A sphere 75 mm from the straight arm, beyond rho0 = 70 mm: culled without a margin; with a
+  // model-error margin of 10 mm (or an uncertain estimate) it is within reach and pushes.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  const Obstacle o = Obstacle::sphere("s", 0.01, {0.1, 0.0, 0.174});  // 0.1 - 0.01 - 0.015
+  AvoidanceDiagnostics diag;
+  AvoidanceController plain(kinematics, unlimited());
+  plain.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  EXPECT_TRUE(diag.obstacles[0].culled);
+  EXPECT_FALSE(diag.obstacles[0].active);
+  AvoidanceParameters p = unlimited();
+  p.model_error_margin = 0.01;
+  AvoidanceController margin(kinematics, p);
+  margin.step(q, 0.0, Eigen::Vector3d::Zero(), {o}, &diag);
+  EXPECT_FALSE(diag.obstacles[0].culled);
+  EXPECT_TRUE(diag.obstacles[0].active);
+  EXPECT_NEAR(diag.obstacles[0].rho, 0.075 - 0.01, 1e-9);
+  p.model_error_margin = 0.0;
+  p.uncertainty_margin = 3.0;
+  AvoidanceController uncertain(kinematics, p);
+  const Eigen::MatrixXd covariance = 1e-5 * Eigen::MatrixXd::Identity(9, 9);  // 3 mm per tendon
+  uncertain.step(q, covariance, 0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {o},
+                 &diag);
+  EXPECT_FALSE(diag.obstacles[0].culled);
+  EXPECT_GT(diag.obstacles[0].margin, 0.005);
+  EXPECT_TRUE(diag.obstacles[0].active);
 }
 
 TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {

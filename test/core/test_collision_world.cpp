@@ -403,3 +403,55 @@ TEST(CollisionWorld, ABodyGivenByItsSamplesIsTheBodyOfThoseSamples) {
   samples.push_back(Eigen::Vector3d(0.0, std::nan(""), 0.3));
   EXPECT_THROW(given.updateBody(samples), std::invalid_argument);
 }
+
+TEST(CollisionWorld, TheLowerBoundNeverExceedsTheDistanceAndIsTightFarAway) {
+  Fixture f;
+  f.setState(bentState());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> coordinate(-0.6, 0.6), size(0.005, 0.08);
+  std::vector<Obstacle> obstacles;
+  for (int i = 0; i < 200; ++i) {
+    Obstacle o;
+    o.id = "o" + std::to_string(i);
+    o.shape = static_cast<ObstacleShape>(i % 4);
+    o.dimensions = o.shape == ObstacleShape::SPHERE ? std::vector<double>{size(rng)}
+                   : o.shape == ObstacleShape::BOX
+                       ? std::vector<double>{size(rng), size(rng), size(rng)}
+                       : std::vector<double>{size(rng), size(rng)};
+    o.pose.linear() = Eigen::AngleAxisd(coordinate(rng) * 5.0, Eigen::Vector3d(1.0, 2.0, 3.0)
+                                                                   .normalized())
+                          .toRotationMatrix();
+    o.pose.translation() = Eigen::Vector3d(coordinate(rng), coordinate(rng), coordinate(rng) + 0.3);
+    obstacles.push_back(o);
+  }
+  f.world.setObstacles(obstacles);
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const double exact = f.world.distance(i).distance;
+    const double bound = f.world.distanceLowerBound(i);
+    EXPECT_LE(bound, exact + 1e-12) << obstacles[i].id;
+  }
+  // A sphere straight above the tip: its bounding sphere is the sphere, and the tip segment's
+  // box ends at the tip, so the bound is exact there.
+  const Eigen::Vector3d tip = f.chain.position(tipOf(2));
+  const Eigen::Vector3d above = tip + Eigen::Vector3d(0.0, 0.0, 0.5);
+  f.world.setObstacles({Obstacle::sphere("far", 0.01, above)});
+  EXPECT_GT(f.world.distanceLowerBound(0), 0.5 - 0.01 - kBody - 0.05);
+  EXPECT_THROW(f.world.distanceLowerBound(1), std::out_of_range);
+}
+
+TEST(CollisionWorld, ABadObstacleLeavesTheHeldOnesInPlace) {
+  Fixture f;
+  f.setState(Eigen::VectorXd::Zero(9));
+  f.world.setObstacles({Obstacle::sphere("a", 0.01, {0.05, 0.0, 0.1})});
+  Obstacle bad = Obstacle::sphere("b", 0.01, {0.0, 0.06, 0.3});
+  bad.linear_velocity.x() = std::nan("");
+  // The first equals the one held (not checked again), the second is not valid.
+  EXPECT_THROW(f.world.setObstacles({Obstacle::sphere("a", 0.01, {0.05, 0.0, 0.1}), bad}),
+               std::invalid_argument);
+  EXPECT_EQ(f.world.numObstacles(), 1u);
+  EXPECT_NEAR(f.world.distance(0).distance, 0.05 - 0.01 - kBody, 1e-9);
+  // Held and unchanged apart from a bad field: checked again, refused.
+  Obstacle changed = Obstacle::sphere("a", 0.01, {0.05, 0.0, 0.1});
+  changed.reference_time = std::nan("");
+  EXPECT_THROW(f.world.setObstacles({changed}), std::invalid_argument);
+}

@@ -66,6 +66,19 @@ TEST(SegmentKinematics, RoundTripTendonConfigurationTendon) {
   EXPECT_LT((segment::configurationToTendon(c, kL, kD) - straight).norm(), 1e-16);
 }
 
+TEST(SegmentKinematics, TranslationAloneIsTheTransformsTranslationToTheBit) {
+  // Both sides of the series threshold (theta^2 = 0.25), straight, and near a full circle.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> curvature(-30.0, 30.0), length(0.05, 0.3);
+  std::vector<Eigen::Vector3d> cases = {{0.0, 0.0, 0.12}, {1e-9, -2e-9, 0.12}, {2.5, 0.0, 0.2},
+                                        {0.0, 25.0, 0.25}};
+  for (int i = 0; i < 200; ++i) cases.emplace_back(curvature(rng), curvature(rng), length(rng));
+  for (const Eigen::Vector3d& c : cases) {
+    const Eigen::Vector3d full = segment::transform(c[0], c[1], c[2], false).translation;
+    EXPECT_EQ(segment::translation(c[0], c[1], c[2]), full) << c.transpose();
+  }
+}
+
 TEST(Kinematics, StraightSegmentClosedForm) {
   Kinematics kin(params(1));
   for (double l : {0.0, 0.01, -0.02}) {
