@@ -9,6 +9,7 @@ avoidance:
   damping: 0.02               # lambda of the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1 [-]
   centering_gain: 1.0         # null-space pull of the tendons toward mid-range [1/s] (not in the paper; 0 = Eq. 14 only)
   combination: qp             # paper_sum = Eq. 14 of the paper (sum of damped pseudo-inverses); priority = repulsions stacked as the primary task, attraction and centering in its null space; qp = bounded QPs per step, repulsions as inequalities, tendon limits as bounds
+  tendon_limits: estimate     # whose tendon deviations the length limits, centering and unwinding act on: estimate (the paper) | actuators (the motors' encoders, topic measured_state; for an arm that is not the constant-curvature model, docs/cosserat.md)
   approach_gain: 0.0          # velocity feed-forward k max(0, v_O . n) n added to Eq. 13 [-] (not in the paper; 0 = off)
   unwind_delay: 1.0           # tendon limits blocking the tip this long, no obstacle within rho0: unwind toward mid-range [s] (not in the paper; 0 = never)
   prediction_horizon: 0.5     # rho measured to the volume each obstacle sweeps over the next T seconds [s] (not in the paper; 0 = the obstacle as it is now)

@@ -24,6 +24,9 @@
   <arg name="node_prefix" default=""/>
   <arg name="estimator_input" default="command"/>
   <arg name="model" default="constant_curvature"/>
+  <arg name="mount" default="config"/>
+  <arg name="tendon_limits" default=""/>
+  <arg name="cosserat_config" default="$(find continuum_navigation)/config/cosserat.yaml"/>
   <arg name="workspace" default="false"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">
     <arg name="scenario" value="circle"/>

@@ -38,6 +38,7 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace continuum_navigation {
@@ -93,6 +94,25 @@ class AvoidanceController {
                        const std::vector<Obstacle>& obstacles,
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
+  /**
+   * @brief step() with the actuators' own tendon deviations (the motors' encoders). With
+   *        avoidance.tendon_limits = actuators the tendon length limits, the centering and the
+   *        unwinding act on these, the kinematics and the distances on the estimate: where the
+   *        arm is not the estimator's model (a Cosserat rod, a real arm) the estimate is the
+   *        constant-curvature pose that matches the sensors, whose tendon deviations need not be
+   *        the actuators', and limits applied to it let an actuator run into its stop while the
+   *        controller believes it has room. With `estimate` they are checked but not used.
+   * @param actuator_state 3 N deviations [m], finite, each within (-L, L); may be empty only
+   *        with tendon_limits = estimate.
+   * @throws std::invalid_argument as step(), and on an actuator state that is missing (with
+   *         `actuators`), of another size, not finite or out of range.
+   */
+  Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
+                       const Eigen::VectorXd& actuator_state, double epsilon,
+                       const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity,
+                       const std::vector<Obstacle>& obstacles,
+                       AvoidanceDiagnostics* diagnostics = nullptr);
+
   /// Forgets what step() carries from one step to the next (the count of steps with the
   /// attraction blocked, the unwinding, the best blocked pose and a stall, an escape under way,
   /// the obstacles that were near the body), e.g. on a new target: the next step is that of a
@@ -115,8 +135,10 @@ class AvoidanceController {
 
  private:
   void validateInputs(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
-                      double epsilon,
+                      const Eigen::VectorXd& actuator_state, double epsilon,
                       const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;
+  /// Throws unless every deviation of `state` lies within (-L, L) (`what` names it).
+  void requireDeviationsInRange(const std::string& what, const Eigen::VectorXd& state) const;
   /// While n < N: u = 0, the gate closed, no distances (the body pose is not known yet).
   Eigen::VectorXd partialStateCommand(const Eigen::VectorXd& estimated_state,
                                       const std::vector<Obstacle>& obstacles,
@@ -158,9 +180,9 @@ class AvoidanceController {
   Eigen::VectorXd limits(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
                          AvoidanceDiagnostics* diag) const;
   /// The escape search when a push is pinned, or again while an escape under way is near.
-  Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
-                         const std::vector<Obstacle>& obstacles, bool any_active,
-                         AvoidanceDiagnostics* diag);
+  Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& limit_state,
+                         const Eigen::VectorXd& u, const std::vector<Obstacle>& obstacles,
+                         bool any_active, AvoidanceDiagnostics* diag);
   /// Counts the step toward the unwinding if the length limits blocked its attraction; flags a
   /// stalled attraction as an unreachable target and returns whether it is stalled.
   bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,

@@ -33,6 +33,18 @@ struct AvoidanceParameters {
   };
   /// `avoidance.combination`: `paper_sum`, `priority` or `qp`.
   Combination combination = Combination::Qp;
+  /// Whose tendon deviations the length limits, the centering and the unwinding act on.
+  enum class TendonLimits {
+    /// The estimate's (the paper: everything from the estimated state).
+    Estimate,
+    /// The actuators' (the motors' encoders; in simulation the plant's state), which the caller
+    /// passes to every step: on an arm that is not the estimator's model the estimate's
+    /// constant-curvature deviations need not be the actuators', and limits applied to them let
+    /// an actuator run into its stop while the controller believes it has room.
+    Actuators,
+  };
+  /// `avoidance.tendon_limits`: `estimate` or `actuators`.
+  TendonLimits tendon_limits = TendonLimits::Estimate;
   double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
   double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
                         ///< 0 disables avoidance, for comparisons)
@@ -102,7 +114,8 @@ struct AvoidanceParameters {
   void validate() const;
 
   /// Calls the visitor with every field by name (`avoidance.<field>` in YAML and `--set`,
-  /// `~avoidance/<field>` on the ROS parameter server); `combination` is a choice.
+  /// `~avoidance/<field>` on the ROS parameter server); `combination` and `tendon_limits` are
+  /// choices.
   void visitFields(FieldVisitor& visitor);
   /// The fields a running controller can change (live tuning, docs/live_tuning.md): all but the
   /// physical quantities shared with the plant (body_radius, the tendon limits, dt).
@@ -113,6 +126,10 @@ struct AvoidanceParameters {
   static std::string combinationName(Combination combination);
   /// @throws std::invalid_argument naming `avoidance.combination` on an unknown name.
   static Combination parseCombination(const std::string& name);
+  /// Name of a TendonLimits value as written in YAML / `--set avoidance.tendon_limits=...`.
+  static std::string tendonLimitsName(TendonLimits limits);
+  /// @throws std::invalid_argument naming `avoidance.tendon_limits` on an unknown name.
+  static TendonLimits parseTendonLimits(const std::string& name);
 
 };
 

@@ -49,8 +49,12 @@
        doc="the static workspace of workspace_config (a mounting plate at z = 0): avoided by the controller, counted in the plant's clearance"/>
   <arg name="workspace_config" default="$(arg config_dir)/workspace.yaml"/>
   <arg name="model" default="constant_curvature"
-       doc="the plant's true body: constant_curvature (the estimator's own model) | cosserat (the Cosserat rod of cosserat_config, docs/cosserat.md; scenarios without obstacles only)"/>
+       doc="the plant's true body: constant_curvature (the estimator's own model) | cosserat (the Cosserat rod of cosserat_config under gravity, docs/cosserat.md)"/>
   <arg name="cosserat_config" default="$(arg config_dir)/cosserat.yaml"/>
+  <arg name="mount" default="config"
+       doc="with model:=cosserat, the direction of gravity in the base frame: config (cosserat_config's gravity_*) | upright (-z) | horizontal (-x) | hanging (+z); its magnitude is cosserat_config's"/>
+  <arg name="tendon_limits" default=""
+       doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's true_state stands in for the motors' encoders); empty: avoidance_config's"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's true_state stands in for the motors' encoders)"/>
 
@@ -69,6 +73,8 @@
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="plant/model" value="$(arg model)"/>
     <rosparam if="$(eval model == 'cosserat')" command="load" file="$(arg cosserat_config)"/>
+    <param if="$(eval model == 'cosserat' and mount != 'config')" name="cosserat/mount"
+           value="$(arg mount)"/>
     <param name="publish_clock" value="$(arg sim_time)"/>
     <param name="speed" type="double" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>
@@ -102,7 +108,10 @@
     <param name="mode" value="$(arg controller_mode)"/>
     <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
     <param if="$(eval eta != '')" name="avoidance/eta" type="double" value="$(arg eta)"/>
+    <param if="$(eval tendon_limits != '')" name="avoidance/tendon_limits"
+           value="$(arg tendon_limits)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
+    <remap from="measured_state" to="true_state"/>
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"

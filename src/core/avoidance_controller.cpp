@@ -94,7 +94,18 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
                                           const Eigen::Vector3d& target_velocity,
                                           const std::vector<Obstacle>& obstacles,
                                           AvoidanceDiagnostics* diagnostics) {
-  validateInputs(estimated_state, covariance, epsilon, target, obstacles);
+  return step(estimated_state, covariance, Eigen::VectorXd(), epsilon, target, target_velocity,
+              obstacles, diagnostics);
+}
+
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state,
+                                          const Eigen::MatrixXd& covariance,
+                                          const Eigen::VectorXd& actuator_state, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const Eigen::Vector3d& target_velocity,
+                                          const std::vector<Obstacle>& obstacles,
+                                          AvoidanceDiagnostics* diagnostics) {
+  validateInputs(estimated_state, covariance, actuator_state, epsilon, target, obstacles);
   validation::requireFinite("target velocity", target_velocity);
   AvoidanceDiagnostics diag;
   diag.epsilon = epsilon;
@@ -117,22 +128,42 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     // gone.
     return finish(holdCommand(estimated_state, &diag), &diag, diagnostics);
   }
-  const Eigen::VectorXd centre = centering(estimated_state, w);
+  // Where the tendon length limits are (AvoidanceParameters::tendon_limits).
+  const bool on_actuators =
+      parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators;
+  const Eigen::VectorXd& limit_state = on_actuators ? actuator_state : estimated_state;
+  const Eigen::VectorXd centre = centering(limit_state, w);
   const bool any_active = anyActive(diag);
-  if (unwinding_.continues(estimated_state, any_active, w)) {
-    return finish(unwindCommand(estimated_state, centre, &diag), &diag, diagnostics);
+  if (unwinding_.continues(limit_state, any_active, w)) {
+    return finish(unwindCommand(limit_state, centre, &diag), &diag, diagnostics);
   }
-  Eigen::VectorXd u = combination_->command(estimated_state, w, terms_, centre, &diag);
-  u = limits(estimated_state, u, &diag);
-  u = escape(estimated_state, u, obstacles, any_active, &diag);
+  Eigen::VectorXd u = combination_->command(limit_state, w, terms_, centre, &diag);
+  u = limits(limit_state, u, &diag);
+  u = escape(estimated_state, limit_state, u, obstacles, any_active, &diag);
   // A stalled attraction: the tip stays where the limits hold it (the combination's command
   // there only chatters between the limits or circles the closest point).
-  if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(estimated_state, &diag);
+  if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(limit_state, &diag);
   return finish(std::move(u), &diag, diagnostics);
 }
 
+void AvoidanceController::requireDeviationsInRange(const std::string& what,
+                                                   const Eigen::VectorXd& state) const {
+  // A tendon length L + l outside (0, 2 L) is no pose of the arm (the estimator keeps within
+  // 0.9 L): the kinematics has no segment for it, and FCL's GJK asserts on the giant body.
+  const double length = kinematics_->parameters().segment_length;
+  for (Eigen::Index j = 0; j < state.size(); ++j) {
+    if (!(std::abs(state[j]) < length)) {
+      throw std::invalid_argument(what + "[" + std::to_string(j) + "] = " +
+                                  validation::formatValue(state[j]) +
+                                  " m is out of range: expected (-L, L), L = " +
+                                  validation::formatValue(length) + " m");
+    }
+  }
+}
+
 void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
-                                         const Eigen::MatrixXd& covariance, double epsilon,
+                                         const Eigen::MatrixXd& covariance,
+                                         const Eigen::VectorXd& actuator_state, double epsilon,
                                          const Eigen::Vector3d& target,
                                          const std::vector<Obstacle>& obstacles) const {
   const int big_n = kinematics_->numSegments();
@@ -142,16 +173,16 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
                                 " entries, expected 3 n with 1 <= n <= " + std::to_string(big_n));
   }
   validation::requireFinite("estimated state", estimated_state);
-  // A tendon length L + l outside (0, 2 L) is no pose of the arm (the estimator keeps within
-  // 0.9 L): the kinematics has no segment for it, and FCL's GJK asserts on the giant body.
-  const double length = kinematics_->parameters().segment_length;
-  for (Eigen::Index j = 0; j < estimated_state.size(); ++j) {
-    if (!(std::abs(estimated_state[j]) < length)) {
-      throw std::invalid_argument("estimated state[" + std::to_string(j) + "] = " +
-                                  validation::formatValue(estimated_state[j]) +
-                                  " m is out of range: expected (-L, L), L = " +
-                                  validation::formatValue(length) + " m");
-    }
+  requireDeviationsInRange("estimated state", estimated_state);
+  if (parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators &&
+      actuator_state.size() == 0) {
+    throw std::invalid_argument(
+        "avoidance.tendon_limits is 'actuators' but the step was given no actuator state");
+  }
+  if (actuator_state.size() != 0) {
+    validation::requireSize("actuator state", actuator_state.size(), 3 * big_n);
+    validation::requireFinite("actuator state", actuator_state);
+    requireDeviationsInRange("actuator state", actuator_state);
   }
   if (covariance.size() != 0) {
     const Eigen::Index m = estimated_state.size();
@@ -372,6 +403,7 @@ Eigen::VectorXd AvoidanceController::limits(const Eigen::VectorXd& estimated_sta
 }
 
 Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_state,
+                                            const Eigen::VectorXd& limit_state,
                                             const Eigen::VectorXd& u,
                                             const std::vector<Obstacle>& obstacles,
                                             bool any_active, AvoidanceDiagnostics* diag) {
@@ -390,6 +422,10 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
     if (pin.pinned || (escaping_ && pin.near)) {
       diag->escape_searched = true;
       command = escape_search_.command(estimated_state, u, obstacles);
+      // The search clamps its moves on the estimate; the actuators' limits have the last word.
+      if (&limit_state != &estimated_state) {
+        command = potential_field::limitCommand(limit_state, command, parameters_, nullptr);
+      }
       diag->escaping = command != u;
     }
   }

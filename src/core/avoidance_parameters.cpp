@@ -18,6 +18,11 @@ const std::pair<AvoidanceParameters::Combination, const char*> kCombinations[] =
     {AvoidanceParameters::Combination::Qp, "qp"},
 };
 
+const std::pair<AvoidanceParameters::TendonLimits, const char*> kTendonLimits[] = {
+    {AvoidanceParameters::TendonLimits::Estimate, "estimate"},
+    {AvoidanceParameters::TendonLimits::Actuators, "actuators"},
+};
+
 }  // namespace
 
 void AvoidanceParameters::validate() const {
@@ -43,6 +48,26 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.uncertainty_margin", uncertainty_margin, 0.0, 10.0);
   requireInRange("avoidance.model_error_margin", model_error_margin, 0.0, 1.0);
   combinationName(combination);  // throws on a value outside the enum
+  tendonLimitsName(tendon_limits);
+}
+
+std::string AvoidanceParameters::tendonLimitsName(TendonLimits limits) {
+  for (const auto& c : kTendonLimits) {
+    if (c.first == limits) return c.second;
+  }
+  throw std::invalid_argument("parameter 'avoidance.tendon_limits' = " +
+                              std::to_string(static_cast<int>(limits)) +
+                              " is not a known choice");
+}
+
+AvoidanceParameters::TendonLimits AvoidanceParameters::parseTendonLimits(const std::string& name) {
+  std::string known;
+  for (const auto& c : kTendonLimits) {
+    if (name == c.second) return c.first;
+    known += std::string(known.empty() ? "" : ", ") + c.second;
+  }
+  throw std::invalid_argument("parameter 'avoidance.tendon_limits' = '" + name +
+                              "' is not valid: expected one of " + known);
 }
 
 std::string AvoidanceParameters::combinationName(Combination combination) {
@@ -93,6 +118,9 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("tendon_max", &tendon_max);
   visitor.field("tendon_velocity_max", &tendon_velocity_max);
   visitor.field("dt", &dt);
+  visitor.choice(
+      "tendon_limits", [this] { return tendonLimitsName(tendon_limits); },
+      [this](const std::string& name) { tendon_limits = parseTendonLimits(name); });
 }
 
 }  // namespace continuum_navigation

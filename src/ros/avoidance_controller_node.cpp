@@ -42,10 +42,12 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   reader.get("estimate_timeout", &estimate_timeout_);
   reader.get("obstacle_timeout", &obstacle_timeout_);
   reader.get("obstacle_fault", &obstacle_fault);
+  reader.get("actuator_timeout", &actuator_timeout_);
   validateParameters(reader, [&] {
     validation::requirePositive(reader.resolve("arrow_scale"), arrow_scale_);
     validation::requirePositive(reader.resolve("estimate_timeout"), estimate_timeout_);
     validation::requireNonNegative(reader.resolve("obstacle_timeout"), obstacle_timeout_);
+    validation::requirePositive(reader.resolve("actuator_timeout"), actuator_timeout_);
     if (obstacle_fault != "hold" && obstacle_fault != "warn") {
       throw std::invalid_argument("parameter " + reader.resolve("obstacle_fault") + " = '" +
                                   obstacle_fault +
@@ -91,6 +93,11 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   estimate_subscriber_ = node_handle_.subscribe("estimated_state", queue_size,
                                                 &AvoidanceControllerNode::onEstimate, this,
                                                 ros::TransportHints().tcpNoDelay());
+  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+    actuator_subscriber_ = node_handle_.subscribe("measured_state", queue_size,
+                                                  &AvoidanceControllerNode::onActuatorState, this,
+                                                  ros::TransportHints().tcpNoDelay());
+  }
   obstacle_subscriber_ =
       node_handle_.subscribe("obstacles", queue_size, &AvoidanceControllerNode::onObstacles, this,
                              ros::TransportHints().tcpNoDelay());
@@ -291,6 +298,16 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
         faults.estimate_age > estimate_timeout_ ? Estimate::kMissing : Estimate::kWaiting;
   }
   faults.target_refused = target_refused_;
+  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+    if (actuator_state_.size() == 0) {
+      faults.actuators = InputFaults::Actuators::kMissing;
+    } else {
+      faults.actuator_age = secondsBetween(now, actuator_time_);
+      if (faults.actuator_age > actuator_timeout_) {
+        faults.actuators = InputFaults::Actuators::kStale;
+      }
+    }
+  }
   if (obstacles_rejected_) {
     faults.obstacles = Obstacles::kRejected;
   } else if (have_obstacles_ && obstacle_timeout_ > 0.0) {
@@ -346,6 +363,7 @@ void AvoidanceControllerNode::restartAfterClockJump(const ros::Time& now) {
   have_obstacles_ = false;
   obstacles_.clear();
   obstacles_rejected_ = false;
+  actuator_state_.resize(0);
   start_time_ = now;
   target_stamp_ = now;  // a moving target goes on from where it is, not from the old stamp
   controller_->resetModes();
@@ -366,11 +384,27 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
   // The static workspace is avoided like the moving obstacles.
   std::vector<Obstacle> obstacles = obstaclesAt(obstacles_, t);
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
-  const Eigen::VectorXd u = controller_->step(state, covariance, epsilon, *desired,
-                                              target_velocity_, obstacles, &diagnostics_);
+  const Eigen::VectorXd u = controller_->step(state, covariance, actuator_state_, epsilon,
+                                              *desired, target_velocity_, obstacles,
+                                              &diagnostics_);
   if (diagnostics_.escape_searched) ++escape_search_steps_;
   if (diagnostics_.escaping) ++escape_steps_;
   return u;
+}
+
+void AvoidanceControllerNode::onActuatorState(const TendonState::ConstPtr& msg) {
+  TendonStateData data;
+  std::string reason;
+  const int n = manipulator_parameters_.num_segments;
+  if (!fromMsg(*msg, n, &data, &reason) || msg->active_segments != n) {
+    ++rejected_actuator_states_;
+    ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring actuator state (%ld so far): %s",
+                      rejected_actuator_states_,
+                      reason.empty() ? "it does not hold every segment" : reason.c_str());
+    return;
+  }
+  actuator_state_ = data.deviations;
+  actuator_time_ = ros::Time::now();
 }
 
 void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
@@ -506,6 +540,13 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
                     "estimate stamped %.3f s from the ROS time (clock or time jump): holding "
                     "(u = 0)",
                     faults.stamp_age);
+  } else if (faults.actuators == InputFaults::Actuators::kMissing) {
+    status.summary(Status::ERROR,
+                   "no actuator state on measured_state yet (avoidance/tendon_limits: "
+                   "actuators): holding (u = 0)");
+  } else if (faults.actuators == InputFaults::Actuators::kStale) {
+    status.summaryf(Status::ERROR, "actuator state stale (%.3f s): holding (u = 0)",
+                    faults.actuator_age);
   } else if (faults.obstacles == Obstacles::kRejected) {
     status.summaryf(obstacle_level, "obstacle array rejected (%s): %s", obstacle_error_.c_str(),
                     obstacle_action);
@@ -560,6 +601,12 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("escape steps", escape_steps_);
   status.add("commands", commands_);
   status.add("hold commands (input missing or stale)", hold_commands_);
+  status.add("tendon limits on",
+             AvoidanceParameters::tendonLimitsName(avoidance_parameters_.tendon_limits));
+  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+    status.add("actuator state age [s]", faults.actuator_age);
+    status.add("rejected actuator states", rejected_actuator_states_);
+  }
   status.add("estimate age [s]", faults.estimate_age);
   status.add("estimate stamp age [s]", faults.stamp_age);
   status.add("ROS time jumps back", clock_jumps_);

@@ -16,7 +16,19 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   const ParameterReader reader(private_node_handle_);
   manipulator_parameters_ = loadManipulatorParameters(reader);
   plant_parameters_ = loadPlantParameters(reader, manipulator_parameters_.segment_length);
-  const CosseratRodParameters cosserat_parameters = loadCosseratRodParameters(reader);
+  CosseratRodParameters cosserat_parameters = loadCosseratRodParameters(reader);
+  std::string mount;
+  reader.get("cosserat/mount", &mount);
+  if (!mount.empty()) {
+    validateParameters(reader, [&] {
+      try {
+        cosserat_parameters.setMount(mount);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("parameter " + reader.resolve("cosserat/mount") + ": " +
+                                    e.what());
+      }
+    });
+  }
   const TrackerParameters tracker_parameters = loadTrackerParameters(reader);
   scenario_ = loadScenario(reader, manipulator_parameters_.num_segments);
   workspace_ = loadWorkspace(reader);

@@ -62,8 +62,8 @@ class ClosedLoopTrial : public ScenarioTrial {
     const MultiStageEkf& estimator = *ctx.estimator;
     const std::vector<Obstacle> now = obstaclesAt(placed_, ctx.time);
     const Eigen::VectorXd u =
-        controller_.step(estimator.state(), estimator.covariance(), estimator.estimationError(),
-                         target_, target_velocity, now, &diag_);
+        controller_.step(estimator.state(), estimator.covariance(), *ctx.true_state,
+                         estimator.estimationError(), target_, target_velocity, now, &diag_);
     if (diag_.gate > 0.0 && std::isnan(gate_open_time_)) gate_open_time_ = ctx.time;
     if (diag_.limits.length_limited > 0 || diag_.limits.velocity_scale < 1.0 ||
         diag_.limits.velocity_limited > 0 || diag_.limits.saturated > 0) {

@@ -75,6 +75,24 @@ double CosseratRodParameters::linearMass() const {
   return backbone_density * kPi * backbone_radius * backbone_radius + added_linear_mass;
 }
 
+void CosseratRodParameters::setMount(const std::string& mount) {
+  const double g = gravity().norm();
+  Eigen::Vector3d direction;
+  if (mount == "upright") {
+    direction = -Eigen::Vector3d::UnitZ();
+  } else if (mount == "horizontal") {
+    direction = -Eigen::Vector3d::UnitX();
+  } else if (mount == "hanging") {
+    direction = Eigen::Vector3d::UnitZ();
+  } else {
+    throw std::invalid_argument("cosserat.mount = '" + mount +
+                                "' is not a mount: expected upright, horizontal or hanging");
+  }
+  gravity_x = g * direction.x();
+  gravity_y = g * direction.y();
+  gravity_z = g * direction.z();
+}
+
 Eigen::Vector3d CosseratRodParameters::gravity() const {
   return Eigen::Vector3d(gravity_x, gravity_y, gravity_z);
 }
@@ -215,7 +233,7 @@ void CosseratRod::balance(const Eigen::Vector3d& body_moment, const Eigen::Vecto
       const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u->cross(r);
       // A tendon at the backbone's far side of a bend sharper than 1 / d has no path.
       if (!(w.z() > 1e-6)) {
-        throw std::runtime_error("Cosserat rod: a bend of curvature " +
+        throw RodSolveError("Cosserat rod: a bend of curvature " +
                                  std::to_string(u->norm()) + " 1/m folds the tendons at " +
                                  std::to_string(120 * j) +
                                  " deg around the backbone (kappa d >= 1)");
@@ -299,7 +317,7 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
     if (unchanged) break;
   }
   if (iterations_ > parameters_.max_iterations) {
-    throw std::runtime_error("Cosserat rod: no equilibrium within " +
+    throw RodSolveError("Cosserat rod: no equilibrium within " +
                              std::to_string(parameters_.max_iterations) + " iterations");
   }
   // The residual of the moment balance with the loads of the final shape.
@@ -391,7 +409,7 @@ const RodShape& CosseratRod::solveForState(const Eigen::VectorXd& deviations) {
     ++approximate_solves_;
     return shape_;
   }
-  throw std::runtime_error(
+  throw RodSolveError(
       "Cosserat rod: no tendon tensions meet the commanded lengths (largest length error " +
       std::to_string(largest_error) + " m)");
 }

@@ -1,5 +1,7 @@
 #include "continuum_navigation/simulation/evaluator.hpp"
 
+#include "continuum_navigation/simulation/cosserat_rod.hpp"
+
 #include "continuum_navigation/simulation/trial_loop.hpp"
 
 #include "continuum_navigation/chi_square.hpp"
@@ -357,7 +359,15 @@ EvaluationResult runEvaluation(const Scenario& scenario, const EvaluationConfig&
         TrialResult& r = result.trials[i];
         r.index = i;
         r.seed = input.seed;
-        runTrial(scenario, input, &r, i == options.timeseries_trial ? &result.timeseries : nullptr);
+        try {
+          runTrial(scenario, input, &r,
+                   i == options.timeseries_trial ? &result.timeseries : nullptr);
+        } catch (const RodSolveError& e) {
+          // A plant without an equilibrium ends its trial, not the run: the rest still measure.
+          r.metrics = Metrics();
+          r.plant_failed = true;
+          r.plant_error = e.what();
+        }
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -378,7 +388,15 @@ EvaluationResult runEvaluation(const Scenario& scenario, const EvaluationConfig&
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  result.summary = summarize(scenario, result.trials);
+  std::vector<TrialResult> completed;
+  for (const TrialResult& t : result.trials) {
+    if (!t.plant_failed) completed.push_back(t);
+  }
+  result.summary = summarize(scenario, completed);
+  // The fractions and quantiles are over the completed trials; "trials" counts all of them.
+  result.summary.set("trials", static_cast<double>(result.trials.size()));
+  result.summary.set("plant_failed_trials",
+                     static_cast<double>(result.trials.size() - completed.size()));
   result.summary.set("wall_time_s", wall);
   result.summary.set("seed", static_cast<double>(options.seed));
   result.summary.set("duration_s", config.duration);
@@ -431,13 +449,17 @@ void writeCsv(const EvaluationResult& result, std::ostream& out) {
       if (std::find(keys.begin(), keys.end(), e.first) == keys.end()) keys.push_back(e.first);
     }
   }
+  const bool any_failed = std::any_of(result.trials.begin(), result.trials.end(),
+                                      [](const TrialResult& t) { return t.plant_failed; });
   out << "trial,seed";
   for (const std::string& k : keys) out << "," << k;
+  if (any_failed) out << ",plant_failed";
   out << "\n";
   for (const TrialResult& t : result.trials) {
     out << t.index << "," << t.seed;
     for (const std::string& k : keys)
       out << "," << (t.metrics.has(k) ? csvNumber(t.metrics.get(k)) : "");
+    if (any_failed) out << "," << (t.plant_failed ? 1 : 0);
     out << "\n";
   }
 }

@@ -64,6 +64,22 @@ void progressBar(int done, int total) {
   std::fflush(stderr);
 }
 
+/// A trial whose plant found no equilibrium is left out of the summary: say so, and why.
+void reportPlantFailures(const EvaluationResult& result) {
+  int failed = 0;
+  const TrialResult* first = nullptr;
+  for (const TrialResult& t : result.trials) {
+    if (!t.plant_failed) continue;
+    ++failed;
+    if (!first) first = &t;
+  }
+  if (failed == 0) return;
+  std::fprintf(stderr,
+               "evaluate: %d of %zu trials stopped where the plant found no equilibrium and are "
+               "left out of the summary (plant_failed_trials); first: trial %d: %s\n",
+               failed, result.trials.size(), first->index, first->plant_error.c_str());
+}
+
 void writeFile(const std::string& path, const std::function<void(std::ostream&)>& write) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write '" + path + "'");
@@ -202,6 +218,7 @@ int main(int argc, char** argv) {
     options.scenario_name = scenario_name;
     if (!quiet) options.progress = progressBar;
     const EvaluationResult result = runEvaluation(*scenario, config, options);
+    reportPlantFailures(result);
     printSummary(result, std::cout);
     if (!json.empty()) writeFile(json, [&](std::ostream& o) { writeJson(result, o); });
     if (!csv.empty()) writeFile(csv, [&](std::ostream& o) { writeCsv(result, o); });

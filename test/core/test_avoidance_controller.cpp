@@ -291,6 +291,57 @@ TEST(AvoidanceController, TheBroadPhaseKeepsObstaclesTheMarginBringsIntoReach) {
   EXPECT_TRUE(diag.obstacles[0].active);
 }
 
+TEST(AvoidanceController, TheTendonLimitsCanActOnTheActuators) {
+  // The estimate has every tendon at mid-range; the actuators have each tendon that the command
+  // on the estimate lengthens at its upper limit. Limits on the actuators hold those tendons.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const Eigen::VectorXd q = state();
+  AvoidanceParameters p;  // the default limits: +-30 mm, 10 mm/s
+  const Eigen::Vector3d target =
+      ChainState(kinematics, q).position(tipOf(2)) + Eigen::Vector3d(0.03, -0.02, 0.0);
+  AvoidanceController on_estimate(kinematics, p);
+  const Eigen::VectorXd none;
+  const Eigen::VectorXd u_estimate =
+      on_estimate.step(q, Eigen::MatrixXd(), none, 0.0, target, Eigen::Vector3d::Zero(), {});
+  Eigen::VectorXd actuators = Eigen::VectorXd::Zero(9);
+  int lengthened = 0;
+  for (int j = 0; j < 9; ++j) {
+    if (u_estimate[j] > 1e-4) {
+      actuators[j] = p.tendon_max;
+      ++lengthened;
+    }
+  }
+  ASSERT_GT(lengthened, 0);
+  ASSERT_LT(lengthened, 9);
+  // Given but not used with limits on the estimate: the same command.
+  EXPECT_EQ(on_estimate.step(q, Eigen::MatrixXd(), actuators, 0.0, target,
+                             Eigen::Vector3d::Zero(), {}),
+            u_estimate);
+  p.tendon_limits = AvoidanceParameters::TendonLimits::Actuators;
+  AvoidanceController on_actuators(kinematics, p);
+  const Eigen::VectorXd u =
+      on_actuators.step(q, Eigen::MatrixXd(), actuators, 0.0, target, Eigen::Vector3d::Zero(), {});
+  for (int j = 0; j < 9; ++j) {
+    EXPECT_LE(actuators[j] + p.dt * u[j], p.tendon_max + 1e-15) << j;
+    EXPECT_GE(actuators[j] + p.dt * u[j], p.tendon_min - 1e-15) << j;
+  }
+  EXPECT_GT(u.norm(), 1e-4);  // the free tendons still move the tip
+  // A missing, short, non-finite or out-of-range actuator state is refused.
+  EXPECT_THROW(on_actuators.step(q, 0.0, target, {}), std::invalid_argument);
+  EXPECT_THROW(on_actuators.step(q, Eigen::MatrixXd(), Eigen::VectorXd::Zero(6), 0.0, target,
+                                 Eigen::Vector3d::Zero(), {}),
+               std::invalid_argument);
+  Eigen::VectorXd bad = actuators;
+  bad[4] = std::nan("");
+  EXPECT_THROW(on_actuators.step(q, Eigen::MatrixXd(), bad, 0.0, target, Eigen::Vector3d::Zero(),
+                                 {}),
+               std::invalid_argument);
+  bad[4] = 0.2;  // beyond L
+  EXPECT_THROW(on_estimate.step(q, Eigen::MatrixXd(), bad, 0.0, target, Eigen::Vector3d::Zero(),
+                                {}),
+               std::invalid_argument);
+}
+
 TEST(AvoidanceController, SeveralObstaclesEachActThroughTheirOwnPsp) {
   const Kinematics kinematics{ManipulatorParameters{}};
   AvoidanceParameters p = unlimited();

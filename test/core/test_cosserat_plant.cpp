@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -83,6 +84,38 @@ TEST(CosseratPlant, ObstacleClearancesAreTheRodsOwn) {
   const double rod = summary("obstacle_middle", "min_clearance_p50", off(true));
   EXPECT_TRUE(std::isfinite(rod));
   EXPECT_GT(std::abs(rod - chain), 1e-3);
+}
+
+TEST(CosseratPlant, ATrialWithoutAnEquilibriumIsCountedNotTheEndOfTheRun) {
+  // Mounted horizontally the fixed point needs several iterations: with one allowed, every rod
+  // solve fails. The run still completes, counting each trial as plant-failed.
+  std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  cosserat(&config);
+  config.cosserat.gravity_z = 0.0;
+  config.cosserat.gravity_x = -9.81;
+  config.cosserat.max_iterations = 1;
+  EvaluationOptions options;
+  options.scenario_name = "zero_input";
+  options.trials = 3;
+  options.threads = 2;
+  const EvaluationResult result = runEvaluation(*scenario, config, options);
+  EXPECT_EQ(result.summary.get("plant_failed_trials"), 3.0);
+  EXPECT_EQ(result.summary.get("trials"), 3.0);
+  for (const TrialResult& t : result.trials) {
+    EXPECT_TRUE(t.plant_failed);
+    EXPECT_NE(t.plant_error.find("Cosserat rod"), std::string::npos) << t.plant_error;
+  }
+  std::ostringstream csv;
+  writeCsv(result, csv);
+  EXPECT_NE(csv.str().find("plant_failed"), std::string::npos);
+  // With the default iterations none fails.
+  config.cosserat.max_iterations = 200;
+  config.duration = 2.0;
+  EXPECT_EQ(runEvaluation(*scenario, config, options).summary.get("plant_failed_trials"), 0.0);
 }
 
 TEST(CosseratPlant, TheModelIsAChoiceByName) {

@@ -277,3 +277,23 @@ TEST(CosseratRod, WhereNewtonStallsTheLengthsAreMetWithinTheActuatorsResolution)
   EXPECT_EQ(soft.approximateSolves(), 0);
   EXPECT_LT(soft.lengthError(), 1e-8);
 }
+
+TEST(CosseratRodParameters, AMountTurnsGravityKeepingItsMagnitude) {
+  CosseratRodParameters p;
+  p.setMount("horizontal");
+  EXPECT_EQ(p.gravity(), Eigen::Vector3d(-9.81, 0.0, 0.0));
+  p.gravity_x = 0.0;
+  p.gravity_y = 3.0;
+  p.gravity_z = 4.0;
+  p.setMount("hanging");
+  EXPECT_EQ(p.gravity(), Eigen::Vector3d(0.0, 0.0, 5.0));
+  p.setMount("upright");
+  EXPECT_EQ(p.gravity(), Eigen::Vector3d(0.0, 0.0, -5.0));
+  try {
+    p.setMount("sideways");
+    FAIL() << "an unknown mount was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("cosserat.mount"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(p.gravity(), Eigen::Vector3d(0.0, 0.0, -5.0));
+}

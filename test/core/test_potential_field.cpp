@@ -219,7 +219,8 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_THROW(table.set("avoidance.rho_0", "1"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
-  EXPECT_EQ(table.keys().size(), 21u);  // 20 numbers and the combination
+  EXPECT_THROW(table.set("avoidance.tendon_limits", "encoders"), std::invalid_argument);
+  EXPECT_EQ(table.keys().size(), 22u);  // 20 numbers, the combination and the tendon limits
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
@@ -227,6 +228,8 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_EQ(table.get("avoidance.combination"), "paper_sum");
   table.set("avoidance.combination", "qp");
   EXPECT_EQ(p.combination, AvoidanceParameters::Combination::Qp);
+  table.set("avoidance.tendon_limits", "actuators");
+  EXPECT_EQ(p.tendon_limits, AvoidanceParameters::TendonLimits::Actuators);
 }
 
 TEST(AvoidanceParameters, ReadsTheConfigFile) {
@@ -275,4 +278,20 @@ TEST(AvoidanceParameters, CombinationIsANamedOption) {
   std::ofstream(file) << "avoidance:\n  combination: priorty\n";
   EXPECT_THROW(readParameterFile<AvoidanceParameters>(file), std::invalid_argument);
   std::remove(file.c_str());
+}
+
+TEST(AvoidanceParameters, TendonLimitsIsANamedOption) {
+  using L = AvoidanceParameters::TendonLimits;
+  EXPECT_EQ(AvoidanceParameters{}.tendon_limits, L::Estimate);
+  EXPECT_EQ(AvoidanceParameters::parseTendonLimits("actuators"), L::Actuators);
+  EXPECT_EQ(AvoidanceParameters::tendonLimitsName(L::Estimate), "estimate");
+  try {
+    AvoidanceParameters::parseTendonLimits("encoders");
+    FAIL() << "accepted 'encoders'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'avoidance.tendon_limits' = 'encoders' is not valid: "
+                                         "expected one of estimate, actuators"),
+              std::string::npos)
+        << e.what();
+  }
 }

@@ -86,6 +86,15 @@ CASES = {
     "controller_obstacle_timeout_out_of_range": (
         "avoidance_controller", {"obstacle_timeout": -1.0},
         ["obstacle_timeout", "= -1 ", "[0, inf)"]),
+    "controller_actuator_timeout_out_of_range": (
+        "avoidance_controller", {"actuator_timeout": 0.0},
+        ["actuator_timeout", "= 0 ", "(0, inf)"]),
+    "controller_unknown_tendon_limits": (
+        "avoidance_controller", {"avoidance/tendon_limits": "encoders"},
+        ["avoidance.tendon_limits", "'encoders'", "estimate, actuators"]),
+    "plant_unknown_mount": (
+        "plant_simulator", {"plant/model": "cosserat", "cosserat/mount": "sideways"},
+        ["cosserat.mount", "'sideways'", "upright, horizontal or hanging"]),
     "controller_unknown_obstacle_fault": (
         "avoidance_controller", {"obstacle_fault": "panic"},
         ["obstacle_fault", "'panic'", "hold, warn"]),

@@ -8,6 +8,9 @@ and, every 25 ms, the inputs of a phase. `~case`:
 - `controller`: two avoidance_controllers run, in `hold/` (~obstacle_fault: hold) and `warn/`
   (warn); this node publishes their estimates and obstacles, and stops, rejects and resumes
   them phase by phase.
+- `actuators`: one avoidance_controller in `actuators/` with the tendon limits on the actuators;
+  this node publishes its estimates, obstacles and actuator states (measured_state), and stops
+  and resumes the actuator states.
 It records every command (stamp, velocities) and every diagnostic status (stamp, level, message)
 and checks them per phase: zero commands at the control rate while an input is missing, the
 fault named on /diagnostics within 0.5 s, and OK with non-zero commands once it clears.
@@ -300,8 +303,59 @@ class ControllerInputs(WatchdogCase):
             self.assertOneCommandPerEstimate(ns, "partial estimate")
 
 
+class ActuatorInputs(WatchdogCase):
+    """A controller with avoidance/tendon_limits: actuators on this node's estimates, obstacles
+    and actuator states (measured_state): none yet, fresh, stopped, resumed."""
+
+    NAMESPACES = ["actuators/"]
+
+    @classmethod
+    def setUpClass(cls):
+        cls.recorder = recorder = Recorder(cls.NAMESPACES)
+        ns = cls.NAMESPACES[0]
+        estimates = rospy.Publisher(ns + "estimated_state", TendonState, queue_size=100)
+        arrays = rospy.Publisher(ns + "obstacles", ObstacleArray, queue_size=100)
+        actuators = rospy.Publisher(ns + "measured_state", TendonState, queue_size=100)
+        recorder.wait_for(lambda: all(p.get_num_connections() > 0
+                                      for p in (estimates, arrays, actuators)))
+
+        def inputs(actuator_state=True):
+            def tick(stamp):
+                arrays.publish(obstacles(stamp))
+                if actuator_state:
+                    actuators.publish(estimate(stamp))
+                estimates.publish(estimate(stamp))
+                return cls.NAMESPACES
+            return tick
+
+        cls.phases = {}
+        cls.phases["no actuator state yet"] = recorder.run(1.0, inputs(actuator_state=False))
+        cls.phases["actuator state"] = recorder.run(1.0, inputs())
+        cls.phases["actuator state stale"] = recorder.run(1.0, inputs(actuator_state=False))
+        cls.phases["actuator state back"] = recorder.run(1.0, inputs())
+        time.sleep(0.3)
+
+    def test_holds_without_the_actuators(self):
+        ns = self.NAMESPACES[0]
+        self.assertHolds(ns, "no actuator state yet", after=0.1)
+        self.assertStatus(ns, "avoidance controller", "no actuator state yet",
+                          DiagnosticStatus.ERROR, "no actuator state")
+        # ~actuator_timeout 0.1 s, then within LATENCY.
+        self.assertHolds(ns, "actuator state stale", after=0.1 + 0.1)
+        self.assertStatus(ns, "avoidance controller", "actuator state stale",
+                          DiagnosticStatus.ERROR, "actuator state stale", within=0.1 + LATENCY)
+
+    def test_moves_with_the_actuators(self):
+        ns = self.NAMESPACES[0]
+        for phase in ("actuator state", "actuator state back"):
+            self.assertMoves(ns, phase, after=0.1)
+            self.assertStatus(ns, "avoidance controller", phase, DiagnosticStatus.OK,
+                              "commanding")
+
+
 if __name__ == "__main__":
     rospy.init_node("watchdog_test")
     case = rospy.get_param("~case")
     rostest.rosrun(PKG, "watchdog_" + case,
-                   {"tracker": TrackerSilent, "controller": ControllerInputs}[case], sys.argv)
+                   {"tracker": TrackerSilent, "controller": ControllerInputs,
+                    "actuators": ActuatorInputs}[case], sys.argv)

@@ -21,6 +21,11 @@
  * (a looping bag) makes the node forget the inputs of the old time line. Obstacles and targets
  * in other frames are transformed with tf without waiting (docs/fault_handling.md).
  *
+ * With `~avoidance/tendon_limits: actuators` the tendon limits act on the actuators' deviations
+ * from `measured_state` (TendonState, e.g. the actuator bridge's from the motors' encoders); while
+ * none has arrived for `~actuator_timeout` the node holds (u = 0): without them it cannot keep the
+ * actuators off their stops.
+ *
  * The gains and margins of `~avoidance` (AvoidanceParameters::visitLiveFields) can change while
  * it runs, through dynamic_reconfigure (LiveTuning, docs/live_tuning.md).
  */
@@ -56,6 +61,7 @@ class AvoidanceControllerNode {
 
  private:
   void onEstimate(const TendonState::ConstPtr& msg);
+  void onActuatorState(const TendonState::ConstPtr& msg);
   void onObstacles(const ObstacleArray::ConstPtr& msg);
   void onTarget(const geometry_msgs::PointStamped::ConstPtr& msg);
   void onTargetState(const TargetState::ConstPtr& msg);
@@ -97,6 +103,10 @@ class AvoidanceControllerNode {
     /// kOld: arrived in time, but stamped more than estimate_timeout from the ROS time.
     enum class Estimate { kFresh, kWaiting, kMissing, kStale, kOld } estimate = Estimate::kFresh;
     enum class Obstacles { kFine, kStale, kRejected } obstacles = Obstacles::kFine;
+    /// With tendon_limits: actuators, the actuators' state: none yet, or older than
+    /// actuator_timeout.
+    enum class Actuators { kFine, kMissing, kStale } actuators = Actuators::kFine;
+    double actuator_age = 0.0;   // [s]
     double estimate_age = 0.0;   // [s]
     double obstacle_age = 0.0;   // [s]
     double stamp_age = 0.0;      // [s] ROS time minus the last estimate's stamp
@@ -107,11 +117,11 @@ class AvoidanceControllerNode {
     }
     /// u = 0 instead of the controller's command.
     bool hold(bool hold_on_obstacles) const {
-      return estimateLost() || estimate == Estimate::kOld ||
+      return estimateLost() || estimate == Estimate::kOld || actuators != Actuators::kFine ||
              (hold_on_obstacles && obstacles != Obstacles::kFine);
     }
     bool operator==(const InputFaults& o) const {
-      return estimate == o.estimate && obstacles == o.obstacles &&
+      return estimate == o.estimate && obstacles == o.obstacles && actuators == o.actuators &&
              target_refused == o.target_refused;
     }
   };
@@ -141,11 +151,13 @@ class AvoidanceControllerNode {
   double estimate_timeout_ = 0.1;  // [s] ROS time: 4 tracker periods without an estimate: hold
   double obstacle_timeout_ = 0.5;  // [s] ROS time: obstacles older than this are stale; 0 = never
   bool hold_on_obstacle_fault_ = true;  // ~obstacle_fault: hold (true) | warn
+  double actuator_timeout_ = 0.1;  // [s] ROS time: actuator state older than this: hold
 
   ros::Publisher command_publisher_;
   ros::Publisher marker_publisher_;
   ros::Publisher target_publisher_;
   ros::Subscriber estimate_subscriber_;
+  ros::Subscriber actuator_subscriber_;  // measured_state, with tendon_limits: actuators
   ros::Subscriber obstacle_subscriber_;
   ros::Subscriber target_subscriber_;
   ros::Subscriber target_state_subscriber_;
@@ -169,6 +181,9 @@ class AvoidanceControllerNode {
   PendingTarget pending_target_;     // waits for a transform of its frame
   bool have_pending_target_ = false;
   ros::Time obstacle_time_;          // ROS time the last accepted obstacle array arrived
+  Eigen::VectorXd actuator_state_;  // the last measured_state's deviations, 3N [m] (or empty)
+  ros::Time actuator_time_;          // ROS time it arrived
+  long rejected_actuator_states_ = 0;
   bool have_estimate_ = false;
   ros::Time estimate_time_;          // ROS time the last accepted estimate arrived
   ros::Time estimate_stamp_;         // its header stamp

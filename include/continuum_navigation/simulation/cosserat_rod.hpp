@@ -27,6 +27,8 @@
 
 #include <Eigen/Core>
 
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace continuum_navigation {
@@ -69,6 +71,12 @@ struct CosseratRodParameters {
   double linearMass() const;          ///< rho A + added_linear_mass [kg/m]
   Eigen::Vector3d gravity() const;    ///< [m/s^2], base frame
   Eigen::Vector3d sensorOffset() const;  ///< [m], end-disk frame
+  /**
+   * @brief Turns gravity, keeping its magnitude, for a mount of the base: "upright" (-z),
+   *        "horizontal" (-x) or "hanging" (+z).
+   * @throws std::invalid_argument naming `cosserat.mount` on another name.
+   */
+  void setMount(const std::string& mount);
 
   /// @throws std::invalid_argument naming `cosserat.<field>`, its value and the allowed range.
   void validate() const;
@@ -93,6 +101,13 @@ struct RodShape {
 /// tendon actuator, and far below what the tracker resolves.
 constexpr double kLengthResolution = 1e-4;
 
+/// The rod has no equilibrium for a state (no tensions meet the commanded lengths, a bend that
+/// folds a tendon, no convergence): a failure of the plant, not of the caller's input.
+class RodSolveError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class CosseratRod {
  public:
   /// @throws std::invalid_argument on invalid parameters.
@@ -103,7 +118,7 @@ class CosseratRod {
    *        fixed-point iteration on the external moments, warm-started from the last solution.
    * @param tensions T of the 3N tendons, segment-major as the state [N], finite and >= 0.
    * @throws std::invalid_argument on a wrong size or a negative or non-finite tension;
-   *         std::runtime_error if the iteration does not converge within max_iterations, or a
+   *         RodSolveError if the iteration does not converge within max_iterations, or a
    *         tendon would be bent around the backbone (kappa d >= 1).
    */
   const RodShape& solve(const Eigen::VectorXd& tensions);
@@ -120,7 +135,7 @@ class CosseratRod {
    *        state out of its reach from there is approached in 2, 4, ... 64 equal steps.
    * @param deviations l [m], finite, each within (-L, L).
    * @throws std::invalid_argument on a wrong size or a value out of range;
-   *         std::runtime_error if no equilibrium is found.
+   *         RodSolveError if no equilibrium is found.
    */
   const RodShape& solveForState(const Eigen::VectorXd& deviations);
   /// Tensions of the last solve [N].

@@ -161,6 +161,11 @@ struct TrialResult {
   /// Pooled tip-error accumulators for the summary's tip_rmse (after full activation).
   double tip_squared_error_sum = 0.0;  ///< sum over samples and tips of |y_hat_i - p_i(x)|^2 [m^2]
   long tip_error_samples = 0;          ///< number of (sample, tip) pairs in the sum
+  /// The plant found no equilibrium during the trial (RodSolveError, plant.model: cosserat): the
+  /// trial stopped there; its metrics are left out of the summary and it is counted in
+  /// plant_failed_trials.
+  bool plant_failed = false;
+  std::string plant_error;  ///< what the plant said, when plant_failed
 };
 
 class Scenario {

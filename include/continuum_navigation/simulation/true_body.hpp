@@ -26,7 +26,7 @@ class TrueBody {
   /**
    * @brief The body for the plant's state (tendon deviations l, 3N [m]): the chain at l, or the
    *        rod's equilibrium for l (CosseratRod::solveForState, warm-started from the last one).
-   * @throws std::runtime_error if the rod finds no equilibrium.
+   * @throws RodSolveError if the rod finds no equilibrium.
    */
   void update(const Eigen::VectorXd& state);
 
