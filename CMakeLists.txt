@@ -18,7 +18,7 @@ endif()
 set(ROS_COMPONENTS
   roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs visualization_msgs diagnostic_msgs
   diagnostic_updater dynamic_reconfigure
-  tf2 tf2_ros tf2_eigen interactive_markers)
+  tf2 tf2_ros tf2_eigen interactive_markers nodelet pluginlib)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
@@ -95,6 +95,12 @@ foreach(node_source ${NODE_SOURCES})
   target_link_libraries(${PROJECT_NAME}_${node} continuum_navigation_ros)
   list(APPEND NODE_TARGETS ${PROJECT_NAME}_${node})
 endforeach()
+
+# --- The three nodes as nodelets (src/nodelets), loadable into one manager: one library, the
+# plugins of nodelet_plugins.xml.
+add_library(continuum_navigation_nodelets src/nodelets/nodelets.cpp)
+target_link_libraries(continuum_navigation_nodelets continuum_navigation_ros)
+list(APPEND NODE_TARGETS continuum_navigation_nodelets)
 
 # --- Benchmarks (Google Benchmark): bench/<name>.cpp -> executable bench_<name>. Built in the
 # devel space for BENCHMARKS.md, never installed.
@@ -174,6 +180,7 @@ install(TARGETS continuum_navigation_ros ${TOOL_TARGETS} ${NODE_TARGETS}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # Scripts the launch files start; the development scripts (tables, plots, benchmarks) stay in
 # the source tree.
 catkin_install_python(PROGRAMS scripts/scenario_monitor.py scripts/play_bag.py scripts/tracker_standin.py

@@ -27,6 +27,8 @@
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>interactive_markers</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <depend>yaml-cpp</depend>
 
   <build_depend>message_generation</build_depend>
@@ -58,4 +60,7 @@
   <test_depend>python3-paramiko</test_depend>
   <!-- Benchmarks (bench/, optional: built when found). -->
   <build_depend>benchmark</build_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -26,6 +26,8 @@
   <arg name="model" default="constant_curvature"/>
   <arg name="mount" default="config"/>
   <arg name="tendon_limits" default=""/>
+  <arg name="process_noise" default=""/>
+  <arg name="nodelet" default="false"/>
   <arg name="cosserat_config" default="$(find continuum_navigation)/config/cosserat.yaml"/>
   <arg name="workspace" default="false"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">

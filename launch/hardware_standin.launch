@@ -8,7 +8,7 @@
        phase:=run        estimation and avoidance of `scenario` through both bridges, with that
                          registration
      roslaunch continuum_navigation hardware_standin.launch phase:=calibrate
-     roslaunch continuum_navigation hardware_standin.launch phase:=run [rviz:=true] -->
+     roslaunch continuum_navigation hardware_standin.launch phase:=run [rviz:=true] [nodelet:=true] -->
 <launch>
   <arg name="phase" default="run" doc="calibrate | run"/>
   <arg name="registration" default="$(env HOME)/.ros/continuum_navigation_standin_registration.yaml"
@@ -26,6 +26,8 @@
   <arg name="summary_file" default="" doc="with monitor: the summary as JSON"/>
   <arg name="queue_size" default="10000"/>
   <arg name="config_dir" default="$(find continuum_navigation)/config"/>
+  <arg name="nodelet" default="false"
+       doc="phase run: pose_estimator and avoidance_controller as nodelets of one manager (docs/ros.md#nodelets)"/>
   <arg name="calibrate" value="$(eval phase == 'calibrate')"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -82,14 +84,21 @@
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>
   <group unless="$(arg calibrate)">
-    <node name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
+    <node if="$(arg nodelet)" name="continuum_navigation_manager" pkg="nodelet" type="nodelet"
+          args="manager" output="$(arg output)"/>
+    <node name="pose_estimator" pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
+          type="$(eval 'nodelet' if nodelet else 'pose_estimator')"
+          args="$(eval 'load continuum_navigation/PoseEstimator continuum_navigation_manager' if nodelet else '')"
           output="$(arg output)">
       <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
       <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
       <param name="input" value="measured_state"/>
       <param name="queue_size" value="$(arg queue_size)"/>
     </node>
-    <node name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
+    <node name="avoidance_controller"
+          pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
+          type="$(eval 'nodelet' if nodelet else 'avoidance_controller')"
+          args="$(eval 'load continuum_navigation/AvoidanceController continuum_navigation_manager' if nodelet else '')"
           output="$(arg output)">
       <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
       <rosparam command="load" file="$(arg config_dir)/avoidance.yaml"/>

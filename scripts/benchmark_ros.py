@@ -27,7 +27,9 @@ Options of both modes:
   --realtime-priority P
                     start the three nodes with SCHED_FIFO priority P (the launch files'
                     node_prefix:="chrt -f P"; needs root or CAP_SYS_NICE) and run this probe at
-                    the same priority, so that its receive timestamps are not delayed by the load.
+                    the same priority, so that its receive timestamps are not delayed by the load;
+  --nodelet         the three nodes as nodelets of one manager (nodelet:=true): CPU and memory
+                    are the manager process's, all three together.
 
 Each run uses its own ROS master on a free port. Results are printed as JSON (one line, prefix
 RESULT) and a readable summary.
@@ -46,6 +48,8 @@ import xmlrpc.client
 os.environ["PATH"] = "/usr/bin:" + os.environ.get("PATH", "")
 
 NODES = ["/plant_simulator", "/pose_estimator", "/avoidance_controller"]
+# With --nodelet the three run in this one process (the loaders of NODES only wait on a bond).
+MANAGER = ["/continuum_navigation_manager"]
 PKG = "continuum_navigation"
 CLOCK_TICK = os.sysconf("SC_CLK_TCK")
 PAGE = os.sysconf("SC_PAGE_SIZE")
@@ -63,6 +67,8 @@ def start_pipeline(options, args, log_path):
     """roslaunch of the scenario on a fresh master; returns the Popen."""
     if options.realtime_priority:
         args = args + ["node_prefix:=chrt -f %d" % options.realtime_priority]
+    if options.nodelet:
+        args = args + ["nodelet:=true"]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
     os.environ["ROS_HOSTNAME"] = "localhost"
@@ -176,7 +182,8 @@ def realtime(options):
         wait_for_master()
         probe_priority(options)
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
-        pids = {name: node_pid(name) for name in NODES}
+        nodes = MANAGER if options.nodelet else NODES
+        pids = {name: node_pid(name) for name in nodes}
         probe = Probe()
         time.sleep(options.warmup)
         cpu0 = {n: cpu_seconds(p) for n, p in pids.items()}
@@ -210,7 +217,7 @@ def realtime(options):
               tracker_rate, wall, result["latency_ms"]["p50"], result["latency_ms"]["p90"],
               result["latency_ms"]["p99"], result["latency_ms"]["max"], len(latencies),
               100.0 * result["latency_ms"]["share_within_2ms"]))
-    for n in NODES:
+    for n in nodes:
         print("%-22s CPU %5.2f %% of one core  RSS max %6.1f MiB  (VmHWM %6.1f MiB)" % (
             n, cpu[n], rss[n] / 1024.0, hwm[n] / 1024.0))
     return result
@@ -289,6 +296,9 @@ def main():
         p.add_argument("--load", type=int, default=0, help="busy-loop processes during the run")
         p.add_argument("--realtime-priority", type=int, default=0,
                        help="SCHED_FIFO priority of the nodes and the probe (0 = normal)")
+        p.add_argument("--nodelet", action="store_true",
+                       help="the three nodes as nodelets of one manager (nodelet:=true); CPU "
+                            "and memory are then the manager's, all three together")
     options = parser.parse_args()
     if options.realtime_priority:
         # Fails here, before anything starts, without the privilege; the probe takes the priority
@@ -303,6 +313,7 @@ def main():
         stop_load(load_processes)
     result["load_processes"] = options.load
     result["realtime_priority"] = options.realtime_priority
+    result["nodelet"] = options.nodelet
     result["loadavg_before"] = load
     result["loadavg_after"] = os.getloadavg()
     result["command"] = " ".join(["scripts/benchmark_ros.py"] + sys.argv[1:])

@@ -15,7 +15,7 @@ DEBIAN_PACKAGES=(
   python3-diagnostic-msgs python3-visualization-msgs iproute2 python3-pil xdotool x11-utils
   openssh-server openssh-client python3-paramiko libsensor-msgs-dev python3-sensor-msgs
   clang libclang-rt-14-dev libdynamic-reconfigure-config-init-mutex-dev
-  python3-dynamic-reconfigure
+  python3-dynamic-reconfigure libnodeletlib-dev libnodeletlib-tools python3-nodelet
 )
 # clang (14 on Debian 12) builds the fuzz target (scripts/run_fuzz); its libFuzzer, ASan and UBSan
 # runtimes are in libclang-rt-14-dev, only recommended by clang.

@@ -8,6 +8,8 @@
 -->
 <launch>
   <arg name="scenario" doc="scenario file name in config/scenarios/, without .yaml"/>
+  <arg name="process_noise" default=""
+       doc="override estimator/process_noise Q [m^2] (e.g. 1.0e-8 for a plant that is not the model: model:=cosserat)"/>
   <arg name="activation" default=""
        doc="override estimator/activation: normalised_innovation | filtered_residual | single_sample | all_segments"/>
   <arg name="rviz" default="true" doc="start rviz with rviz_config"/>
@@ -43,6 +45,10 @@
   <arg name="plant" default="true" doc="start plant_simulator here"/>
   <arg name="estimator" default="true" doc="start pose_estimator here"/>
   <arg name="controller" default="true" doc="start avoidance_controller here"/>
+  <arg name="nodelet" default="false"
+       doc="run plant_simulator, pose_estimator and avoidance_controller as nodelets in one manager process (messages passed as shared pointers, docs/ros.md#nodelets)"/>
+  <arg name="nodelet_manager" default="continuum_navigation_manager" doc="with nodelet:=true, the manager's name"/>
+  <arg name="nodelet_threads" default="2" doc="with nodelet:=true, the manager's worker threads"/>
   <arg name="node_prefix" default=""
        doc="launch-prefix of the three nodes, e.g. 'chrt -f 50' for real-time priority (root or CAP_SYS_NICE)"/>
   <arg name="workspace" default="false"
@@ -61,9 +67,20 @@
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <include if="$(eval machines != '')" file="$(arg machines)"/>
 
-  <node if="$(arg plant)" name="plant_simulator" pkg="continuum_navigation" type="plant_simulator"
-        required="true" output="$(arg output)" machine="$(arg plant_machine)"
+  <!-- nodelet:=true: the three nodes are nodelets of one manager (same names, parameters and
+       topics); the manager takes node_prefix, and the plant's machine. -->
+  <node if="$(arg nodelet)" name="$(arg nodelet_manager)" pkg="nodelet" type="nodelet"
+        args="manager" required="true" output="$(arg output)" machine="$(arg plant_machine)"
         launch-prefix="$(arg node_prefix)">
+    <param name="num_worker_threads" value="$(arg nodelet_threads)"/>
+  </node>
+
+  <node if="$(arg plant)" name="plant_simulator"
+        pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
+        type="$(eval 'nodelet' if nodelet else 'plant_simulator')"
+        args="$(eval 'load continuum_navigation/PlantSimulator ' + nodelet_manager if nodelet else '')"
+        required="true" output="$(arg output)" machine="$(arg plant_machine)"
+        launch-prefix="$(eval '' if nodelet else node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
@@ -88,20 +105,30 @@
   <!-- The plant simulator is required: it ends the run. The estimator and the controller are
        restarted when they die; meanwhile the controller's watchdog holds the arm (u = 0), and
        after a restart it holds until the estimate covers every segment again. -->
-  <node if="$(arg estimator)" name="pose_estimator" pkg="continuum_navigation" type="pose_estimator"
-        respawn="true" respawn_delay="1" output="$(arg output)" machine="$(arg estimator_machine)"
-        launch-prefix="$(arg node_prefix)">
+  <node if="$(arg estimator)" name="pose_estimator"
+        pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
+        type="$(eval 'nodelet' if nodelet else 'pose_estimator')"
+        args="$(eval 'load continuum_navigation/PoseEstimator ' + nodelet_manager if nodelet else '')"
+        respawn="true" respawn_delay="1" output="$(arg output)"
+        machine="$(eval plant_machine if nodelet else estimator_machine)"
+        launch-prefix="$(eval '' if nodelet else node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
+    <param if="$(eval process_noise != '')" name="estimator/process_noise" type="double"
+           value="$(arg process_noise)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="input" value="$(arg estimator_input)"/>
     <remap from="measured_state" to="true_state"/>
   </node>
 
-  <node if="$(arg controller)" name="avoidance_controller" pkg="continuum_navigation" type="avoidance_controller"
-        respawn="true" respawn_delay="1" output="$(arg output)" machine="$(arg controller_machine)"
-        launch-prefix="$(arg node_prefix)">
+  <node if="$(arg controller)" name="avoidance_controller"
+        pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
+        type="$(eval 'nodelet' if nodelet else 'avoidance_controller')"
+        args="$(eval 'load continuum_navigation/AvoidanceController ' + nodelet_manager if nodelet else '')"
+        respawn="true" respawn_delay="1" output="$(arg output)"
+        machine="$(eval plant_machine if nodelet else controller_machine)"
+        launch-prefix="$(eval '' if nodelet else node_prefix)">
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <!-- No scenario here: the target streams from plant_simulator on target_state. -->

@@ -8,6 +8,7 @@
 #include "continuum_navigation/ros/world_frame.hpp"
 #include "continuum_navigation/validation.hpp"
 
+#include <boost/make_shared.hpp>
 #include <continuum_navigation/TendonVelocity.h>
 
 #include <visualization_msgs/InteractiveMarker.h>
@@ -455,7 +456,9 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
   std_msgs::Header header;
   header.stamp = msg->header.stamp;
   header.frame_id = world_frame_;
-  command_publisher_.publish(toMsg(u, diagnostics_.gate, header));
+  // A shared pointer: in one nodelet manager the plant and the estimator get it without a copy.
+  command_publisher_.publish(
+      boost::make_shared<TendonVelocity>(toMsg(u, diagnostics_.gate, header)));
   ++commands_;
   holding_ = hold;
   if (have_target_ && !zero_mode_) {

@@ -4,6 +4,7 @@
 #include "continuum_navigation/ros/markers.hpp"
 #include "continuum_navigation/validation.hpp"
 
+#include <boost/make_shared.hpp>
 #include <continuum_navigation/TargetState.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Float64.h>
@@ -243,7 +244,8 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
 
   body_->update(plant_->state());
   std::vector<Obstacle> obstacles = obstaclesAt(scenario_.obstacles, tau);
-  obstacle_publisher_.publish(toMsg(obstacles, header));
+  // Shared pointers: in one nodelet manager the other nodelets get them without a copy.
+  obstacle_publisher_.publish(boost::make_shared<ObstacleArray>(toMsg(obstacles, header)));
   // The true clearance counts the static workspace too (the controller has it from its own
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
@@ -273,7 +275,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   truth.num_segments = truth.active_segments = manipulator_parameters_.num_segments;
   truth.deviations = plant_->state();
   truth.tip_positions = body_->tipPositions();
-  state_publisher_.publish(toMsg(truth, header));
+  state_publisher_.publish(boost::make_shared<TendonState>(toMsg(truth, header)));
   std::vector<Eigen::Isometry3d> sample_poses;
   for (const BackbonePoint& p : kinematics_->backboneSamples()) {
     sample_poses.push_back(body_->pose(p));
@@ -297,7 +299,8 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   }
 
   // Last: the tracker frame drives the estimator and, through it, the controller.
-  tracker_publisher_.publish(toMsg(tracker_->measureAt(body_->sensorPositions()), header));
+  tracker_publisher_.publish(boost::make_shared<TipPositions>(
+      toMsg(tracker_->measureAt(body_->sensorPositions()), header)));
 
   if (publish_clock_) {
     waiting_for_command_ = true;

@@ -7,6 +7,7 @@
 #include "continuum_navigation/ros/world_frame.hpp"
 #include "continuum_navigation/validation.hpp"
 
+#include <boost/make_shared.hpp>
 #include <continuum_navigation/TendonState.h>
 
 #include <visualization_msgs/MarkerArray.h>
@@ -382,7 +383,8 @@ void PoseEstimator::publish(const ros::Time& stamp) {
                                               "body_covariance"));
     }
   }
-  state_publisher_.publish(toMsg(data, header));
+  // A shared pointer: in one nodelet manager the controller gets it without a copy.
+  state_publisher_.publish(boost::make_shared<TendonState>(toMsg(data, header)));
   if (want_body) body_covariance_publisher_.publish(body);
   output_diagnostic_->tick(stamp);
   tf_publisher_->publish(estimator_->ekf().chain(), stamp);

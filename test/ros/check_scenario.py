@@ -15,6 +15,9 @@ Private parameters (each check runs only if its parameter is set):
   ~expect_status             list of "task|LEVEL|text": some /diagnostics status of that task
                              (OK, WARN or ERROR) whose message contains text, during the run
   ~forbid_status             list of texts no /diagnostics status message may contain
+  ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
+                             nodelets (asked before the run starts: the plant waits for this
+                             node's subscription, and its end shuts the manager down)
   ~wall_timeout [s]          give up after this much wall time
 """
 import math
@@ -44,6 +47,7 @@ class ScenarioTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.until = rospy.get_param("~until")
+        cls.loaded_nodelets = cls.list_nodelets()
         cls.monitor = ScenarioMonitor()
         cls.monitor.subscribe()
         cls.last_estimate = None
@@ -58,6 +62,16 @@ class ScenarioTest(unittest.TestCase):
         cls.summary = cls.monitor.summary()
         cls.frames_ok, cls.frames_error = cls.resolve_frames()
         print("scenario summary: %s" % cls.summary)
+
+    @classmethod
+    def list_nodelets(cls):
+        expected = rospy.get_param("~expect_nodelets", None)
+        if not expected:
+            return None
+        from nodelet.srv import NodeletList
+        service = "/%s/list" % expected["manager"]
+        rospy.wait_for_service(service, timeout=30.0)
+        return rospy.ServiceProxy(service, NodeletList)().nodelets
 
     @classmethod
     def resolve_frames(cls):
@@ -152,6 +166,11 @@ class ScenarioTest(unittest.TestCase):
         self.assertTrue(math.isfinite(error), "no target error")
         self.assertLess(error, limit, "tip %.2f mm from the target" % (1e3 * error))
 
+    def test_nodelets(self):
+        expected = rospy.get_param("~expect_nodelets")
+        self.assertEqual(sorted(self.loaded_nodelets),
+                         sorted("/" + name for name in expected["nodelets"]))
+
     def test_frames(self):
         self.assertTrue(self.frames_ok, self.frames_error)
 
@@ -183,7 +202,8 @@ CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clea
           "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
           "test_outliers_gated": "~min_gated_outliers",
           "test_expected_status": "~expect_status",
-          "test_forbidden_status": "~forbid_status"}
+          "test_forbidden_status": "~forbid_status",
+          "test_nodelets": "~expect_nodelets"}
 
 if __name__ == "__main__":
     rospy.init_node("check_scenario")
