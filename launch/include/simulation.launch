@@ -8,6 +8,8 @@
 -->
 <launch>
   <arg name="scenario" doc="scenario file name in config/scenarios/, without .yaml"/>
+  <arg name="lockstep_timeout" default="1.0"
+       doc="lock step (sim_time): how long the plant waits for a step's command, and the estimator for the command of a frame's interval, before each goes on [s wall]; the same for both, so that the estimator never predicts with an older command than the plant applied"/>
   <arg name="process_noise" default=""
        doc="override estimator/process_noise Q [m^2] (e.g. 1.0e-8 for a plant that is not the model: model:=cosserat)"/>
   <arg name="activation" default=""
@@ -88,6 +90,7 @@
            value="$(arg duration)"/>
     <param if="$(eval seed != '')" name="tracker/seed" value="$(arg seed)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
+    <param name="lockstep_timeout" type="double" value="$(arg lockstep_timeout)"/>
     <param name="plant/model" value="$(arg model)"/>
     <rosparam if="$(eval model == 'cosserat')" command="load" file="$(arg cosserat_config)"/>
     <param if="$(eval model == 'cosserat' and mount != 'config')" name="cosserat/mount"
@@ -119,6 +122,7 @@
            value="$(arg process_noise)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="input" value="$(arg estimator_input)"/>
+    <param if="$(arg sim_time)" name="command_wait" type="double" value="$(arg lockstep_timeout)"/>
     <remap from="measured_state" to="true_state"/>
   </node>
 
