@@ -137,6 +137,10 @@ class AvoidanceController {
   void validateInputs(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
                       const Eigen::VectorXd& actuator_state, double epsilon,
                       const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;
+  /// AvoidanceParameters::tendon_limits is `actuators`.
+  bool limitsOnActuators() const {
+    return parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators;
+  }
   /// Throws unless every deviation of `state` lies within (-L, L) (`what` names it).
   void requireDeviationsInRange(const std::string& what, const Eigen::VectorXd& state) const;
   /// While n < N: u = 0, the gate closed, no distances (the body pose is not known yet).

@@ -78,7 +78,7 @@ Eigen::Vector3d configurationToTendon(const SegmentConfiguration& config, double
  */
 SegmentTransform transform(double u, double v, double s, bool with_derivatives);
 
-/// The translation of transform() alone, the same value to the bit, at about half the cost [m].
+/// The translation of transform() alone, the same value to the bit, without the rotation [m].
 Eigen::Vector3d translation(double u, double v, double s);
 
 }  // namespace segment

@@ -129,9 +129,7 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
     return finish(holdCommand(estimated_state, &diag), &diag, diagnostics);
   }
   // Where the tendon length limits are (AvoidanceParameters::tendon_limits).
-  const bool on_actuators =
-      parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators;
-  const Eigen::VectorXd& limit_state = on_actuators ? actuator_state : estimated_state;
+  const Eigen::VectorXd& limit_state = limitsOnActuators() ? actuator_state : estimated_state;
   const Eigen::VectorXd centre = centering(limit_state, w);
   const bool any_active = anyActive(diag);
   if (unwinding_.continues(limit_state, any_active, w)) {
@@ -174,8 +172,7 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
   }
   validation::requireFinite("estimated state", estimated_state);
   requireDeviationsInRange("estimated state", estimated_state);
-  if (parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators &&
-      actuator_state.size() == 0) {
+  if (limitsOnActuators() && actuator_state.size() == 0) {
     throw std::invalid_argument(
         "avoidance.tendon_limits is 'actuators' but the step was given no actuator state");
   }
@@ -423,7 +420,7 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
       diag->escape_searched = true;
       command = escape_search_.command(estimated_state, u, obstacles);
       // The search clamps its moves on the estimate; the actuators' limits have the last word.
-      if (&limit_state != &estimated_state) {
+      if (limitsOnActuators()) {
         command = potential_field::limitCommand(limit_state, command, parameters_, nullptr);
       }
       diag->escaping = command != u;

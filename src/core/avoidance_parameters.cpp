@@ -3,8 +3,10 @@
 #include "continuum_navigation/validation.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace continuum_navigation {
@@ -22,6 +24,30 @@ const std::pair<AvoidanceParameters::TendonLimits, const char*> kTendonLimits[] 
     {AvoidanceParameters::TendonLimits::Estimate, "estimate"},
     {AvoidanceParameters::TendonLimits::Actuators, "actuators"},
 };
+
+/// The name of `value` in a choice's table; `field` names the parameter in the error.
+template <typename Choice, std::size_t N>
+std::string choiceName(const std::pair<Choice, const char*> (&table)[N], Choice value,
+                       const char* field) {
+  for (const auto& c : table) {
+    if (c.first == value) return c.second;
+  }
+  throw std::invalid_argument(std::string("parameter 'avoidance.") + field + "' = " +
+                              std::to_string(static_cast<int>(value)) + " is not a known choice");
+}
+
+/// The value named `name` in a choice's table; the error lists the names.
+template <typename Choice, std::size_t N>
+Choice parseChoice(const std::pair<Choice, const char*> (&table)[N], const std::string& name,
+                   const char* field) {
+  std::string known;
+  for (const auto& c : table) {
+    if (name == c.second) return c.first;
+    known += std::string(known.empty() ? "" : ", ") + c.second;
+  }
+  throw std::invalid_argument(std::string("parameter 'avoidance.") + field + "' = '" + name +
+                              "' is not valid: expected one of " + known);
+}
 
 }  // namespace
 
@@ -52,41 +78,19 @@ void AvoidanceParameters::validate() const {
 }
 
 std::string AvoidanceParameters::tendonLimitsName(TendonLimits limits) {
-  for (const auto& c : kTendonLimits) {
-    if (c.first == limits) return c.second;
-  }
-  throw std::invalid_argument("parameter 'avoidance.tendon_limits' = " +
-                              std::to_string(static_cast<int>(limits)) +
-                              " is not a known choice");
+  return choiceName(kTendonLimits, limits, "tendon_limits");
 }
 
 AvoidanceParameters::TendonLimits AvoidanceParameters::parseTendonLimits(const std::string& name) {
-  std::string known;
-  for (const auto& c : kTendonLimits) {
-    if (name == c.second) return c.first;
-    known += std::string(known.empty() ? "" : ", ") + c.second;
-  }
-  throw std::invalid_argument("parameter 'avoidance.tendon_limits' = '" + name +
-                              "' is not valid: expected one of " + known);
+  return parseChoice(kTendonLimits, name, "tendon_limits");
 }
 
 std::string AvoidanceParameters::combinationName(Combination combination) {
-  for (const auto& c : kCombinations) {
-    if (c.first == combination) return c.second;
-  }
-  throw std::invalid_argument(
-      "parameter 'avoidance.combination' = " + std::to_string(static_cast<int>(combination)) +
-      " is not a known combination");
+  return choiceName(kCombinations, combination, "combination");
 }
 
 AvoidanceParameters::Combination AvoidanceParameters::parseCombination(const std::string& name) {
-  std::string known;
-  for (const auto& c : kCombinations) {
-    if (name == c.second) return c.first;
-    known += std::string(known.empty() ? "" : ", ") + c.second;
-  }
-  throw std::invalid_argument("parameter 'avoidance.combination' = '" + name +
-                              "' is not valid: expected one of " + known);
+  return parseChoice(kCombinations, name, "combination");
 }
 
 void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {

@@ -43,7 +43,8 @@ PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
 EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParameters& parameters)
     : parameters_(parameters), predicted_chain_(kinematics) {
   for (std::size_t k = 0; k < kEscapeInstants; ++k) {
-    predicted_worlds_.push_back(std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
+    predicted_worlds_.push_back(
+        std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
   }
 }
 

@@ -18,7 +18,8 @@ constexpr double kTwoPiOverThree = 2.0943951023931954923;
 constexpr double kSeriesThreshold = 0.25;
 constexpr int kSeriesTerms = 9;
 
-/// Sum_k (-x)^k / (2k+m)! and its derivative in x, for m = 1 (f0), 2 (f1), 3 (f2).
+/// Sum_k (-x)^k / (2k+m)! and (unless derivative is null) its derivative in x, for m = 1 (f0),
+/// 2 (f1), 3 (f2).
 void series(double x, int m, double* value, double* derivative) {
   double factorial = 1.0;  // (2k+m)!
   for (int i = 2; i <= m; ++i) factorial *= i;
@@ -28,26 +29,12 @@ void series(double x, int m, double* value, double* derivative) {
   for (int k = 0; k < kSeriesTerms; ++k) {
     if (k > 0) factorial *= (2.0 * k + m - 1) * (2.0 * k + m);
     v += power / factorial;
-    if (k > 0) dv += k * power_prev / factorial;
+    if (derivative && k > 0) dv += k * power_prev / factorial;
     power_prev = -power;  // d/dx (-x)^(k+1) = -(k+1) (-x)^k
     power *= -x;
   }
   *value = v;
-  *derivative = dv;
-}
-
-/// The value of series() alone, by the same operations.
-double seriesValue(double x, int m) {
-  double factorial = 1.0;
-  for (int i = 2; i <= m; ++i) factorial *= i;
-  double power = 1.0;
-  double v = 0.0;
-  for (int k = 0; k < kSeriesTerms; ++k) {
-    if (k > 0) factorial *= (2.0 * k + m - 1) * (2.0 * k + m);
-    v += power / factorial;
-    power *= -x;
-  }
-  return v;
+  if (derivative) *derivative = dv;
 }
 
 struct ArcFunctions {
@@ -55,23 +42,31 @@ struct ArcFunctions {
   double df0, df1;    // derivatives with respect to x = t^2
 };
 
-ArcFunctions arcFunctions(double x) {
-  ArcFunctions a;
+/// f0 and f1 of theta^2 = x, and with `with_derivatives` also f2, df0 and df1 (else left 0):
+/// the pose needs the first two, its derivatives the rest.
+ArcFunctions arcFunctions(double x, bool with_derivatives) {
+  ArcFunctions a{0.0, 0.0, 0.0, 0.0, 0.0};
   if (x < kSeriesThreshold) {
-    double unused;
-    series(x, 1, &a.f0, &a.df0);
-    series(x, 2, &a.f1, &a.df1);
-    series(x, 3, &a.f2, &unused);
+    series(x, 1, &a.f0, with_derivatives ? &a.df0 : nullptr);
+    series(x, 2, &a.f1, with_derivatives ? &a.df1 : nullptr);
+    if (with_derivatives) series(x, 3, &a.f2, nullptr);
   } else {
     const double t = std::sqrt(x);
     const double st = std::sin(t), ct = std::cos(t);
     a.f0 = st / t;
     a.f1 = (1.0 - ct) / x;
-    a.f2 = (t - st) / (x * t);
-    a.df0 = (t * ct - st) / (2.0 * x * t);
-    a.df1 = (t * st - 2.0 * (1.0 - ct)) / (2.0 * x * x);
+    if (with_derivatives) {
+      a.f2 = (t - st) / (x * t);
+      a.df0 = (t * ct - st) / (2.0 * x * t);
+      a.df1 = (t * st - 2.0 * (1.0 - ct)) / (2.0 * x * x);
+    }
   }
   return a;
+}
+
+/// The arc's end point relative to its base (Eq. 2's translation) from f0 and f1 [m].
+Eigen::Vector3d arcTranslation(const ArcFunctions& a, double u, double v, double s) {
+  return Eigen::Vector3d(s * s * a.f1 * u, s * s * a.f1 * v, s * a.f0);
 }
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& w) {
@@ -145,14 +140,14 @@ Eigen::Vector3d configurationToTendon(const SegmentConfiguration& config, double
 SegmentTransform transform(double u, double v, double s, bool with_derivatives) {
   const double kk = u * u + v * v;
   const double x = s * s * kk;  // theta^2
-  const ArcFunctions a = arcFunctions(x);
+  const ArcFunctions a = arcFunctions(x, with_derivatives);
   const Eigen::Vector3d omega(-v * s, u * s, 0.0);
   const Eigen::Matrix3d w = skew(omega);
   const Eigen::Matrix3d w2 = w * w;
 
   SegmentTransform out;
   out.rotation = Eigen::Matrix3d::Identity() + a.f0 * w + a.f1 * w2;
-  out.translation << s * s * a.f1 * u, s * s * a.f1 * v, s * a.f0;
+  out.translation = arcTranslation(a, u, v, s);
   if (!with_derivatives) return out;
 
   const double s2 = s * s;
@@ -181,17 +176,7 @@ SegmentTransform transform(double u, double v, double s, bool with_derivatives) 
 }
 
 Eigen::Vector3d translation(double u, double v, double s) {
-  const double x = s * s * (u * u + v * v);
-  double f0, f1;
-  if (x < kSeriesThreshold) {
-    f0 = seriesValue(x, 1);
-    f1 = seriesValue(x, 2);
-  } else {
-    const double t = std::sqrt(x);
-    f0 = std::sin(t) / t;
-    f1 = (1.0 - std::cos(t)) / x;
-  }
-  return Eigen::Vector3d(s * s * f1 * u, s * s * f1 * v, s * f0);
+  return arcTranslation(arcFunctions(s * s * (u * u + v * v), false), u, v, s);
 }
 
 }  // namespace segment

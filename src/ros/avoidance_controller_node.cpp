@@ -396,12 +396,10 @@ Eigen::VectorXd AvoidanceControllerNode::command(const TendonState& msg,
 void AvoidanceControllerNode::onActuatorState(const TendonState::ConstPtr& msg) {
   TendonStateData data;
   std::string reason;
-  const int n = manipulator_parameters_.num_segments;
-  if (!fromMsg(*msg, n, &data, &reason) || msg->active_segments != n) {
+  if (!fullStateFromMsg(*msg, manipulator_parameters_.num_segments, &data, &reason)) {
     ++rejected_actuator_states_;
     ROS_WARN_THROTTLE(1.0, "avoidance controller: ignoring actuator state (%ld so far): %s",
-                      rejected_actuator_states_,
-                      reason.empty() ? "it does not hold every segment" : reason.c_str());
+                      rejected_actuator_states_, reason.c_str());
     return;
   }
   actuator_state_ = data.deviations;

@@ -181,6 +181,16 @@ bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, st
   return true;
 }
 
+bool fullStateFromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
+                      std::string* reason) {
+  if (!fromMsg(msg, num_segments, data, reason)) return false;
+  if (data->active_segments != num_segments) {
+    return fail(reason, "tendon state holds " + std::to_string(data->active_segments) + " of " +
+                            std::to_string(num_segments) + " segments, expected all");
+  }
+  return true;
+}
+
 ObstacleArray toMsg(const std::vector<Obstacle>& obstacles, const std_msgs::Header& header) {
   ObstacleArray msg;
   msg.header = header;

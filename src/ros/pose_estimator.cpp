@@ -199,11 +199,10 @@ void PoseEstimator::onCommand(const TendonVelocity::ConstPtr& msg) {
 void PoseEstimator::onMeasuredState(const TendonState::ConstPtr& msg) {
   TendonStateData data;
   std::string reason;
-  if (!fromMsg(*msg, kinematics_->numSegments(), &data, &reason) ||
-      data.active_segments != kinematics_->numSegments()) {
+  if (!fullStateFromMsg(*msg, kinematics_->numSegments(), &data, &reason)) {
     ++rejected_states_;
     ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring measured state (%ld so far): %s",
-                      rejected_states_, reason.empty() ? "not every segment" : reason.c_str());
+                      rejected_states_, reason.c_str());
     return;
   }
   const double stamp = msg->header.stamp.toSec();

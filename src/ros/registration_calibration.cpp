@@ -116,10 +116,9 @@ void RegistrationCalibration::refuseDegenerate(const ParameterReader& reader) co
 void RegistrationCalibration::onState(const TendonState::ConstPtr& msg) {
   TendonStateData data;
   std::string reason;
-  if (!fromMsg(*msg, kinematics_->numSegments(), &data, &reason) ||
-      data.active_segments != kinematics_->numSegments()) {
+  if (!fullStateFromMsg(*msg, kinematics_->numSegments(), &data, &reason)) {
     ROS_WARN_THROTTLE(1.0, "calibrate registration: ignoring measured state: %s",
-                      reason.empty() ? "not every segment" : reason.c_str());
+                      reason.c_str());
     return;
   }
   measured_ = data.deviations;

@@ -233,10 +233,9 @@ void CosseratRod::balance(const Eigen::Vector3d& body_moment, const Eigen::Vecto
       const Eigen::Vector3d w = Eigen::Vector3d::UnitZ() + u->cross(r);
       // A tendon at the backbone's far side of a bend sharper than 1 / d has no path.
       if (!(w.z() > 1e-6)) {
-        throw RodSolveError("Cosserat rod: a bend of curvature " +
-                                 std::to_string(u->norm()) + " 1/m folds the tendons at " +
-                                 std::to_string(120 * j) +
-                                 " deg around the backbone (kappa d >= 1)");
+        throw RodSolveError("Cosserat rod: a bend of curvature " + std::to_string(u->norm()) +
+                            " 1/m folds the tendons at " + std::to_string(120 * j) +
+                            " deg around the backbone (kappa d >= 1)");
       }
       const double norm = w.norm();
       const Eigen::Vector3d t = w / norm;
@@ -318,7 +317,7 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
   }
   if (iterations_ > parameters_.max_iterations) {
     throw RodSolveError("Cosserat rod: no equilibrium within " +
-                             std::to_string(parameters_.max_iterations) + " iterations");
+                        std::to_string(parameters_.max_iterations) + " iterations");
   }
   // The residual of the moment balance with the loads of the final shape.
   const std::vector<Eigen::Vector3d> final_moments = externalMoments(shape_);

@@ -1,7 +1,6 @@
 #include "continuum_navigation/simulation/evaluator.hpp"
 
 #include "continuum_navigation/simulation/cosserat_rod.hpp"
-
 #include "continuum_navigation/simulation/trial_loop.hpp"
 
 #include "continuum_navigation/chi_square.hpp"

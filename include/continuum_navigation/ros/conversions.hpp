@@ -78,6 +78,11 @@ TendonState toMsg(const TendonStateData& data, const std_msgs::Header& header);
  */
 bool fromMsg(const TendonState& msg, int num_segments, TendonStateData* data, std::string* reason);
 
+/// fromMsg() of a state that must hold all N segments (a measured state of the actuators, not
+/// a partial estimate).
+bool fullStateFromMsg(const TendonState& msg, int num_segments, TendonStateData* data,
+                      std::string* reason);
+
 /// Obstacles at their reference_time as one array (each pose moved to the array's stamp by the
 /// caller, e.g. with obstaclesAt()).
 ObstacleArray toMsg(const std::vector<Obstacle>& obstacles, const std_msgs::Header& header);
