@@ -9,6 +9,12 @@ import sys
 import xml.etree.ElementTree as ET
 
 
+def _excerpt(problem, lines=12):
+    """The failure's message and the last lines of its text: what a CI log shows of it."""
+    text = "\n".join(t for t in (problem.get("message", ""), problem.text or "") if t).strip()
+    return "\n".join("    " + line for line in text.splitlines()[-lines:])
+
+
 def main(results_dir):
     passed = failed = skipped = 0
     for path in sorted(pathlib.Path(results_dir).rglob("*.xml")):
@@ -22,10 +28,14 @@ def main(results_dir):
         if not cases and (root.get("errors", "0") != "0" or root.get("failures", "0") != "0"):
             failed += 1  # a rostest whose nodes died before any case ran
         for case in cases:
-            if case.find("failure") is not None or case.find("error") is not None:
+            problem = case.find("failure")
+            if problem is None:
+                problem = case.find("error")
+            if problem is not None:
                 failed += 1
                 print(f"FAILED: {path.name}: {case.get('classname')}.{case.get('name')}",
                       file=sys.stderr)
+                print(_excerpt(problem), file=sys.stderr)
             elif case.find("skipped") is not None or case.get("status") == "notrun":
                 skipped += 1
             else:

@@ -62,9 +62,9 @@
   <arg name="mount" default="config"
        doc="with model:=cosserat, the direction of gravity in the base frame: config (cosserat_config's gravity_*) | upright (-z) | horizontal (-x) | hanging (+z); its magnitude is cosserat_config's"/>
   <arg name="tendon_limits" default=""
-       doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's true_state stands in for the motors' encoders); empty: avoidance_config's"/>
+       doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders); empty: avoidance_config's"/>
   <arg name="estimator_input" default="command"
-       doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's true_state stands in for the motors' encoders)"/>
+       doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders)"/>
 
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <include if="$(eval machines != '')" file="$(arg machines)"/>
@@ -99,6 +99,12 @@
     <param name="speed" type="double" value="$(arg speed)"/>
     <param name="recording" value="$(eval record != '')"/>
     <param name="wait_for_subscribers" value="$(arg wait_for_subscribers)"/>
+    <!-- The simulated encoders; in lock step the estimator and the controller that read them
+         are connected before the first step (a tendon_limits from avoidance_config alone is not
+         counted: the controller then holds until its first actuator state). -->
+    <param name="publish_measured_state" value="true"/>
+    <param name="wait_for_encoder_subscribers"
+           value="$(eval (1 if estimator and estimator_input == 'measured_state' else 0) + (1 if controller and tendon_limits == 'actuators' else 0))"/>
     <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
     <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
          true_state, give it a moment for the rest. -->
@@ -123,7 +129,6 @@
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="input" value="$(arg estimator_input)"/>
     <param if="$(arg sim_time)" name="command_wait" type="double" value="$(arg lockstep_timeout)"/>
-    <remap from="measured_state" to="true_state"/>
   </node>
 
   <node if="$(arg controller)" name="avoidance_controller"
@@ -142,7 +147,6 @@
     <param if="$(eval tendon_limits != '')" name="avoidance/tendon_limits"
            value="$(arg tendon_limits)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
-    <remap from="measured_state" to="true_state"/>
   </node>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(arg rviz_config)"

@@ -276,7 +276,7 @@ void AvoidanceControllerNode::onObstacles(const ObstacleArray::ConstPtr& msg) {
   obstacles_ = std::move(obstacles);
   have_obstacles_ = true;
   obstacles_rejected_ = false;
-  obstacle_time_ = ros::Time::now();
+  obstacle_time_ = receiptTime(msg->header.stamp);
 }
 
 AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
@@ -403,7 +403,7 @@ void AvoidanceControllerNode::onActuatorState(const TendonState::ConstPtr& msg) 
     return;
   }
   actuator_state_ = data.deviations;
-  actuator_time_ = ros::Time::now();
+  actuator_time_ = receiptTime(msg->header.stamp);
 }
 
 void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
@@ -415,7 +415,7 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
                       rejected_estimates_, reason.c_str());
     return;
   }
-  const ros::Time now = ros::Time::now();
+  const ros::Time now = receiptTime(msg->header.stamp);
   if (start_time_.isZero()) start_time_ = now;
   // Back from a gap (e.g. a restarted estimator): the modes carried over belong to the old run.
   // A restarted estimator's first estimates cover n < N segments, and step() commands u = 0

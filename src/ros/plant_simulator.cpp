@@ -45,6 +45,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   reader.get("startup_timeout", &startup_timeout_);
   reader.get("startup_delay", &startup_delay_);
   reader.get("wait_for_subscribers", &wait_for_subscribers_);
+  reader.get("publish_measured_state", &publish_measured_state_);
+  reader.get("wait_for_encoder_subscribers", &wait_for_encoder_subscribers_);
   validateParameters(reader, [&] {
     using namespace validation;
     requireInRange(reader.resolve("speed"), speed_, 0.0, 1e6);
@@ -54,6 +56,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     requireNonNegative(reader.resolve("startup_timeout"), startup_timeout_);
     requireNonNegative(reader.resolve("startup_delay"), startup_delay_);
     requireIntInRange(reader.resolve("wait_for_subscribers"), wait_for_subscribers_, 0, 1000);
+    requireIntInRange(reader.resolve("wait_for_encoder_subscribers"),
+                      wait_for_encoder_subscribers_, 0, 1000);
   });
   const std::uint32_t queue_size = loadQueueSize(reader);
   reader.declare("scenario_start");  // written by this node at the start of the scenario
@@ -95,6 +99,11 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   tracker_publisher_ =
       node_handle_.advertise<TipPositions>("tracker/tip_positions", queue_size);
   state_publisher_ = node_handle_.advertise<TendonState>("true_state", queue_size);
+  // The simulated encoders, on the topic the actuator bridge publishes for a real arm: the
+  // pipeline's readers of the tendons stay apart from the run's observers of true_state.
+  if (publish_measured_state_) {
+    encoder_publisher_ = node_handle_.advertise<TendonState>("measured_state", queue_size);
+  }
   obstacle_publisher_ = node_handle_.advertise<ObstacleArray>("obstacles", queue_size);
   // Latched: a static target is published once, and a late controller still gets it.
   target_publisher_ = node_handle_.advertise<TargetState>("target_state", queue_size, true);
@@ -175,6 +184,8 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
   const bool connected =
       tracker_publisher_.getNumSubscribers() > 0 && command_subscriber_.getNumPublishers() > 0 &&
       static_cast<int>(state_publisher_.getNumSubscribers()) >= wait_for_subscribers_ &&
+      static_cast<int>(encoder_publisher_.getNumSubscribers()) >=
+          wait_for_encoder_subscribers_ &&
       (!recording_ || marker_publisher_.getNumSubscribers() > 0);
   if (connected && connected_since_.isZero()) connected_since_ = now;
   const bool ready = connected && (now - connected_since_).toSec() >= startup_delay_;
@@ -275,7 +286,9 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   truth.num_segments = truth.active_segments = manipulator_parameters_.num_segments;
   truth.deviations = plant_->state();
   truth.tip_positions = body_->tipPositions();
-  state_publisher_.publish(boost::make_shared<TendonState>(toMsg(truth, header)));
+  const auto truth_msg = boost::make_shared<TendonState>(toMsg(truth, header));
+  state_publisher_.publish(truth_msg);
+  if (publish_measured_state_) encoder_publisher_.publish(truth_msg);  // ideal encoders
   std::vector<Eigen::Isometry3d> sample_poses;
   for (const BackbonePoint& p : kinematics_->backboneSamples()) {
     sample_poses.push_back(body_->pose(p));

@@ -15,6 +15,8 @@ Private parameters (each check runs only if its parameter is set):
   ~expect_status             list of "task|LEVEL|text": some /diagnostics status of that task
                              (OK, WARN or ERROR) whose message contains text, during the run
   ~forbid_status             list of texts no /diagnostics status message may contain
+  ~max_hold_commands         the controller's diagnostics never count more hold commands (u = 0
+                             for a missing, stale or mis-stamped input) than this
   ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
                              nodelets (asked before the run starts: the plant waits for this
                              node's subscription, and its end shuts the manager down)
@@ -53,6 +55,7 @@ class ScenarioTest(unittest.TestCase):
         cls.last_estimate = None
         rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
         cls.gated_outliers = None
+        cls.hold_commands = -1  # none reported yet
         cls.statuses = set()  # (task, level, message) seen on /diagnostics
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=100)
         deadline = time.time() + rospy.get_param("~wall_timeout", 60.0)
@@ -119,6 +122,8 @@ class ScenarioTest(unittest.TestCase):
             for value in status.values:
                 if value.key == "outlier tips (gated)":
                     cls.gated_outliers = int(value.value)
+                if value.key.startswith("hold commands"):
+                    cls.hold_commands = max(cls.hold_commands, int(value.value))
 
     def test_estimation(self):
         limit = rospy.get_param("~max_tip_error")
@@ -195,6 +200,12 @@ class ScenarioTest(unittest.TestCase):
             found = sorted(set(m for _, _, m in self.statuses if text in m))
             self.assertEqual(found, [], "status containing '%s'" % text)
 
+    def test_hold_commands(self):
+        # In lock step every input arrives in time, whatever the load: no step may be held.
+        self.assertGreaterEqual(self.hold_commands, 0, "no controller diagnostics received")
+        self.assertLessEqual(self.hold_commands, rospy.get_param("~max_hold_commands"),
+                             "the controller held (u = 0) for missing or mis-stamped inputs")
+
 
 # Each check exists only when its parameter is set, so that no check passes by doing nothing.
 CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clearance",
@@ -203,6 +214,7 @@ CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clea
           "test_outliers_gated": "~min_gated_outliers",
           "test_expected_status": "~expect_status",
           "test_forbidden_status": "~forbid_status",
+          "test_hold_commands": "~max_hold_commands",
           "test_nodelets": "~expect_nodelets"}
 
 if __name__ == "__main__":

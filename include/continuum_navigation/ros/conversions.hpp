@@ -33,6 +33,21 @@ inline double secondsBetween(const ros::Time& later, const ros::Time& earlier) {
   return later.toSec() - earlier.toSec();
 }
 
+/**
+ * @brief The ROS time at which a message stamped `stamp` counts as received.
+ *
+ * In simulated time every stamp is on the one /clock, but roscpp takes /clock in its own thread:
+ * under load this node's clock can lag the publisher that stamped the message by tens of steps. A
+ * stamp ahead of the local clock by at most `max_lag` [s] then says the local clock lags, and the
+ * stamp is used; one further ahead is a fault the caller sees as a stamp far from the ROS time.
+ * In wall time: ros::Time::now().
+ */
+inline ros::Time receiptTime(const ros::Time& stamp, double max_lag = 2.0) {
+  const ros::Time now = ros::Time::now();
+  const double lead = secondsBetween(stamp, now);
+  return ros::Time::isSimTime() && lead > 0.0 && lead <= max_lag ? stamp : now;
+}
+
 geometry_msgs::Point toPoint(const Eigen::Vector3d& p);
 geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v);
 Eigen::Vector3d toEigen(const geometry_msgs::Point& p);

@@ -77,10 +77,13 @@ class PlantSimulator {
   double startup_delay_ = 0.5;     // [s] wall
   double start_time_ = 1.0;        // [s] first stamp of the simulated clock
   int wait_for_subscribers_ = 0;   // lock step: subscribers of true_state needed to start
+  bool publish_measured_state_ = false;   // the true deviations also on measured_state
+  int wait_for_encoder_subscribers_ = 0;  // ... and subscribers of measured_state needed to start
 
   ros::Publisher clock_publisher_;
   ros::Publisher tracker_publisher_;
   ros::Publisher state_publisher_;
+  ros::Publisher encoder_publisher_;
   ros::Publisher obstacle_publisher_;
   ros::Publisher target_publisher_;
   bool target_published_ = false;  // a static target is sent once
