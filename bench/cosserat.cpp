@@ -30,7 +30,7 @@ static void BM_CosseratSolveHorizontal(benchmark::State& state) {
 BENCHMARK(BM_CosseratSolveHorizontal)->Arg(3)->Arg(6)->Unit(benchmark::kMicrosecond);
 
 /// One plant step on the length input: solveForState() warm-started from the last step, the
-/// deviations moving by 0.25 mm (10 mm/s over 25 ms) per step. Args: N (3); 0 = no gravity,
+/// deviations moving by 0.25 mm (10 mm/s over 25 ms) per step. Args: N (3, 6); 0 = no gravity,
 /// 1 = mounted horizontally.
 static void BM_CosseratSolveForStateStep(benchmark::State& state) {
   ManipulatorParameters m;
@@ -50,10 +50,14 @@ static void BM_CosseratSolveForStateStep(benchmark::State& state) {
     if (deviations[0] < -0.008 || deviations[0] > -0.002) step = -step;
     benchmark::DoNotOptimize(rod.solveForState(deviations).positions.back().data());
   }
+  state.counters["fd_jacobians_per_step"] = benchmark::Counter(
+      static_cast<double>(rod.jacobianEvaluations()), benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_CosseratSolveForStateStep)
     ->Args({3, 0})
     ->Args({3, 1})
+    ->Args({6, 0})
+    ->Args({6, 1})
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -19,6 +19,10 @@ constexpr double kExactLength = 1e-8;
 
 constexpr double kPi = 3.14159265358979323846;
 
+/// Fixed-point tolerance of the length Jacobian's probes [m]: a thousandth of a probe's path
+/// change, so that the differences keep three digits.
+constexpr double kProbeTolerance = 1e-12;
+
 Eigen::Matrix3d hat(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
@@ -184,16 +188,22 @@ CosseratRod::CosseratRod(const ManipulatorParameters& manipulator,
     shape_.rotations.push_back(Eigen::Matrix3d::Identity());
     shape_.curvatures.push_back(Eigen::Vector3d::Zero());
   }
-  node_curvatures_.assign(steps_.size(), Eigen::Vector3d::Zero());
+  node_curvatures_.assign(2 * steps_.size(), Eigen::Vector3d::Zero());
   for (int j = 0; j < 3; ++j) {
     const double sigma = 2.0 * kPi * j / 3.0;
     routing_[j] =
         manipulator_.tendon_radius * Eigen::Vector3d(std::cos(sigma), std::sin(sigma), 0.0);
     routing_hat_[j] = hat(routing_[j]);
+    routing_hat_squared_[j] = routing_hat_[j] * routing_hat_[j];
   }
   tensions_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
   stretch_ = Eigen::VectorXd::Constant(3 * manipulator_.num_segments, -1e-3);  // all slack
   solved_state_ = Eigen::VectorXd::Zero(3 * manipulator_.num_segments);
+}
+
+bool CosseratRod::loaded() const {
+  return !parameters_.gravity().isZero(0.0) &&
+         (parameters_.linearMass() > 0.0 || parameters_.payload > 0.0);
 }
 
 Eigen::Vector3d CosseratRod::routing(int tendon) const {
@@ -238,15 +248,17 @@ void CosseratRod::balance(const Eigen::Vector3d& body_moment, const Eigen::Vecto
                             " deg around the backbone (kappa d >= 1)");
       }
       const double norm = w.norm();
-      const Eigen::Vector3d t = w / norm;
-      f += pulls[j] * r.cross(t);
-      // d t / d u = (I - t t^T) / |w| d(u x r)/du, and d(u x r)/du = -hat(r).
-      jacobian -= pulls[j] / norm * routing_hat_[j] *
-                  (Eigen::Matrix3d::Identity() - t * t.transpose()) * routing_hat_[j];
+      const Eigen::Vector3d v = r.cross(w / norm);  // r x t
+      f += pulls[j] * v;
+      // d t / d u = (I - t t^T) / |w| d(u x r)/du, and d(u x r)/du = -hat(r); with
+      // t^T hat(r) = -(r x t)^T: hat(r) (I - t t^T) hat(r) = hat(r)^2 + v v^T.
+      jacobian -= pulls[j] / norm * (routing_hat_squared_[j] + v * v.transpose());
     }
-    const Eigen::Vector3d step = jacobian.partialPivLu().solve(f);
+    // The Jacobian is K plus a positive semi-definite part: the closed-form 3 x 3 inverse.
+    const Eigen::Vector3d step = jacobian.inverse() * f;
     *u -= step;
-    if (step.norm() <= 1e-13 * (1.0 + u->norm())) return;
+    // Newton converges quadratically: after a step of 1e-9 the error is far below 1e-13.
+    if (step.norm() <= 1e-9 * (1.0 + u->norm())) return;
   }
 }
 
@@ -271,15 +283,18 @@ void CosseratRod::integrate(const std::vector<Eigen::Vector3d>& moments,
     const Eigen::Matrix3d& r_k = shape->rotations[k];
     // Heun on SO(3): u at this node, then at the next with the rotation that u predicts.
     const Eigen::Vector3d a = pulls(step.segment, tensions);
-    Eigen::Vector3d u_a = node_curvatures_[k];
+    Eigen::Vector3d u_a = node_curvatures_[2 * k];
+    // The end's warm start: this start plus the change over the step the last time.
+    Eigen::Vector3d u_b = node_curvatures_[2 * k + 1] - u_a;
     balance(r_k.transpose() * moments[k], a, &u_a);
     exponentials(step.h * u_a, &rotation, &integral);
     const Eigen::Matrix3d predicted = r_k * rotation;
-    Eigen::Vector3d u_b = u_a;
+    u_b += u_a;
     balance(predicted.transpose() * moments[k + 1], a, &u_b);
     const Eigen::Vector3d u = 0.5 * (u_a + u_b);
     exponentials(step.h * u, &rotation, &integral);
-    node_curvatures_[k] = u_a;
+    node_curvatures_[2 * k] = u_a;
+    node_curvatures_[2 * k + 1] = u_b;
     shape->curvatures[k] = u;
     shape->positions[k + 1] = shape->positions[k] + step.h * r_k * integral.col(2);
     shape->rotations[k + 1] = r_k * rotation;
@@ -287,6 +302,10 @@ void CosseratRod::integrate(const std::vector<Eigen::Vector3d>& moments,
 }
 
 const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
+  return solveWithin(tensions, parameters_.tolerance);
+}
+
+const RodShape& CosseratRod::solveWithin(const Eigen::VectorXd& tensions, double tolerance) {
   validation::requireSize("Cosserat rod tensions", tensions.size(), 3 * manipulator_.num_segments);
   for (Eigen::Index k = 0; k < tensions.size(); ++k) {
     validation::requireInRange("Cosserat rod tension[" + std::to_string(k) + "]", tensions[k],
@@ -303,7 +322,7 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
       displacement = std::max(displacement, (next.positions[k] - shape_.positions[k]).norm());
     }
     shape_ = next;
-    if (displacement < parameters_.tolerance) break;
+    if (displacement < tolerance) break;
     // A growing change means the iteration overshoots (a heavy load): relax the moments.
     if (displacement > last_displacement) relaxation = std::max(relaxation / 2.0, 1.0 / 64.0);
     last_displacement = displacement;
@@ -323,7 +342,8 @@ const RodShape& CosseratRod::solve(const Eigen::VectorXd& tensions) {
   const std::vector<Eigen::Vector3d> final_moments = externalMoments(shape_);
   residual_ = 0.0;
   for (std::size_t k = 0; k < steps_.size(); ++k) {
-    const Eigen::Vector3d lhs = internalMoment(node_curvatures_[k], steps_[k].segment, tensions);
+    const Eigen::Vector3d lhs =
+        internalMoment(node_curvatures_[2 * k], steps_[k].segment, tensions);
     residual_ =
         std::max(residual_, (lhs - shape_.rotations[k].transpose() * final_moments[k]).norm());
   }
@@ -386,9 +406,10 @@ Eigen::VectorXd CosseratRod::tensionsOf(const Eigen::VectorXd& stretch,
 }
 
 Eigen::VectorXd CosseratRod::lengthResidual(const Eigen::VectorXd& stretch,
-                                            const Eigen::VectorXd& commanded) {
+                                            const Eigen::VectorXd& commanded,
+                                            double shape_tolerance) {
   Eigen::VectorXd slopes;
-  solve(tensionsOf(stretch, &slopes));
+  solveWithin(tensionsOf(stretch, &slopes), shape_tolerance);
   return stretch - (pathLengths() - commanded);
 }
 
@@ -429,48 +450,99 @@ bool CosseratRod::walkTo(const Eigen::VectorXd& deviations, double tolerance,
   return false;
 }
 
+Eigen::MatrixXd CosseratRod::lengthJacobian(const Eigen::VectorXd& stretch) {
+  // The path's response to T comes from differences of 1e-4 N (a path moves by about 1e-7 m).
+  // Under loads each probe is a fixed point of its own, from this shape, so that the Jacobian
+  // includes how the weights' moments follow the shape (a few per cent under gravity): the
+  // steps' predictor is then good to second order.
+  constexpr double kProbe = 1e-4;  // [N]
+  const int size = 3 * manipulator_.num_segments;
+  Eigen::VectorXd slopes;
+  const Eigen::VectorXd t = tensionsOf(stretch, &slopes);
+  solveWithin(t, kProbeTolerance);  // the base of the differences, to their precision
+  const RodShape base_shape = shape_;
+  const std::vector<Eigen::Vector3d> warm_start = node_curvatures_;
+  const Eigen::VectorXd base_paths = pathLengths();
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(size, size);
+  for (int c = 0; c < size; ++c) {
+    Eigen::VectorXd probe = t;
+    probe[c] += kProbe;
+    shape_ = base_shape;
+    node_curvatures_ = warm_start;
+    solveWithin(probe, kProbeTolerance);
+    const Eigen::VectorXd dpath = (pathLengths() - base_paths) / kProbe;
+    jacobian.col(c) -= parameters_.tendon_stiffness * slopes[c] * dpath;
+  }
+  shape_ = base_shape;
+  node_curvatures_ = warm_start;
+  ++jacobian_evaluations_;
+  return jacobian;
+}
+
 bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
                             double* largest_error) {
-  const int size = 3 * manipulator_.num_segments;
   const RodShape saved_shape = shape_;  // restored if this state is out of reach
   const std::vector<Eigen::Vector3d> saved_curvatures = node_curvatures_;
   const Eigen::VectorXd commanded = commandedLengths(deviations);
-  // The unknowns are the tendons' stretches e, T = k softplus(e) >= 0 whatever e is: Newton on
-  // G(e) = e - (path(T(e)) - commanded) needs no bounds. The path's response to T comes from
-  // differences of 1e-4 N (a path moves by about 1e-7 m, far above the shape's tolerance).
-  constexpr double kProbe = 1e-4;  // [N]
+  // The unknowns are the tendons' stretches e, T = k softplus(e) >= 0 whatever e is: a
+  // quasi-Newton solve of G(e) = e - (path(T(e)) - commanded) = 0 needs no bounds. Its Jacobian
+  // is carried from step to step (Broyden updates) and made anew by finite differences only
+  // where the iteration slows, so that a plant step costs a few rod solves, not 3N + 1 per
+  // iteration.
+  // The rod's shape is solved only as far as the length error at hand needs: a shape off by
+  // x moves a path by less than x, so a hundredth of the error is enough (shapeTolerance).
+  const auto shape_tolerance = [&](double length_error) {
+    if (!loaded()) return parameters_.tolerance;  // one integration is the exact solve
+    return std::max(parameters_.tolerance, std::min(1e-2 * length_error, 1e-6));
+  };
+  Eigen::MatrixXd jacobian = length_jacobian_;
   Eigen::VectorXd e = stretch_;
-  Eigen::VectorXd g = lengthResidual(e, commanded);
-  bool shape_is_e = true;  // shape_ is that of T(e) (the probes do not touch it)
+  Eigen::VectorXd g;
+  bool shape_is_e = true;  // shape_ is that of T(e)
+  double solved_within = parameters_.tolerance;  // how far shape_ is solved [m]
+  if (jacobian.size() != 0) {
+    // Predictor: G moves by the change of the commanded lengths; the last Jacobian cancels it.
+    const Eigen::VectorXd change = commanded - solved_commanded_;
+    const Eigen::VectorXd predicted = e - jacobian.partialPivLu().solve(change);
+    solved_within = shape_tolerance(change.cwiseAbs().maxCoeff());
+    try {
+      g = lengthResidual(predicted, commanded, solved_within);
+      // The predictor's own secant pair (G at the last stretches was its residual plus the
+      // change): the Jacobian learns along the arm's motion, not only along the corrections.
+      const Eigen::VectorXd de = predicted - e;
+      if (de.squaredNorm() > 0.0) {
+        const Eigen::VectorXd dg = g - solved_residual_ - change;
+        jacobian += (dg - jacobian * de) * de.transpose() / de.squaredNorm();
+      }
+      e = predicted;
+    } catch (const std::runtime_error&) {
+      g.resize(0);  // tensions that fold a tendon: start from the last stretches instead
+    }
+  }
+  if (g.size() == 0) {
+    solved_within = parameters_.tolerance;
+    g = lengthResidual(e, commanded, solved_within);
+  }
+  bool fresh = false;  // the Jacobian is a finite-difference one at e, not an update
+  bool refresh = jacobian.size() == 0;
   for (int iteration = 0; iteration < 50 && g.cwiseAbs().maxCoeff() >= tolerance;
        ++iteration) {
-    // shape_ is that of T(e) here. The probes keep the loads of this shape (one integration
-    // each instead of a fixed point): the Jacobian leaves out how the weights' moments follow
-    // the shape, a few per cent under gravity, which costs Newton a little of its rate.
-    Eigen::VectorXd slopes;
-    const Eigen::VectorXd t = tensionsOf(e, &slopes);
-    const Eigen::VectorXd base_paths = pathLengths();
-    const std::vector<Eigen::Vector3d> loads = externalMoments(shape_);
-    const std::vector<Eigen::Vector3d> warm_start = node_curvatures_;
-    RodShape probed = shape_;
-    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(size, size);
-    for (int c = 0; c < size; ++c) {
-      Eigen::VectorXd probe = t;
-      probe[c] += kProbe;
-      node_curvatures_ = warm_start;
-      integrate(loads, probe, &probed);
-      const Eigen::VectorXd dpath = (pathLengths(probed) - base_paths) / kProbe;
-      jacobian.col(c) -= parameters_.tendon_stiffness * slopes[c] * dpath;
+    if (refresh) {
+      jacobian = lengthJacobian(e);  // leaves shape_ that of T(e), fully solved
+      fresh = true;
+      refresh = false;
+      shape_is_e = true;
+      solved_within = kProbeTolerance;
     }
-    node_curvatures_ = warm_start;
     const Eigen::VectorXd step = jacobian.partialPivLu().solve(-g);
+    const double within = shape_tolerance(g.cwiseAbs().maxCoeff());
     double alpha = 1.0;
     Eigen::VectorXd candidate, candidate_g;  // the last step that could be evaluated
     for (int line = 0; line < 40; ++line, alpha *= 0.5) {
       const Eigen::VectorXd trial = e + alpha * step;
       Eigen::VectorXd trial_g;
       try {
-        trial_g = lengthResidual(trial, commanded);
+        trial_g = lengthResidual(trial, commanded, within);
       } catch (const std::runtime_error&) {
         shape_is_e = false;  // a solve broken off: shape_ is no longer any evaluated step's
         continue;  // tensions that fold a tendon (or have no equilibrium): a shorter step
@@ -478,9 +550,22 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
       candidate = trial;
       candidate_g = trial_g;
       shape_is_e = true;
+      solved_within = within;
       if (candidate_g.norm() < g.norm()) break;
     }
-    if (candidate_g.size() == 0) break;  // no step could be evaluated
+    if (candidate_g.size() == 0) {
+      if (fresh) break;  // no step could be evaluated even with a fresh Jacobian
+      refresh = true;
+      continue;
+    }
+    // Broyden's update: the Jacobian maps the step just taken onto the change of G it made.
+    const Eigen::VectorXd de = candidate - e;
+    if (de.squaredNorm() > 0.0) {
+      jacobian += (candidate_g - g - jacobian * de) * de.transpose() / de.squaredNorm();
+    }
+    // Less than halving G: the Jacobian is off (a tendon switched between slack and taut).
+    refresh = candidate_g.norm() > 0.5 * g.norm();
+    fresh = false;
     e = candidate;
     g = candidate_g;
   }
@@ -488,13 +573,18 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
   if (!(*largest_error < tolerance)) {
     shape_ = saved_shape;
     node_curvatures_ = saved_curvatures;
+    length_jacobian_.resize(0, 0);  // the next attempt starts from finite differences
     return false;
   }
   Eigen::VectorXd slopes;
   tensions_ = tensionsOf(e, &slopes);
-  if (!shape_is_e) solve(tensions_);
+  // The shape the caller gets is solved to the full tolerance (a step or two from here).
+  if (!shape_is_e || solved_within > parameters_.tolerance) solve(tensions_);
   stretch_ = e;
   solved_state_ = deviations;
+  solved_commanded_ = commanded;
+  solved_residual_ = g;
+  length_jacobian_ = jacobian;
   length_error_ = *largest_error;
   return true;
 }

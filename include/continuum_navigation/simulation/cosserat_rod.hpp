@@ -130,9 +130,10 @@ class CosseratRod {
    *        sum_{k <= i} (L + l_kj) (it runs beside tendon j of every proximal segment), and
    *        pulls with T = tendon_stiffness max(0, path - commanded): taut when the rod's path is
    *        longer than commanded, slack (T = 0) when shorter (the switch smoothed over 1 um,
-   *        so that T is smooth in the path). Newton on the 3N stretches (finite-difference
-   *        sensitivities of the paths to the tensions), warm-started from the last solution; a
-   *        state out of its reach from there is approached in 2, 4, ... 64 equal steps.
+   *        so that T is smooth in the path). Quasi-Newton on the 3N stretches (Broyden updates
+   *        of the last step's Jacobian; finite-difference sensitivities of the paths to the
+   *        tensions where it slows), warm-started from the last solution; a state out of its
+   *        reach from there is approached in 2, 4, ... 64 equal steps.
    * @param deviations l [m], finite, each within (-L, L).
    * @throws std::invalid_argument on a wrong size or a value out of range;
    *         RodSolveError if no equilibrium is found.
@@ -145,6 +146,9 @@ class CosseratRod {
   double lengthError() const { return length_error_; }
   /// solveForState() calls that stopped at kLengthResolution, not at 1e-8 m, since construction.
   long approximateSolves() const { return approximate_solves_; }
+  /// Finite-difference Jacobians of the length solve (3N rod integrations each) since
+  /// construction: the other iterations update the last one.
+  long jacobianEvaluations() const { return jacobian_evaluations_; }
   /// Every segment's sensor on the last shape, p(tip) + R(tip) sensorOffset(), 3N [m].
   Eigen::VectorXd sensorPositions() const;
   /// Length of every tendon's path from the base to its end disk on the last shape [m].
@@ -171,6 +175,8 @@ class CosseratRod {
     int segment;  // the segment the step lies in: tendons of segments >= it cross it
     double h;     // [m]
   };
+  /// Whether gravity acts on a mass (else the moments are zero and one integration solves).
+  bool loaded() const;
   /// Summed tension of the tendons crossing a segment, per angle [N].
   Eigen::Vector3d pulls(int segment, const Eigen::VectorXd& tensions) const;
   /// u at one node from the moment balance (3 x 3 Newton, started from *u).
@@ -190,6 +196,7 @@ class CosseratRod {
   Eigen::Vector3d stiffness_;  // diag K: E I, E I, G J
   Eigen::Vector3d routing_[3];      // r_j, body frame [m]
   Eigen::Matrix3d routing_hat_[3];  // hat(r_j)
+  Eigen::Matrix3d routing_hat_squared_[3];  // hat(r_j)^2
   std::vector<Step> steps_;
   std::vector<double> node_mass_;  // lumped, trapezoidal [kg]
   Eigen::VectorXd pathLengths(const RodShape& shape) const;
@@ -199,10 +206,17 @@ class CosseratRod {
   /// The walk of solveForState() from the last solved state to `deviations` in 1, 2, ... 64
   /// pieces, each solved to `tolerance` [m]; false if none reached it.
   bool walkTo(const Eigen::VectorXd& deviations, double tolerance, double* largest_error);
+  /// d G / d e of the length residual at stretches e by finite differences of the tensions
+  /// (3N + 1 rod solves); leaves shape_ that of T(e).
+  Eigen::MatrixXd lengthJacobian(const Eigen::VectorXd& stretch);
   /// T = k softplus(e) of stretches e [m], and dsoftplus/de.
   Eigen::VectorXd tensionsOf(const Eigen::VectorXd& stretch, Eigen::VectorXd* slopes) const;
-  /// e - (path - commanded) for the shape that the stretches' tensions give [m].
-  Eigen::VectorXd lengthResidual(const Eigen::VectorXd& stretch, const Eigen::VectorXd& commanded);
+  /// e - (path - commanded) for the shape that the stretches' tensions give, that shape solved
+  /// to `shape_tolerance` [m].
+  Eigen::VectorXd lengthResidual(const Eigen::VectorXd& stretch, const Eigen::VectorXd& commanded,
+                                 double shape_tolerance);
+  /// solve() with the fixed point stopped at `tolerance` [m] instead of parameters().tolerance.
+  const RodShape& solveWithin(const Eigen::VectorXd& tensions, double tolerance);
 
   RodShape shape_;
   Eigen::VectorXd tensions_;
@@ -210,7 +224,13 @@ class CosseratRod {
   long approximate_solves_ = 0;
   Eigen::VectorXd stretch_;       // e of the last solveForState() (warm start)
   Eigen::VectorXd solved_state_;  // its deviations
-  std::vector<Eigen::Vector3d> node_curvatures_;  // u at the start of each step [1/m]
+  Eigen::VectorXd solved_commanded_;  // its commanded tendon lengths [m]
+  Eigen::VectorXd solved_residual_;   // G there [m]
+  Eigen::MatrixXd length_jacobian_;   // d G / d e there (empty: none yet)
+  long jacobian_evaluations_ = 0;
+  /// u at the start (2 k) and, predicted, at the end (2 k + 1) of each step k [1/m]: the
+  /// warm starts of the next integration's moment balances.
+  std::vector<Eigen::Vector3d> node_curvatures_;
   int iterations_ = 0;
   double residual_ = 0.0;
 };
