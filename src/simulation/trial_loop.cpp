@@ -109,9 +109,11 @@ class EstimationMetrics {
     m.set("final_estimation_error", estimator.estimationError());
     double tip_max = 0.0;
     for (int i = 0; i < big_n_; ++i) {
-      tip_max = std::max(tip_max, (estimator.tipPositions().segment<3>(3 * i) -
-                                   body.tipPositions().segment<3>(3 * i))
-                                      .norm());
+      const double tip_error = (estimator.tipPositions().segment<3>(3 * i) -
+                                body.tipPositions().segment<3>(3 * i))
+                                   .norm();
+      m.set("final_tip_error_" + std::to_string(i + 1), tip_error);
+      tip_max = std::max(tip_max, tip_error);
     }
     m.set("final_tip_error_max", tip_max);
     setNees(estimator, x, body.tipPositions(), &m);
