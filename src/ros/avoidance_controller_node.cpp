@@ -415,6 +415,15 @@ void AvoidanceControllerNode::onEstimate(const TendonState::ConstPtr& msg) {
                       rejected_estimates_, reason.c_str());
     return;
   }
+  if (fromAbandonedTimeLine(msg->header.stamp)) {
+    ++rejected_estimates_;
+    ROS_WARN_THROTTLE(1.0,
+                      "avoidance controller: ignoring estimate stamped %.3f s, %.3f s ahead of "
+                      "the ROS time: from before the clock jumped back (%ld rejected so far)",
+                      msg->header.stamp.toSec(),
+                      secondsBetween(msg->header.stamp, ros::Time::now()), rejected_estimates_);
+    return;
+  }
   const ros::Time now = receiptTime(msg->header.stamp);
   if (start_time_.isZero()) start_time_ = now;
   // Back from a gap (e.g. a restarted estimator): the modes carried over belong to the old run.

@@ -158,6 +158,14 @@ void PoseEstimator::onTipPositions(const TipPositions::ConstPtr& msg) {
     return;
   }
   frame_error_.clear();
+  if (fromAbandonedTimeLine(msg->header.stamp)) {
+    ++stale_frames_;
+    ROS_WARN_THROTTLE(1.0, "pose estimator: ignoring tracker frame stamped %.3f s, %.3f s ahead of "
+                      "the ROS time: from before the clock jumped back",
+                      msg->header.stamp.toSec(),
+                      secondsBetween(msg->header.stamp, ros::Time::now()));
+    return;
+  }
   transformFrame(world_from_frame, &frame);
   if (pending_) processPending();  // a newer frame: stop waiting for the older one's command
   if (have_previous_ && msg->header.stamp <= previous_stamp_) {

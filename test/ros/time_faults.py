@@ -124,8 +124,24 @@ class Loop(TimeCase):
         cls.phases["frames"] = cls.recorder.run(2.0, cls.frames())
         cls.jump_from = cls.recorder.now
         cls.recorder.now -= JUMP
-        cls.phases["looped"] = cls.recorder.run(2.0, cls.frames())
+        cls.phases["looped"] = cls.recorder.run(2.0, cls.frames_with_a_late_one())
         time.sleep(0.3)
+
+    @classmethod
+    def frames_with_a_late_one(cls):
+        """The new time line's frames; 0.5 s after the jump, one more frame of the old time line
+        (stamped just after the last one before the jump), as a frame still in flight would be:
+        neither node may answer it."""
+        tick = cls.frames()
+        late = {"sent": False}
+
+        def with_late(stamp):
+            tick(stamp)
+            if not late["sent"] and stamp > cls.jump_from - JUMP + 0.5:
+                late["sent"] = True
+                cls.tracker.publish(TipPositions(header=_header(cls.jump_from + DT),
+                                                 positions=STRAIGHT_TIPS, valid=[True] * 3))
+        return with_late
 
     def test_estimator_restarts_on_the_new_time_line(self):
         self.assertStatus("pose_estimator", "pose estimation", "looped", DiagnosticStatus.WARN,

@@ -33,19 +33,30 @@ inline double secondsBetween(const ros::Time& later, const ros::Time& earlier) {
   return later.toSec() - earlier.toSec();
 }
 
+/// How far [s] a node's simulated clock can lag the stamps of the messages it receives: roscpp
+/// takes /clock in its own thread, which under load falls behind by tens of steps.
+constexpr double kMaxClockLag = 2.0;
+
 /**
  * @brief The ROS time at which a message stamped `stamp` counts as received.
  *
- * In simulated time every stamp is on the one /clock, but roscpp takes /clock in its own thread:
- * under load this node's clock can lag the publisher that stamped the message by tens of steps. A
- * stamp ahead of the local clock by at most `max_lag` [s] then says the local clock lags, and the
- * stamp is used; one further ahead is a fault the caller sees as a stamp far from the ROS time.
- * In wall time: ros::Time::now().
+ * In simulated time every stamp is on the one /clock, so a stamp ahead of the local clock by at
+ * most kMaxClockLag says the local clock lags, and the stamp is used. In wall time, or for any
+ * other stamp: ros::Time::now().
  */
-inline ros::Time receiptTime(const ros::Time& stamp, double max_lag = 2.0) {
+inline ros::Time receiptTime(const ros::Time& stamp) {
   const ros::Time now = ros::Time::now();
   const double lead = secondsBetween(stamp, now);
-  return ros::Time::isSimTime() && lead > 0.0 && lead <= max_lag ? stamp : now;
+  return ros::Time::isSimTime() && lead > 0.0 && lead <= kMaxClockLag ? stamp : now;
+}
+
+/**
+ * @brief In simulated time, whether a stamp lies more than kMaxClockLag ahead of the local
+ *        clock: a message of a time line the clock has left (it jumped back, e.g. a restarted
+ *        simulation), which must not be answered (its answer would carry that future stamp).
+ */
+inline bool fromAbandonedTimeLine(const ros::Time& stamp) {
+  return ros::Time::isSimTime() && secondsBetween(stamp, ros::Time::now()) > kMaxClockLag;
 }
 
 geometry_msgs::Point toPoint(const Eigen::Vector3d& p);
