@@ -56,6 +56,14 @@ void exponentials(const Eigen::Vector3d& theta, Eigen::Matrix3d* rotation,
 /// switch); a slack tendon pulls with 0.014 N at the switch and e^-20 of that 20 um before it.
 constexpr double kSlackSmoothing = 1e-6;
 
+/// Broyden's rank-one update: afterwards the Jacobian maps the step de onto the change dg of the
+/// residual it made, and is unchanged on the directions orthogonal to de.
+void broydenUpdate(const Eigen::VectorXd& de, const Eigen::VectorXd& dg,
+                   Eigen::MatrixXd* jacobian) {
+  const double squared = de.squaredNorm();
+  if (squared > 0.0) *jacobian += (dg - *jacobian * de) * de.transpose() / squared;
+}
+
 /// softplus of a stretch [m] and its derivative.
 double softplus(double stretch, double* slope) {
   const double x = stretch / kSlackSmoothing;
@@ -490,7 +498,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
   // where the iteration slows, so that a plant step costs a few rod solves, not 3N + 1 per
   // iteration.
   // The rod's shape is solved only as far as the length error at hand needs: a shape off by
-  // x moves a path by less than x, so a hundredth of the error is enough (shapeTolerance).
+  // x moves a path by less than x, so a hundredth of the error is enough.
   const auto shape_tolerance = [&](double length_error) {
     if (!loaded()) return parameters_.tolerance;  // one integration is the exact solve
     return std::max(parameters_.tolerance, std::min(1e-2 * length_error, 1e-6));
@@ -509,11 +517,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
       g = lengthResidual(predicted, commanded, solved_within);
       // The predictor's own secant pair (G at the last stretches was its residual plus the
       // change): the Jacobian learns along the arm's motion, not only along the corrections.
-      const Eigen::VectorXd de = predicted - e;
-      if (de.squaredNorm() > 0.0) {
-        const Eigen::VectorXd dg = g - solved_residual_ - change;
-        jacobian += (dg - jacobian * de) * de.transpose() / de.squaredNorm();
-      }
+      broydenUpdate(predicted - e, g - solved_residual_ - change, &jacobian);
       e = predicted;
     } catch (const std::runtime_error&) {
       g.resize(0);  // tensions that fold a tendon: start from the last stretches instead
@@ -558,11 +562,7 @@ bool CosseratRod::solveNear(const Eigen::VectorXd& deviations, double tolerance,
       refresh = true;
       continue;
     }
-    // Broyden's update: the Jacobian maps the step just taken onto the change of G it made.
-    const Eigen::VectorXd de = candidate - e;
-    if (de.squaredNorm() > 0.0) {
-      jacobian += (candidate_g - g - jacobian * de) * de.transpose() / de.squaredNorm();
-    }
+    broydenUpdate(candidate - e, candidate_g - g, &jacobian);
     // Less than halving G: the Jacobian is off (a tendon switched between slack and taut).
     refresh = candidate_g.norm() > 0.5 * g.norm();
     fresh = false;
