@@ -74,6 +74,12 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     throw ParameterError("parameter " + reader.resolve("publish_clock") +
                          " = true needs /use_sim_time = true (start with sim_time:=true)");
   }
+  if (wait_for_encoder_subscribers_ > 0 && !publish_measured_state_) {
+    // Nothing could ever subscribe: the start would wait for startup_timeout every time.
+    throw ParameterError("parameter " + reader.resolve("wait_for_encoder_subscribers") + " = " +
+                         std::to_string(wait_for_encoder_subscribers_) + " needs " +
+                         reader.resolve("publish_measured_state") + " = true");
+  }
 
   kinematics_ = std::make_unique<Kinematics>(manipulator_parameters_);
   const int n = kinematics_->stateSize();

@@ -27,6 +27,9 @@ CASES = {
     "plant_recording_as_fast_as_possible": (
         "plant_simulator", {"publish_clock": True, "recording": True, "speed": 0.0},
         ["speed", "= 0", "recording", "speed:=4"]),
+    "plant_encoder_subscribers_without_encoders": (
+        "plant_simulator", {"wait_for_encoder_subscribers": 1},
+        ["wait_for_encoder_subscribers", "= 1", "publish_measured_state = true"]),
     "plant_unknown_model": (
         "plant_simulator", {"plant/model": "rigid"}, ["plant.model", "rigid", "cosserat"]),
     "estimator_negative_measurement_noise": (
