@@ -144,8 +144,11 @@ class Loop(TimeCase):
         return with_late
 
     def test_estimator_restarts_on_the_new_time_line(self):
+        # 9.950 s where the old time line's last frame arrived after the estimator's clock had
+        # jumped back: that frame is ignored (from an abandoned time line).
         self.assertStatus("pose_estimator", "pose estimation", "looped", DiagnosticStatus.WARN,
-                          "the tracker time jumped back 9.975 s")
+                          ("the tracker time jumped back 9.975 s",
+                           "the tracker time jumped back 9.950 s"))
         begin, end = self.phases["looped"]
         estimates = self.recorder.arrived_in(self.recorder.estimates, (begin, end))
         self.assertGreater(len(estimates), 0.9 * 2.0 / DT)

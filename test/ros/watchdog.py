@@ -161,12 +161,14 @@ class WatchdogCase(unittest.TestCase):
                                                     [c for c in commands if c[1] <= 1e-6][:3]))
 
     def assertStatus(self, prefix, task, phase, level, text, within=LATENCY):
-        """Within `within` seconds of the phase's start a status of `level` naming `text`."""
+        """Within `within` seconds of the phase's start a status of `level` naming `text` (or
+        one of the texts of a tuple)."""
         begin, end = self.phases[phase]
         entries = self.recorder.status_of(prefix, task)
         self.assertTrue(entries, "no status '%s' of %s" % (task, prefix))
+        texts = text if isinstance(text, tuple) else (text,)
         found = [e for e in entries if begin < e[0] <= min(end, begin + within) and e[1] == level
-                 and text in e[2]]
+                 and any(t in e[2] for t in texts)]
         self.assertTrue(found, "%s%s in %s: no level %d '%s' within %.1f s; got %s" % (
             prefix, task, phase, level, text, within,
             [e for e in entries if begin < e[0] <= end]))
