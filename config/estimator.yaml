@@ -17,3 +17,6 @@ estimator:
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
   state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L
+  sensor_offset_x: 0.0           # each EM sensor in its segment's tip frame [m] (0: at the tip, Eq. 7)
+  sensor_offset_y: 0.0
+  sensor_offset_z: 0.0

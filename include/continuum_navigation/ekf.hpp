@@ -127,7 +127,19 @@ class Ekf {
   double processNoise() const { return process_noise_; }
   double measurementNoise() const { return measurement_noise_; }
 
+  /**
+   * @brief Where each sensor sits in the tip frame of its segment (Eq. 2): the measurement of
+   *        tip i becomes g_i(x) = p_tip_i + R_tip_i offset, its Jacobian C_i includes the
+   *        frame's rotation. Zero (the default) is Eq. 7: the sensor at the tip.
+   * @param offset [m], finite. @throws std::invalid_argument otherwise.
+   */
+  void setSensorOffset(const Eigen::Vector3d& offset);
+  const Eigen::Vector3d& sensorOffset() const { return sensor_offset_; }
+
  private:
+  /// g_i(x) and C_i on `chain`: the tip, or the sensor attached to it.
+  void measurementAndJacobian(const ChainState& chain, int i, Eigen::Vector3d* position,
+                              Eigen::Matrix3Xd* jacobian) const;
   void clampState();
   void innovationProducts();  // cp_ = C P and s_ = C P C^T + R from c_, p_
   void gain();                // k_ from cp_, s_
@@ -144,6 +156,8 @@ class Ekf {
   double state_bound_;
   int iterations_ = 1;
   double iteration_tolerance_ = 0.0;
+  Eigen::Vector3d sensor_offset_ = Eigen::Vector3d::Zero();
+  bool sensor_at_tip_ = true;
   std::vector<int> rows_;  // tips used in the current update
   Eigen::VectorXd x_;
   Eigen::MatrixXd p_;

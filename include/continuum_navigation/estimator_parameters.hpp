@@ -6,6 +6,8 @@
 
 #include "continuum_navigation/parameter_fields.hpp"
 
+#include <Eigen/Core>
+
 #include <string>
 
 namespace continuum_navigation {
@@ -103,6 +105,17 @@ struct EstimatorParameters {
   /// this [m], in [0, 1] (second-order linearisation error of a 0.1 mm step is ~1 um).
   double iteration_tolerance = 1e-4;
   double dt = 0.025;  ///< Delta t of Eq. 6 [s] (Table I: 0.025), in [1e-6, 1]
+  /// Where each EM sensor sits in the tip frame of its segment (z along the backbone), as
+  /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
+  /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for
+  /// position-only sensors whose offset the tracker bridge cannot remove.
+  double sensor_offset_x = 0.0;
+  double sensor_offset_y = 0.0;
+  double sensor_offset_z = 0.0;
+
+  Eigen::Vector3d sensorOffset() const {
+    return Eigen::Vector3d(sensor_offset_x, sensor_offset_y, sensor_offset_z);
+  }
 
   /// @throws std::invalid_argument naming the parameter (estimator.<field>), its value and range.
   void validate() const;
@@ -112,7 +125,8 @@ struct EstimatorParameters {
   /// `~estimator/<field>` on the ROS parameter server).
   void visitFields(FieldVisitor& visitor);
   /// The fields a running estimator can change (MultiStageEkf::retune, docs/live_tuning.md): all
-  /// but init_state, activation, activation_window, state_bound_fraction and dt.
+  /// but init_state, activation, activation_window, state_bound_fraction, dt and the sensor
+  /// offset.
   void visitLiveFields(FieldVisitor& visitor);
   static constexpr const char* kGroup = "estimator";
 };

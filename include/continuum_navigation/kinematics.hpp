@@ -62,6 +62,16 @@ class ChainState {
   void positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d* position,
                            Eigen::Matrix3Xd* jacobian) const;
 
+  /**
+   * @brief A point rigidly attached to the tip frame of a segment (an EM sensor mounted beside
+   *        the backbone on the end disk): p = p_tip + R_tip offset.
+   * @param segment 0-based, < numSegments(); @param offset in the tip frame of Eq. 2 [m].
+   */
+  Eigen::Vector3d attachedPosition(int segment, const Eigen::Vector3d& offset) const;
+  /// The attached point and its Jacobian dp/dq, 3 x 3n [m/m]; jacobian is resized.
+  void attachedPositionAndJacobian(int segment, const Eigen::Vector3d& offset,
+                                   Eigen::Vector3d* position, Eigen::Matrix3Xd* jacobian) const;
+
   /// y = g(q) of Eq. 7: tip positions of all n segments stacked, 3n [m].
   Eigen::VectorXd tipPositions() const;
   /// C of Eq. 10: tip Jacobians stacked, 3n x 3n.
@@ -78,6 +88,7 @@ class ChainState {
     Eigen::Matrix3d curvature_jacobian;  // d(u, v, s)/dq_i
     Eigen::Isometry3d base;              // world <- segment base
     Eigen::Vector3d tip_position;        // world
+    Eigen::Matrix3d tip_rotation;        // world <- tip frame
     Eigen::Matrix3d tip_linear;          // world, columns dt_tip/dl_ij (base-frame arc, rotated)
     Eigen::Matrix3d tip_angular;         // world, columns angular velocity per dl_ij
   };

@@ -30,6 +30,21 @@ void Ekf::setNoise(double process_noise, double measurement_noise) {
   measurement_noise_ = measurement_noise;
 }
 
+void Ekf::setSensorOffset(const Eigen::Vector3d& offset) {
+  validation::requireFinite("estimator sensor offset", offset);
+  sensor_offset_ = offset;
+  sensor_at_tip_ = offset.isZero(0.0);
+}
+
+void Ekf::measurementAndJacobian(const ChainState& chain, int i, Eigen::Vector3d* position,
+                                 Eigen::Matrix3Xd* jacobian) const {
+  if (sensor_at_tip_) {
+    chain.positionAndJacobian(tipOf(i), position, jacobian);
+  } else {
+    chain.attachedPositionAndJacobian(i, sensor_offset_, position, jacobian);
+  }
+}
+
 void Ekf::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0) {
   const int max_size = kinematics_->stateSize();
   if (x0.size() == 0 || x0.size() % 3 != 0 || x0.size() > max_size) {
@@ -243,7 +258,7 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
       if (it == 0) {
         nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * i);
       } else {
-        posterior_.positionAndJacobian(tipOf(i), &tip, &jac);
+        measurementAndJacobian(posterior_, i, &tip, &jac);
         nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
         c_.middleRows<3>(3 * r) = jac;
       }
@@ -277,7 +292,7 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
   Eigen::Vector3d tip;
   for (int i = 0; i < n; ++i) {
     if (!use[i]) continue;
-    prior_.positionAndJacobian(tipOf(i), &tip, &prior_jacobians_[i]);
+    measurementAndJacobian(prior_, i, &tip, &prior_jacobians_[i]);
     innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - tip;
     rows_.push_back(i);
   }

@@ -55,6 +55,9 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("activation_window", &activation_window);
   visitor.field("state_bound_fraction", &state_bound_fraction);
   visitor.field("dt", &dt);
+  visitor.field("sensor_offset_x", &sensor_offset_x);
+  visitor.field("sensor_offset_y", &sensor_offset_y);
+  visitor.field("sensor_offset_z", &sensor_offset_z);
 }
 
 void EstimatorParameters::validate() const {
@@ -81,6 +84,9 @@ void EstimatorParameters::validate() const {
   requireIntInRange("estimator.update_iterations", update_iterations, 1, 100);
   requireInRange("estimator.iteration_tolerance", iteration_tolerance, 0.0, 1.0);
   requireInRange("estimator.dt", dt, 1e-6, 1.0);
+  requireInRange("estimator.sensor_offset_x", sensor_offset_x, -0.1, 0.1);
+  requireInRange("estimator.sensor_offset_y", sensor_offset_y, -0.1, 0.1);
+  requireInRange("estimator.sensor_offset_z", sensor_offset_z, -0.1, 0.1);
 }
 
 void EstimatorParameters::validate(double segment_length) const {

@@ -70,6 +70,7 @@ void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) {
     local.translation() = t.translation;
     base = base * local;
     seg.tip_position = base.translation();
+    seg.tip_rotation = base.linear();
   }
 }
 
@@ -135,6 +136,26 @@ void ChainState::positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d
     for (int k = 0; k < 3; ++k) {
       jacobian->col(3 * j + k) = sj.tip_linear.col(k) + sj.tip_angular.col(k).cross(r);
     }
+  }
+}
+
+Eigen::Vector3d ChainState::attachedPosition(int segment, const Eigen::Vector3d& offset) const {
+  checkPoint(tipOf(segment));
+  const Segment& seg = segments_[segment];
+  return seg.tip_position + seg.tip_rotation * offset;
+}
+
+void ChainState::attachedPositionAndJacobian(int segment, const Eigen::Vector3d& offset,
+                                             Eigen::Vector3d* position,
+                                             Eigen::Matrix3Xd* jacobian) const {
+  positionAndJacobian(tipOf(segment), position, jacobian);
+  // The point rides on the tip frame: every tendon that turns the frame by omega moves it by
+  // omega x r on top of what it moves the tip.
+  const Eigen::Vector3d r = segments_[segment].tip_rotation * offset;
+  *position += r;
+  for (int j = 0; j <= segment; ++j) {
+    const Segment& sj = segments_[j];
+    for (int k = 0; k < 3; ++k) jacobian->col(3 * j + k) += sj.tip_angular.col(k).cross(r);
   }
 }
 

@@ -33,6 +33,7 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
 void MultiStageEkf::configureEkf() {
   ekf_.setNoise(parameters_.process_noise, parameters_.measurement_noise);
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
+  ekf_.setSensorOffset(parameters_.sensorOffset());
   // A newly activated segment is not gated during its first activation_window samples.
   const double gate = parameters_.outlier_gate_confidence > 0.0
                           ? chiSquareQuantile(3.0, parameters_.outlier_gate_confidence)
@@ -237,9 +238,14 @@ void MultiStageEkf::refreshOutputs(const Eigen::VectorXd& y, const std::vector<b
     tip_positions_ = full_chain_.tipPositions();
   }
   estimation_error_ = 0.0;
+  const ChainState& chain = fullyActive() ? ekf_.chain() : full_chain_;
+  const Eigen::Vector3d offset = parameters_.sensorOffset();
   for (int i = 0; i < num_segments_; ++i) {
     if (used[i]) {
-      last_residual_norm_[i] = (tip_positions_.segment<3>(3 * i) - y.segment<3>(3 * i)).norm();
+      // The residual is the sensor's: where the estimate puts it against where it was read.
+      const Eigen::Vector3d sensor = offset.isZero(0.0) ? tip_positions_.segment<3>(3 * i).eval()
+                                                        : chain.attachedPosition(i, offset);
+      last_residual_norm_[i] = (sensor - y.segment<3>(3 * i)).norm();
     }
     estimation_error_ += last_residual_norm_[i];
   }

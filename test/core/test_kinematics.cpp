@@ -189,6 +189,57 @@ TEST(Kinematics, JacobianMatchesFiniteDifferences) {
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
+TEST(Kinematics, AttachedPointRidesOnTheTipFrame) {
+  Kinematics kin(params(3));
+  const Eigen::Vector3d offset(0.003, 0.004, -0.002);
+  // Straight: the tip frame is the base frame moved up by 3 L.
+  const ChainState straight = kin.evaluate(Eigen::VectorXd::Zero(9));
+  EXPECT_LT((straight.attachedPosition(2, offset) - Eigen::Vector3d(0.003, 0.004, 3 * kL - 0.002))
+                .norm(),
+            1e-12);
+  // Bent: tip + R_tip offset, with R_tip the tip pose of Eq. 2; zero offset is the tip itself.
+  Eigen::VectorXd q(9);
+  q << bend(8.0, 0.3, kL), bend(5.0, 2.0, kL), bend(10.0, -1.0, kL);
+  const ChainState chain = kin.evaluate(q);
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Isometry3d tip = chain.pose(tipOf(i));
+    EXPECT_LT((chain.attachedPosition(i, offset) - tip * offset).norm(), 1e-12);
+    EXPECT_LT((chain.attachedPosition(i, Eigen::Vector3d::Zero()) - tip.translation()).norm(),
+              1e-15);
+  }
+}
+
+TEST(Kinematics, AttachedPointJacobianMatchesFiniteDifferences) {
+  Kinematics kin(params(3));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> dist(-0.02, 0.02);
+  const Eigen::Vector3d offset(0.002, 0.004, -0.003);
+  double worst = 0.0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Eigen::VectorXd q(9);
+    for (int c = 0; c < 9; ++c) q[c] = dist(rng);
+    if (trial % 5 == 0) q.segment<3>(3 * (trial % 3)).setConstant(dist(rng));  // straight
+    const int segment = trial % 3;
+    Eigen::Vector3d p;
+    Eigen::Matrix3Xd analytic;
+    kin.evaluate(q).attachedPositionAndJacobian(segment, offset, &p, &analytic);
+    Eigen::Matrix3Xd numeric(3, 9);
+    for (int c = 0; c < 9; ++c) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp[c] += 1e-6;
+      qm[c] -= 1e-6;
+      numeric.col(c) = (kin.evaluate(qp).attachedPosition(segment, offset) -
+                        kin.evaluate(qm).attachedPosition(segment, offset)) /
+                       2e-6;
+    }
+    const double rel = (analytic - numeric).norm() / numeric.norm();
+    worst = std::max(worst, rel);
+    EXPECT_LT(rel, 1e-6) << "trial " << trial;
+    EXPECT_LT((p - kin.evaluate(q).attachedPosition(segment, offset)).norm(), 1e-15);
+  }
+  RecordProperty("worst_relative_error", std::to_string(worst));
+}
+
 TEST(Kinematics, TipJacobianStacksTipRows) {
   Kinematics kin(params(3));
   Eigen::VectorXd q(9);

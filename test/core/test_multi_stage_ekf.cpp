@@ -58,6 +58,43 @@ TEST(MultiStageEkf, StagingAddsSegmentsInOrderAndConverges) {
   EXPECT_EQ(est.rejectedMeasurements(), 0u);
 }
 
+TEST(MultiStageEkf, ASensorBesideTheTipIsModelledWhenItsOffsetIsGiven) {
+  // Sensors 4 mm beside the backbone on each end disk. Told where they sit, the filter puts
+  // the tips within the noise; not told, it bends the arm to put its tips at the sensors.
+  const Kinematics kin{ManipulatorParameters{}};
+  const Eigen::Vector3d offset(0.0, 0.004, 0.0);
+  const Eigen::VectorXd truth = uniformState(9, 0.02, 21);
+  const ChainState true_chain = kin.evaluate(truth);
+  Eigen::VectorXd sensors(9);
+  for (int i = 0; i < 3; ++i) sensors.segment<3>(3 * i) = true_chain.attachedPosition(i, offset);
+  const Eigen::VectorXd true_tips = true_chain.tipPositions();
+  auto final_tip_error = [&](const EstimatorParameters& p, double noise) {
+    MultiStageEkf est(kin, p);
+    TrackerParameters tp;
+    tp.seed = 22;
+    tp.noise_stddev = noise;
+    EmTracker tracker(kin, tp);
+    for (int k = 0; k < 600; ++k) est.step(Eigen::VectorXd::Zero(9), tracker.measureAt(sensors));
+    EXPECT_TRUE(est.fullyActive());
+    double worst = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      worst = std::max(worst, (est.tipPositions() - true_tips).segment<3>(3 * i).norm());
+    }
+    return std::make_pair(worst, est.estimationError());
+  };
+  EstimatorParameters modelled;
+  modelled.sensor_offset_y = offset.y();
+  const double with_offset = final_tip_error(modelled, 5e-3).first;
+  const double without_offset = final_tip_error(EstimatorParameters{}, 5e-3).first;
+  EXPECT_LT(with_offset, 1.5e-3);
+  EXPECT_GT(without_offset, 3e-3);
+  // Eq. 15's epsilon compares the readings with the predicted sensors, not with the tips
+  // (3 x 4 mm): with exact readings it vanishes.
+  EXPECT_LT(final_tip_error(modelled, 0.0).second, 1e-4);
+  RecordProperty("tip_error_with_offset_mm", std::to_string(1e3 * with_offset));
+  RecordProperty("tip_error_without_offset_mm", std::to_string(1e3 * without_offset));
+}
+
 TEST(MultiStageEkf, InactiveSegmentsSitAtInitStateWithPriorCovariance) {
   const Kinematics kin{ManipulatorParameters{}};
   EstimatorParameters p;
@@ -226,6 +263,14 @@ TEST(EstimatorParameters, ValidateNamesTheParameter) {
   p = EstimatorParameters{};
   p.activation_window = 0;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = EstimatorParameters{};
+  p.sensor_offset_z = 0.2;
+  try {
+    p.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.sensor_offset_z"), std::string::npos);
+  }
   const Kinematics kin{ManipulatorParameters{}};
   p = EstimatorParameters{};
   p.activation_threshold = 0.0;
