@@ -27,6 +27,9 @@
   <arg name="mount" default="config"/>
   <arg name="tendon_limits" default=""/>
   <arg name="process_noise" default=""/>
+  <arg name="sensor_offset_x" default=""/>
+  <arg name="sensor_offset_y" default=""/>
+  <arg name="sensor_offset_z" default=""/>
   <arg name="nodelet" default="false"/>
   <arg name="cosserat_config" default="$(find continuum_navigation)/config/cosserat.yaml"/>
   <arg name="workspace" default="false"/>

@@ -97,7 +97,9 @@ class EscapeSearch {
 
  private:
   AvoidanceParameters parameters_;
+  int samples_per_segment_;
   ChainState predicted_chain_;  // the pose a candidate command leads to
+  std::vector<Eigen::Vector3d> predicted_samples_;  // its backbone samples
   // One world per instant, holding the obstacles moved there: set once per search, only the
   // body moves from candidate to candidate.
   std::vector<std::unique_ptr<CollisionWorld>> predicted_worlds_;

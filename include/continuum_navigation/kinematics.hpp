@@ -47,6 +47,9 @@ class ChainState {
    *         std::domain_error if a segment's arc length s_i = L + mean(l_i) is not positive.
    */
   void update(const Eigen::Ref<const Eigen::VectorXd>& q);
+  /// As update(), the pose only: positions and poses, no Jacobians (they throw
+  /// std::logic_error until the next update()). For look-aheads that need only the body.
+  void updatePose(const Eigen::Ref<const Eigen::VectorXd>& q);
 
   int numSegments() const { return num_segments_; }  ///< n, segments in the current q
   int stateSize() const { return 3 * num_segments_; }
@@ -72,6 +75,15 @@ class ChainState {
   void attachedPositionAndJacobian(int segment, const Eigen::Vector3d& offset,
                                    Eigen::Vector3d* position, Eigen::Matrix3Xd* jacobian) const;
 
+  /**
+   * @brief The backbone samples of Kinematics::backboneSamples(n) with per_segment samples per
+   *        segment (the base, then per_segment per segment, each segment's last at its tip),
+   *        stepped along each arc by one short transform: position() of each to rounding
+   *        (~1e-16 m), a tenth of its cost.
+   * @param per_segment >= 1; @param positions resized to 1 + n per_segment, world [m].
+   */
+  void evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions) const;
+
   /// y = g(q) of Eq. 7: tip positions of all n segments stacked, 3n [m].
   Eigen::VectorXd tipPositions() const;
   /// C of Eq. 10: tip Jacobians stacked, 3n x 3n.
@@ -94,9 +106,11 @@ class ChainState {
   };
 
   void checkPoint(const BackbonePoint& point) const;
+  void update(const Eigen::Ref<const Eigen::VectorXd>& q, bool with_derivatives);
 
   const Kinematics* kinematics_;
   int num_segments_ = 0;
+  bool has_derivatives_ = false;
   Eigen::VectorXd q_;
   std::vector<Segment> segments_;
 };

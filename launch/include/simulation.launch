@@ -12,6 +12,10 @@
        doc="lock step (sim_time): how long the plant waits for a step's command, and the estimator for the command of a frame's interval, before each goes on [s wall]; the same for both, so that the estimator never predicts with an older command than the plant applied"/>
   <arg name="process_noise" default=""
        doc="override estimator/process_noise Q [m^2] (e.g. 1.0e-8 for a plant that is not the model: model:=cosserat)"/>
+  <arg name="sensor_offset_x" default=""
+       doc="override estimator/sensor_offset_x [m]: where each EM sensor sits in its segment's tip frame (position-only sensors beside the backbone, e.g. model:=cosserat's 4 mm: sensor_offset_y:=0.004)"/>
+  <arg name="sensor_offset_y" default="" doc="override estimator/sensor_offset_y [m]"/>
+  <arg name="sensor_offset_z" default="" doc="override estimator/sensor_offset_z [m] (along the backbone)"/>
   <arg name="activation" default=""
        doc="override estimator/activation: normalised_innovation | filtered_residual | single_sample | all_segments"/>
   <arg name="rviz" default="true" doc="start rviz with rviz_config"/>
@@ -126,6 +130,12 @@
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
     <param if="$(eval process_noise != '')" name="estimator/process_noise" type="double"
            value="$(arg process_noise)"/>
+    <param if="$(eval sensor_offset_x != '')" name="estimator/sensor_offset_x" type="double"
+           value="$(arg sensor_offset_x)"/>
+    <param if="$(eval sensor_offset_y != '')" name="estimator/sensor_offset_y" type="double"
+           value="$(arg sensor_offset_y)"/>
+    <param if="$(eval sensor_offset_z != '')" name="estimator/sensor_offset_z" type="double"
+           value="$(arg sensor_offset_z)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
     <param name="input" value="$(arg estimator_input)"/>
     <param if="$(arg sim_time)" name="command_wait" type="double" value="$(arg lockstep_timeout)"/>

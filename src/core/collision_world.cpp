@@ -170,7 +170,10 @@ void CollisionWorld::updateBody(const std::vector<Eigen::Vector3d>& samples) {
   validation::requireSize("collision body samples", static_cast<Eigen::Index>(samples.size()),
                           static_cast<Eigen::Index>(sample_points_.size()));
   for (std::size_t k = 0; k < samples.size(); ++k) {
-    validation::requireFinite("collision body sample " + std::to_string(k), samples[k]);
+    // The name is built only for the error: this runs for every pose of a look-ahead.
+    if (!samples[k].allFinite()) {
+      validation::requireFinite("collision body sample " + std::to_string(k), samples[k]);
+    }
   }
   samples_ = samples;
   bodyMoved();

@@ -41,7 +41,9 @@ PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
 }
 
 EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParameters& parameters)
-    : parameters_(parameters), predicted_chain_(kinematics) {
+    : parameters_(parameters),
+      samples_per_segment_(kinematics.parameters().samples_per_segment),
+      predicted_chain_(kinematics) {
   for (std::size_t k = 0; k < kEscapeInstants; ++k) {
     predicted_worlds_.push_back(
         std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
@@ -71,13 +73,14 @@ double EscapeSearch::predictedClearance(const Eigen::VectorXd& estimated_state,
     const Eigen::VectorXd q =
         (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
     try {
-      predicted_chain_.update(q);
+      predicted_chain_.updatePose(q);
     } catch (const std::domain_error&) {
       // Limits so wide that a segment would shrink to nothing: not a pose to escape to.
       return -std::numeric_limits<double>::infinity();
     }
+    predicted_chain_.evenSamplePositions(samples_per_segment_, &predicted_samples_);
     CollisionWorld& world = *predicted_worlds_[k];
-    world.updateBody(predicted_chain_);
+    world.updateBody(predicted_samples_);
     for (std::size_t i = 0; i < ahead_[k].size(); ++i) {
       // Broad phase: an obstacle whose lower bound cannot lower `worst` (a moving one) or reach
       // min_distance (a fixed one) needs no exact distance.

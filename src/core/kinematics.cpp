@@ -39,7 +39,11 @@ ChainState::ChainState(const Kinematics& kinematics, const Eigen::Ref<const Eige
   update(q);
 }
 
-void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) {
+void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) { update(q, true); }
+
+void ChainState::updatePose(const Eigen::Ref<const Eigen::VectorXd>& q) { update(q, false); }
+
+void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q, bool with_derivatives) {
   const int max_size = kinematics_->stateSize();
   if (q.size() == 0 || q.size() % 3 != 0 || q.size() > max_size) {
     throw std::invalid_argument(
@@ -58,19 +62,42 @@ void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q) {
     Segment& seg = segments_[i];
     const Eigen::Vector3d qi = q.segment<3>(3 * i);
     seg.curvature = segment::tendonToCurvature(qi, L, d);
-    seg.curvature_jacobian = segment::curvatureJacobian(qi, L, d);
     const SegmentTransform t =
-        segment::transform(seg.curvature.u, seg.curvature.v, seg.curvature.s, true);
+        segment::transform(seg.curvature.u, seg.curvature.v, seg.curvature.s, with_derivatives);
     seg.base = base;
-    const Eigen::Matrix3d& rb = base.linear();
-    seg.tip_linear = rb * t.d_translation * seg.curvature_jacobian;
-    seg.tip_angular = rb * t.d_rotation * seg.curvature_jacobian;
+    if (with_derivatives) {
+      seg.curvature_jacobian = segment::curvatureJacobian(qi, L, d);
+      const Eigen::Matrix3d& rb = base.linear();
+      seg.tip_linear = rb * t.d_translation * seg.curvature_jacobian;
+      seg.tip_angular = rb * t.d_rotation * seg.curvature_jacobian;
+    }
     Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
     local.linear() = t.rotation;
     local.translation() = t.translation;
     base = base * local;
     seg.tip_position = base.translation();
     seg.tip_rotation = base.linear();
+  }
+  has_derivatives_ = with_derivatives;
+}
+
+void ChainState::evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions) const {
+  validation::requireIntInRange("samples per segment", per_segment, 1, 100000);
+  positions->resize(1 + static_cast<std::size_t>(num_segments_) * per_segment);
+  std::size_t next = 0;
+  (*positions)[next++] = Eigen::Vector3d::Zero();
+  for (const Segment& seg : segments_) {
+    // An arc of constant curvature is the same short arc repeated: one transform per segment.
+    const SegmentTransform step = segment::transform(seg.curvature.u, seg.curvature.v,
+                                                     seg.curvature.s / per_segment, false);
+    Eigen::Matrix3d r = seg.base.linear();
+    Eigen::Vector3d p = seg.base.translation();
+    for (int k = 1; k < per_segment; ++k) {
+      p += r * step.translation;
+      r = r * step.rotation;
+      (*positions)[next++] = p;
+    }
+    (*positions)[next++] = seg.tip_position;
   }
 }
 
@@ -113,6 +140,9 @@ Eigen::Vector3d ChainState::position(const BackbonePoint& point) const {
 void ChainState::positionAndJacobian(const BackbonePoint& point, Eigen::Vector3d* position,
                                      Eigen::Matrix3Xd* jacobian) const {
   checkPoint(point);
+  if (!has_derivatives_) {
+    throw std::logic_error("ChainState: a Jacobian of a chain evaluated by updatePose()");
+  }
   const int i = point.segment;
   const Segment& seg = segments_[i];
   jacobian->setZero(3, 3 * num_segments_);

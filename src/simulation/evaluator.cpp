@@ -41,6 +41,7 @@ void EvaluationConfig::bind(ParameterTable* table) {
   table->bindFields(&estimator);
   table->bind("scenario.duration", &duration);
   table->bind("scenario.convergence_tolerance", &convergence_tolerance);
+  table->bind("scenario.estimator_input", &estimator_input);
 }
 
 void EvaluationConfig::validate() const {
@@ -53,6 +54,10 @@ void EvaluationConfig::validate() const {
       {sharedFields(manipulator), sharedFields(plant), sharedFields(estimator)});
   validation::requireInRange("scenario.duration", duration, 1e-6, 1e5);
   validation::requireInRange("scenario.convergence_tolerance", convergence_tolerance, 1e-12, 1.0);
+  if (estimator_input != "command" && estimator_input != "measured_state") {
+    throw std::invalid_argument("parameter 'scenario.estimator_input' = '" + estimator_input +
+                                "' is not one of: command, measured_state");
+  }
 }
 
 void Metrics::set(const std::string& key, double value) {

@@ -188,6 +188,35 @@ TEST(Evaluator, RejectsBadOptionsBeforeRunning) {
   EXPECT_THROW(runEvaluation(*scenario, config, options), std::invalid_argument);
 }
 
+TEST(Evaluator, AMeasuredStateInputGivesThePredictionWhatThePlantDid) {
+  // A plant that walks (plant.process_noise) moves without being commanded: the commanded input
+  // never sees the walk, the actuators' measured rates do, so the estimate (Q of Table I)
+  // follows it.
+  auto state_error = [](const std::string& input) {
+    std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
+    EvaluationConfig config;
+    config.plant.process_noise = 1e-8;
+    config.estimator_input = input;
+    EvaluationOptions options;
+    options.trials = 8;
+    return runEvaluation(*scenario, config, options).summary.get("state_error_max_p50");
+  };
+  const double commanded = state_error("command");
+  const double measured = state_error("measured_state");
+  EXPECT_LT(measured, 0.5 * commanded);
+  RecordProperty("state_error_commanded_mm", std::to_string(1e3 * commanded));
+  RecordProperty("state_error_measured_mm", std::to_string(1e3 * measured));
+  std::unique_ptr<Scenario> scenario = makeScenario("zero_input");
+  EvaluationConfig config;
+  config.estimator_input = "encoders";
+  try {
+    runEvaluation(*scenario, config, EvaluationOptions{});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("scenario.estimator_input"), std::string::npos);
+  }
+}
+
 TEST(ParameterTable, SetsAndReportsBoundFields) {
   EvaluationConfig config;
   ParameterTable table;

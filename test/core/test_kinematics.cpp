@@ -240,6 +240,37 @@ TEST(Kinematics, AttachedPointJacobianMatchesFiniteDifferences) {
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
+TEST(Kinematics, SteppedSamplesAreTheBackboneSamples) {
+  Kinematics kin(params(3));
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> dist(-0.03, 0.03);
+  const std::vector<BackbonePoint> points = kin.backboneSamples();
+  double worst = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::VectorXd q(9);
+    for (int c = 0; c < 9; ++c) q[c] = dist(rng);
+    if (trial % 4 == 0) q.segment<3>(3 * (trial % 3)).setConstant(dist(rng));  // straight
+    if (trial == 1) q.setZero();
+    ChainState pose_only(kin);
+    pose_only.updatePose(q);
+    const ChainState full = kin.evaluate(q);
+    std::vector<Eigen::Vector3d> stepped;
+    pose_only.evenSamplePositions(kin.parameters().samples_per_segment, &stepped);
+    ASSERT_EQ(stepped.size(), points.size());
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      EXPECT_EQ(pose_only.position(points[k]), full.position(points[k]));
+      worst = std::max(worst, (stepped[k] - full.position(points[k])).norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-14);
+  RecordProperty("worst_difference_m", std::to_string(worst));
+  ChainState pose_only(kin);
+  pose_only.updatePose(Eigen::VectorXd::Zero(9));
+  EXPECT_THROW(pose_only.jacobian(tipOf(2)), std::logic_error);
+  std::vector<Eigen::Vector3d> samples;
+  EXPECT_THROW(pose_only.evenSamplePositions(0, &samples), std::invalid_argument);
+}
+
 TEST(Kinematics, TipJacobianStacksTipRows) {
   Kinematics kin(params(3));
   Eigen::VectorXd q(9);

@@ -74,9 +74,13 @@ struct EvaluationConfig {
   /// scenario.convergence_tolerance: a trial converged if max |x_hat - x| over all tendons is
   /// below this at the end [m] (2 mm), > 0.
   double convergence_tolerance = 2e-3;
+  /// scenario.estimator_input: what the estimator's prediction (Eq. 6) integrates, as the pose
+  /// estimator node's ~input: "command" (the commanded rates, the paper) or "measured_state"
+  /// (the rates the actuators achieved, as encoders give them: zero at a stop the plant holds).
+  std::string estimator_input = "command";
 
   /// Binds manipulator.*, plant.*, cosserat.*, tracker.* (not seed), estimator.*,
-  /// scenario.duration and scenario.convergence_tolerance. The struct must outlive the table.
+  /// scenario.duration, scenario.convergence_tolerance and scenario.estimator_input. The struct must outlive the table.
   void bind(ParameterTable* table);
   /// @throws std::invalid_argument naming the first parameter out of range.
   void validate() const;
