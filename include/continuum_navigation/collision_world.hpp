@@ -127,7 +127,8 @@ class CollisionWorld {
   double distanceLowerBound(std::size_t i) const;
 
   /**
-   * @brief Body surface to obstacle surface clearance [m] of obstacle i: distance(i).distance.
+   * @brief Body surface to obstacle surface clearance [m] of obstacle i: distance(i).distance
+   *        (of a sphere in closed form, the same to rounding, without FCL or nearest points).
    *        <= 0 means the body touches the obstacle (collision metric of the evaluator).
    */
   double clearance(std::size_t i) const;
@@ -151,7 +152,8 @@ class CollisionWorld {
 
   void bodyMoved();             // after samples_ changed
   void placeSegmentBoxes();     // segment_boxes_ around samples_
-  void placeCapsule(int k) const;  // FCL capsule k (body and axis) between samples_ k and k + 1
+  void placeCapsule(int k) const;
+  double sphereClearance(const Obstacle& sphere) const;  // clearance() of a sphere, closed form  // FCL capsule k (body and axis) between samples_ k and k + 1
   mutable std::vector<bool> capsule_placed_;  // FCL capsule k is where samples_ put it
 };
 

@@ -418,7 +418,27 @@ std::vector<BodyDistance> CollisionWorld::distances() const {
   return all;
 }
 
-double CollisionWorld::clearance(std::size_t i) const { return distance(i).distance; }
+double CollisionWorld::clearance(std::size_t i) const {
+  if (body_set_ && i < impl_->obstacles.size() &&
+      impl_->obstacles[i].obstacle.shape == ObstacleShape::SPHERE) {
+    return sphereClearance(impl_->obstacles[i].obstacle);
+  }
+  return distance(i).distance;
+}
+
+double CollisionWorld::sphereClearance(const Obstacle& sphere) const {
+  // A sphere's distance to a capsule is its centre's distance to the capsule's axis less both
+  // radii, separated or not: what distance() gets from FCL and, on overlap, from the axis.
+  const Eigen::Vector3d centre = sphere.pose.translation();
+  const int capsules = numCapsules();
+  const int first = sphere.touches_base ? std::min(base_capsules_, capsules - 1) : 0;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int k = first; k < capsules; ++k) {
+    const double t = closestParameter(samples_[k], samples_[k + 1], centre);
+    nearest = std::min(nearest, (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm());
+  }
+  return nearest - sphere.dimensions[0] - body_radius_;
+}
 
 double CollisionWorld::minClearance() const {
   double best = std::numeric_limits<double>::infinity();

@@ -439,6 +439,30 @@ TEST(CollisionWorld, TheLowerBoundNeverExceedsTheDistanceAndIsTightFarAway) {
   EXPECT_THROW(f.world.distanceLowerBound(1), std::out_of_range);
 }
 
+TEST(CollisionWorld, ASpheresClearanceInClosedFormIsItsDistance) {
+  // Separated, overlapping the body and reaching the backbone: the closed form of clearance()
+  // agrees with distance() (FCL, and the axis on overlap) to rounding.
+  Fixture f;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> tendon(-0.02, 0.02), offset(-0.08, 0.08);
+  std::uniform_real_distribution<double> radius(0.003, 0.05);
+  int overlapping = 0, reaching = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Eigen::VectorXd q(9);
+    for (int c = 0; c < 9; ++c) q[c] = tendon(rng);
+    f.setState(q);
+    const Eigen::Vector3d near = f.chain.position(BackbonePoint{trial % 3, 0.5});
+    const Eigen::Vector3d centre = near + Eigen::Vector3d(offset(rng), offset(rng), offset(rng));
+    f.world.setObstacles({Obstacle::sphere("s", radius(rng), centre)});
+    const BodyDistance exact = f.world.distance(0);
+    overlapping += exact.overlapping;
+    reaching += exact.reaches_backbone;
+    EXPECT_NEAR(f.world.clearance(0), exact.distance, 1e-12) << "trial " << trial;
+  }
+  EXPECT_GT(overlapping, 20);
+  EXPECT_GT(reaching, 5);
+}
+
 TEST(CollisionWorld, ABadObstacleLeavesTheHeldOnesInPlace) {
   Fixture f;
   f.setState(Eigen::VectorXd::Zero(9));
