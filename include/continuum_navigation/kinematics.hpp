@@ -78,8 +78,8 @@ class ChainState {
   /**
    * @brief The backbone samples of Kinematics::backboneSamples(n) with per_segment samples per
    *        segment (the base, then per_segment per segment, each segment's last at its tip),
-   *        stepped along each arc by one short transform: position() of each to rounding
-   *        (~1e-16 m), a tenth of its cost.
+   *        stepped along each arc in its bending plane by the angle sum formulas: position() of
+   *        each to rounding (< 1e-14 m), without a sine or cosine per sample.
    * @param per_segment >= 1; @param positions resized to 1 + n per_segment, world [m].
    */
   void evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions) const;

@@ -81,5 +81,12 @@ SegmentTransform transform(double u, double v, double s, bool with_derivatives);
 /// The translation of transform() alone, the same value to the bit, without the rotation [m].
 Eigen::Vector3d translation(double u, double v, double s);
 
+/**
+ * @brief The arc's profile: sin(theta) / kappa [m] along the base tangent and
+ *        (1 - cos(theta)) / kappa^2 [m^2], theta = kappa s, kappa^2 = u^2 + v^2 [1/m^2],
+ *        without the cancellation at kappa -> 0; translation() is (u b, v b, a).
+ */
+void arcProfile(double kappa_squared, double s, double* a, double* b);
+
 }  // namespace segment
 }  // namespace continuum_navigation

@@ -87,15 +87,22 @@ void ChainState::evenSamplePositions(int per_segment, std::vector<Eigen::Vector3
   std::size_t next = 0;
   (*positions)[next++] = Eigen::Vector3d::Zero();
   for (const Segment& seg : segments_) {
-    // An arc of constant curvature is the same short arc repeated: one transform per segment.
-    const SegmentTransform step = segment::transform(seg.curvature.u, seg.curvature.v,
-                                                     seg.curvature.s / per_segment, false);
-    Eigen::Matrix3d r = seg.base.linear();
-    Eigen::Vector3d p = seg.base.translation();
+    // The arc lies in its bending plane: with a_k = sin(theta_k) / kappa, b_k = (1 -
+    // cos(theta_k)) / kappa^2 and c_k = cos(theta_k) at theta_k = k kappa s / M, one step of the
+    // angle sum formulas gives the next sample; (u b_k, v b_k, a_k) is its translation.
+    const double u = seg.curvature.u, v = seg.curvature.v, kk = u * u + v * v;
+    double g = 0.0, h = 0.0;  // a_1 and b_1
+    segment::arcProfile(kk, seg.curvature.s / per_segment, &g, &h);
+    const double c1 = 1.0 - kk * h;  // cos of one step's angle
+    const Eigen::Matrix3d& r = seg.base.linear();
+    const Eigen::Vector3d bend = r.col(0) * u + r.col(1) * v;  // R (u, v, 0)
+    double a = 0.0, b = 0.0, c = 1.0;
     for (int k = 1; k < per_segment; ++k) {
-      p += r * step.translation;
-      r = r * step.rotation;
-      (*positions)[next++] = p;
+      const double a_next = c1 * a + g * c;
+      b = h + c1 * b + g * a;
+      c = c1 * c - kk * g * a;
+      a = a_next;
+      (*positions)[next++] = seg.base.translation() + b * bend + a * r.col(2);
     }
     (*positions)[next++] = seg.tip_position;
   }

@@ -175,6 +175,12 @@ SegmentTransform transform(double u, double v, double s, bool with_derivatives) 
   return out;
 }
 
+void arcProfile(double kappa_squared, double s, double* a, double* b) {
+  const ArcFunctions f = arcFunctions(s * s * kappa_squared, false);
+  *a = s * f.f0;
+  *b = s * s * f.f1;
+}
+
 Eigen::Vector3d translation(double u, double v, double s) {
   return arcTranslation(arcFunctions(s * s * (u * u + v * v), false), u, v, s);
 }
