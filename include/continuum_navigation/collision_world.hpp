@@ -152,8 +152,10 @@ class CollisionWorld {
 
   void bodyMoved();             // after samples_ changed
   void placeSegmentBoxes();     // segment_boxes_ around samples_
-  void placeCapsule(int k) const;
-  double sphereClearance(const Obstacle& sphere) const;  // clearance() of a sphere, closed form  // FCL capsule k (body and axis) between samples_ k and k + 1
+  void placeCapsule(int k) const;  // FCL capsule k (body and axis) between samples_ k and k + 1
+  double sphereClearance(const Obstacle& sphere) const;  // clearance() of a sphere, closed form
+  int firstCapsule(const Obstacle& obstacle) const;  // the first capsule checked against it
+  double axisDistance(int k, const Eigen::Vector3d& point) const;  // point to capsule k's axis
   mutable std::vector<bool> capsule_placed_;  // FCL capsule k is where samples_ put it
 };
 

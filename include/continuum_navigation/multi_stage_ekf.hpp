@@ -135,6 +135,8 @@ class MultiStageEkf {
   /// The EKF's noise, iterations and outlier gate from parameters_.
   void configureEkf();
   void refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used);
+  /// The chain of all N segments: the EKF's once fully active, else full_chain_ (placeholders).
+  const ChainState& allSegments() const;
 
   const Kinematics* kinematics_;
   EstimatorParameters parameters_;

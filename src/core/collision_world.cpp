@@ -257,17 +257,12 @@ BodyDistance CollisionWorld::distance(std::size_t i) const {
   const Eigen::Vector3d centre = obstacle.pose.translation();
   const double bound = obstacle.boundingRadius();
   const int capsules = numCapsules();
-  // A plate under the base is not checked against the capsules that always touch it.
-  const int first = obstacle.touches_base ? std::min(base_capsules_, capsules - 1) : 0;
+  const int first = firstCapsule(obstacle);
 
   // Lower bounds from the obstacle's bounding sphere order the FCL queries and prune them: the
   // capsule closest to the centre is exact for a sphere, so one FCL call usually suffices.
   std::vector<double> lower(capsules, std::numeric_limits<double>::infinity());
-  for (int k = first; k < capsules; ++k) {
-    const double t = closestParameter(samples_[k], samples_[k + 1], centre);
-    lower[k] =
-        (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm() - bound - body_radius_;
-  }
+  for (int k = first; k < capsules; ++k) lower[k] = axisDistance(k, centre) - bound - body_radius_;
   std::vector<int> order(capsules - first);
   std::iota(order.begin(), order.end(), first);
   std::sort(order.begin(), order.end(), [&](int a, int b) { return lower[a] < lower[b]; });
@@ -419,6 +414,7 @@ std::vector<BodyDistance> CollisionWorld::distances() const {
 }
 
 double CollisionWorld::clearance(std::size_t i) const {
+  // distance() reports a missing body or a bad index.
   if (body_set_ && i < impl_->obstacles.size() &&
       impl_->obstacles[i].obstacle.shape == ObstacleShape::SPHERE) {
     return sphereClearance(impl_->obstacles[i].obstacle);
@@ -430,14 +426,21 @@ double CollisionWorld::sphereClearance(const Obstacle& sphere) const {
   // A sphere's distance to a capsule is its centre's distance to the capsule's axis less both
   // radii, separated or not: what distance() gets from FCL and, on overlap, from the axis.
   const Eigen::Vector3d centre = sphere.pose.translation();
-  const int capsules = numCapsules();
-  const int first = sphere.touches_base ? std::min(base_capsules_, capsules - 1) : 0;
   double nearest = std::numeric_limits<double>::infinity();
-  for (int k = first; k < capsules; ++k) {
-    const double t = closestParameter(samples_[k], samples_[k + 1], centre);
-    nearest = std::min(nearest, (samples_[k] + t * (samples_[k + 1] - samples_[k]) - centre).norm());
+  for (int k = firstCapsule(sphere); k < numCapsules(); ++k) {
+    nearest = std::min(nearest, axisDistance(k, centre));
   }
   return nearest - sphere.dimensions[0] - body_radius_;
+}
+
+int CollisionWorld::firstCapsule(const Obstacle& obstacle) const {
+  // A plate under the base is not checked against the capsules that always touch it.
+  return obstacle.touches_base ? std::min(base_capsules_, numCapsules() - 1) : 0;
+}
+
+double CollisionWorld::axisDistance(int k, const Eigen::Vector3d& point) const {
+  const double t = closestParameter(samples_[k], samples_[k + 1], point);
+  return (samples_[k] + t * (samples_[k + 1] - samples_[k]) - point).norm();
 }
 
 double CollisionWorld::minClearance() const {

@@ -81,8 +81,11 @@ void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q, bool with_de
   has_derivatives_ = with_derivatives;
 }
 
-void ChainState::evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions) const {
-  validation::requireIntInRange("samples per segment", per_segment, 1, 100000);
+void ChainState::evenSamplePositions(int per_segment,
+                                     std::vector<Eigen::Vector3d>* positions) const {
+  if (per_segment < 1 || per_segment > 100000) {  // the message only for the error: a hot path
+    validation::requireIntInRange("samples per segment", per_segment, 1, 100000);
+  }
   positions->resize(1 + static_cast<std::size_t>(num_segments_) * per_segment);
   std::size_t next = 0;
   (*positions)[next++] = Eigen::Vector3d::Zero();

@@ -223,6 +223,11 @@ void MultiStageEkf::activateNextSegment() {
   tip_traces_.clear();  // the newest tip is another one now
 }
 
+const ChainState& MultiStageEkf::allSegments() const {
+  // With all segments active the EKF's posterior chain is the full chain.
+  return fullyActive() ? ekf_.chain() : full_chain_;
+}
+
 Eigen::VectorXd MultiStageEkf::fullState() const {
   Eigen::VectorXd x = placeholders_;
   x.head(ekf_.state().size()) = ekf_.state();
@@ -230,22 +235,15 @@ Eigen::VectorXd MultiStageEkf::fullState() const {
 }
 
 void MultiStageEkf::refreshOutputs(const Eigen::VectorXd& y, const std::vector<bool>& used) {
-  // With all segments active the EKF's posterior chain is the full chain.
-  if (fullyActive()) {
-    tip_positions_ = ekf_.chain().tipPositions();
-  } else {
-    full_chain_.update(fullState());
-    tip_positions_ = full_chain_.tipPositions();
-  }
+  if (!fullyActive()) full_chain_.update(fullState());
+  const ChainState& chain = allSegments();
+  tip_positions_ = chain.tipPositions();
   estimation_error_ = 0.0;
-  const ChainState& chain = fullyActive() ? ekf_.chain() : full_chain_;
   const Eigen::Vector3d offset = parameters_.sensorOffset();
   for (int i = 0; i < num_segments_; ++i) {
     if (used[i]) {
       // The residual is the sensor's: where the estimate puts it against where it was read.
-      const Eigen::Vector3d sensor = offset.isZero(0.0) ? tip_positions_.segment<3>(3 * i).eval()
-                                                        : chain.attachedPosition(i, offset);
-      last_residual_norm_[i] = (sensor - y.segment<3>(3 * i)).norm();
+      last_residual_norm_[i] = (chain.attachedPosition(i, offset) - y.segment<3>(3 * i)).norm();
     }
     estimation_error_ += last_residual_norm_[i];
   }
@@ -264,7 +262,7 @@ Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
 }
 
 Eigen::Matrix3d MultiStageEkf::positionCovariance(const BackbonePoint& point) const {
-  const Eigen::Matrix3Xd j = (fullyActive() ? ekf_.chain() : full_chain_).jacobian(point);
+  const Eigen::Matrix3Xd j = allSegments().jacobian(point);
   const Eigen::Index n3 = ekf_.state().size();
   Eigen::Matrix3d cov = j.leftCols(n3) * ekf_.covariance() * j.leftCols(n3).transpose();
   if (j.cols() > n3) {

@@ -232,20 +232,20 @@ void runTrial(const Scenario& scenario, const TrialInput& input, TrialResult* re
 
   int limit_steps = 0;
   const bool measured_input = config.estimator_input == "measured_state";
-  Eigen::VectorXd previous_state;
+  Eigen::VectorXd previous_state, measured_rate;
   double outlier_jump = 0.0;  // largest move of an estimated tip in a step with an outlier [m]
   for (long k = 1; k <= trial->steps(ctx); ++k) {
     // Control on the estimate, then the plant, the tracker and the estimator advance one step.
     const Eigen::VectorXd u = trial->command(ctx);
     validation::requireSize("scenario command", u.size(), size);
-    previous_state = plant.state();
+    if (measured_input) previous_state = plant.state();
     if (plant.step(u)) ++limit_steps;
     body.update(plant.state());
     frame = tracker.measureAt(body.sensorPositions());
     const int n_before = estimator.activeSegments();
     // The prediction integrates the command, or what the actuators did with it (encoders).
-    const Eigen::VectorXd u_estimator =
-        measured_input ? ((plant.state() - previous_state) / config.plant.dt).eval() : u;
+    if (measured_input) measured_rate = (plant.state() - previous_state) / config.plant.dt;
+    const Eigen::VectorXd& u_estimator = measured_input ? measured_rate : u;
     if (hasOutlier(tracker)) {
       const Eigen::VectorXd tips_before = estimator.tipPositions();
       estimator.step(u_estimator, frame);

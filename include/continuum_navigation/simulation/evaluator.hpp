@@ -80,7 +80,8 @@ struct EvaluationConfig {
   std::string estimator_input = "command";
 
   /// Binds manipulator.*, plant.*, cosserat.*, tracker.* (not seed), estimator.*,
-  /// scenario.duration, scenario.convergence_tolerance and scenario.estimator_input. The struct must outlive the table.
+  /// scenario.duration, scenario.convergence_tolerance and scenario.estimator_input. The struct
+  /// must outlive the table.
   void bind(ParameterTable* table);
   /// @throws std::invalid_argument naming the first parameter out of range.
   void validate() const;
