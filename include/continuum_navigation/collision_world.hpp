@@ -157,6 +157,7 @@ class CollisionWorld {
   int firstCapsule(const Obstacle& obstacle) const;  // the first capsule checked against it
   double axisDistance(int k, const Eigen::Vector3d& point) const;  // point to capsule k's axis
   mutable std::vector<bool> capsule_placed_;  // FCL capsule k is where samples_ put it
+  mutable std::vector<double> box_distances_;  // sphereClearance's scratch, one per segment
 };
 
 }  // namespace continuum_navigation

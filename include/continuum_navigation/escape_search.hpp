@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <vector>
@@ -98,12 +99,24 @@ class EscapeSearch {
  private:
   AvoidanceParameters parameters_;
   int samples_per_segment_;
-  ChainState predicted_chain_;  // the pose a candidate command leads to
-  std::vector<Eigen::Vector3d> predicted_samples_;  // its backbone samples
+  // The instants in the order a candidate is checked at, and the clearance u had at each: the
+  // candidates are checked at u's closest instant first, where one that cannot beat the best
+  // usually shows it.
+  std::array<std::size_t, kEscapeInstants> order_;
+  std::array<double, kEscapeInstants> instant_clearance_;
+  // Per instant, the pose a candidate command leads to and its backbone samples: candidates
+  // differ in one tendon, so the segments below it are kept from the candidate before.
+  std::vector<ChainState> predicted_chains_;
+  std::vector<std::vector<Eigen::Vector3d>> predicted_samples_;
   // One world per instant, holding the obstacles moved there: set once per search, only the
   // body moves from candidate to candidate.
   std::vector<std::unique_ptr<CollisionWorld>> predicted_worlds_;
   std::vector<std::vector<Obstacle>> ahead_;  // the obstacles at each instant
+
+  // predictedClearance() with the instants in order_; each instant's clearance is noted in
+  // instant_clearance_.
+  double clearanceInOrder(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& u,
+                          double give_up);
 };
 
 }  // namespace continuum_navigation

@@ -48,8 +48,14 @@ class ChainState {
    */
   void update(const Eigen::Ref<const Eigen::VectorXd>& q);
   /// As update(), the pose only: positions and poses, no Jacobians (they throw
-  /// std::logic_error until the next update()). For look-aheads that need only the body.
+  /// std::logic_error until the next update()). For look-aheads that need only the body. The
+  /// leading segments whose tendons equal those of the last evaluation are kept, not
+  /// re-evaluated (keptSegments()): a look-ahead that moves one tendon re-evaluates only from
+  /// its segment on.
   void updatePose(const Eigen::Ref<const Eigen::VectorXd>& q);
+  /// Leading segments the last updatePose() kept from the evaluation before it (0 after
+  /// update() or a change of n).
+  int keptSegments() const { return kept_segments_; }
 
   int numSegments() const { return num_segments_; }  ///< n, segments in the current q
   int stateSize() const { return 3 * num_segments_; }
@@ -81,8 +87,14 @@ class ChainState {
    *        stepped along each arc in its bending plane by the angle sum formulas: position() of
    *        each to rounding (< 1e-14 m), without a sine or cosine per sample.
    * @param per_segment >= 1; @param positions resized to 1 + n per_segment, world [m].
+   * @param first_segment only the samples of segments from this one on are written; those of
+   *        the segments before it must already be in positions (a call on the same chain before
+   *        an updatePose() that kept them: first_segment <= keptSegments()).
+   * @throws std::invalid_argument if first_segment is not in [0, n] or, > 0, positions does not
+   *         hold 1 + n per_segment samples.
    */
-  void evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions) const;
+  void evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions,
+                           int first_segment = 0) const;
 
   /// y = g(q) of Eq. 7: tip positions of all n segments stacked, 3n [m].
   Eigen::VectorXd tipPositions() const;
@@ -111,6 +123,8 @@ class ChainState {
   const Kinematics* kinematics_;
   int num_segments_ = 0;
   bool has_derivatives_ = false;
+  bool evaluated_ = false;  // every segment of q_ is evaluated (a throwing update leaves false)
+  int kept_segments_ = 0;
   Eigen::VectorXd q_;
   std::vector<Segment> segments_;
 };

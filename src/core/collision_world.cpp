@@ -18,6 +18,10 @@ namespace continuum_navigation {
 
 namespace {
 
+// [m]: a box's distance and an axis distance inside it are computed differently; a box is
+// skipped only when it is farther than the nearest axis by more than their rounding.
+constexpr double kBoxSlack = 1e-12;
+
 std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Obstacle& o) {
   const std::vector<double>& d = o.dimensions;
   switch (o.shape) {
@@ -426,9 +430,26 @@ double CollisionWorld::sphereClearance(const Obstacle& sphere) const {
   // A sphere's distance to a capsule is its centre's distance to the capsule's axis less both
   // radii, separated or not: what distance() gets from FCL and, on overlap, from the axis.
   const Eigen::Vector3d centre = sphere.pose.translation();
+  const int per_segment = kinematics_->parameters().samples_per_segment;
+  const int first = firstCapsule(sphere);
+  const int segments = static_cast<int>(segment_boxes_.size());
+  // A segment's axes lie in its box: segments are visited nearest box first, and one whose box
+  // is no nearer than the nearest axis found (less a rounding slack) holds no nearer capsule.
+  box_distances_.resize(segments);
+  for (int s = 0; s < segments; ++s) {
+    box_distances_[s] = (s + 1) * per_segment <= first
+                            ? std::numeric_limits<double>::infinity()
+                            : segment_boxes_[s].exteriorDistance(centre);
+  }
   double nearest = std::numeric_limits<double>::infinity();
-  for (int k = firstCapsule(sphere); k < numCapsules(); ++k) {
-    nearest = std::min(nearest, axisDistance(k, centre));
+  for (int visited = 0; visited < segments; ++visited) {
+    const auto next = std::min_element(box_distances_.begin(), box_distances_.end());
+    if (!(*next < nearest + kBoxSlack)) break;
+    const int s = static_cast<int>(next - box_distances_.begin());
+    *next = std::numeric_limits<double>::infinity();
+    for (int k = std::max(first, s * per_segment); k < (s + 1) * per_segment; ++k) {
+      nearest = std::min(nearest, axisDistance(k, centre));
+    }
   }
   return nearest - sphere.dimensions[0] - body_radius_;
 }

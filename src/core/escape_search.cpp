@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 
 namespace continuum_navigation {
@@ -43,7 +44,8 @@ PinTest pinTest(const std::vector<ObstacleInfluence>& obstacles,
 EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParameters& parameters)
     : parameters_(parameters),
       samples_per_segment_(kinematics.parameters().samples_per_segment),
-      predicted_chain_(kinematics) {
+      predicted_chains_(kEscapeInstants, ChainState(kinematics)),
+      predicted_samples_(kEscapeInstants) {
   for (std::size_t k = 0; k < kEscapeInstants; ++k) {
     predicted_worlds_.push_back(
         std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
@@ -66,27 +68,38 @@ void EscapeSearch::moveAhead(const std::vector<Obstacle>& obstacles) {
 
 double EscapeSearch::predictedClearance(const Eigen::VectorXd& estimated_state,
                                         const Eigen::VectorXd& u, double give_up) {
+  std::iota(order_.begin(), order_.end(), 0);
+  return clearanceInOrder(estimated_state, u, give_up);
+}
+
+double EscapeSearch::clearanceInOrder(const Eigen::VectorXd& estimated_state,
+                                      const Eigen::VectorXd& u, double give_up) {
   const AvoidanceParameters& p = parameters_;
+  instant_clearance_.fill(std::numeric_limits<double>::infinity());
   double worst = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < kEscapeInstants; ++k) {
+  for (const std::size_t k : order_) {
     const double tau = instant(k);
     const Eigen::VectorXd q =
         (estimated_state + tau * u).cwiseMax(p.tendon_min).cwiseMin(p.tendon_max);
+    ChainState& chain = predicted_chains_[k];
     try {
-      predicted_chain_.updatePose(q);
+      chain.updatePose(q);
     } catch (const std::domain_error&) {
       // Limits so wide that a segment would shrink to nothing: not a pose to escape to.
       return -std::numeric_limits<double>::infinity();
     }
-    predicted_chain_.evenSamplePositions(samples_per_segment_, &predicted_samples_);
+    chain.evenSamplePositions(samples_per_segment_, &predicted_samples_[k], chain.keptSegments());
     CollisionWorld& world = *predicted_worlds_[k];
-    world.updateBody(predicted_samples_);
+    world.updateBody(predicted_samples_[k]);
     for (std::size_t i = 0; i < ahead_[k].size(); ++i) {
       // Broad phase: an obstacle whose lower bound cannot lower `worst` (a moving one) or reach
       // min_distance (a fixed one) needs no exact distance.
       const double bound = world.distanceLowerBound(i);
       if (ahead_[k][i].moves()) {
-        if (bound < worst) worst = std::min(worst, world.clearance(i));
+        if (bound < worst) {
+          instant_clearance_[k] = std::min(instant_clearance_[k], world.clearance(i));
+          worst = std::min(worst, instant_clearance_[k]);
+        }
       } else if (!(bound > p.min_distance) && !(world.clearance(i) > p.min_distance)) {
         return -std::numeric_limits<double>::infinity();
       }
@@ -109,12 +122,17 @@ Eigen::VectorXd EscapeSearch::command(const Eigen::VectorXd& estimated_state,
   double best_clearance =
       predictedClearance(estimated_state, u, -std::numeric_limits<double>::infinity()) +
       kEscapeMargin;
+  // Only the order changes what is computed, not the result: a candidate that is not given up
+  // is checked at every instant.
+  std::sort(order_.begin(), order_.end(), [this](std::size_t a, std::size_t b) {
+    return instant_clearance_[a] < instant_clearance_[b];
+  });
   Eigen::VectorXd candidate(u.size());
   for (Eigen::Index j = 0; j < u.size(); ++j) {
     for (const double sign : {1.0, -1.0}) {
       candidate = u;
       candidate[j] = sign * v_max;
-      const double clearance = predictedClearance(estimated_state, candidate, best_clearance);
+      const double clearance = clearanceInOrder(estimated_state, candidate, best_clearance);
       if (clearance > best_clearance) {
         best_clearance = clearance;
         best = candidate;

@@ -54,11 +54,23 @@ void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q, bool with_de
   const double L = kinematics_->parameters().segment_length;
   const double d = kinematics_->parameters().tendon_radius;
 
-  num_segments_ = static_cast<int>(q.size() / 3);
+  const int n = static_cast<int>(q.size() / 3);
+  int kept = 0;
+  if (!with_derivatives && evaluated_ && n == num_segments_) {
+    while (kept < n && q.segment<3>(3 * kept) == q_.segment<3>(3 * kept)) ++kept;
+  }
+  evaluated_ = false;
+  kept_segments_ = 0;
+  num_segments_ = n;
   q_ = q;
   segments_.resize(num_segments_);
   Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < num_segments_; ++i) {
+  if (kept > 0) {
+    const Segment& last_kept = segments_[kept - 1];
+    base.linear() = last_kept.tip_rotation;
+    base.translation() = last_kept.tip_position;
+  }
+  for (int i = kept; i < num_segments_; ++i) {
     Segment& seg = segments_[i];
     const Eigen::Vector3d qi = q.segment<3>(3 * i);
     seg.curvature = segment::tendonToCurvature(qi, L, d);
@@ -79,17 +91,32 @@ void ChainState::update(const Eigen::Ref<const Eigen::VectorXd>& q, bool with_de
     seg.tip_rotation = base.linear();
   }
   has_derivatives_ = with_derivatives;
+  kept_segments_ = kept;
+  evaluated_ = true;
 }
 
-void ChainState::evenSamplePositions(int per_segment,
-                                     std::vector<Eigen::Vector3d>* positions) const {
-  if (per_segment < 1 || per_segment > 100000) {  // the message only for the error: a hot path
+void ChainState::evenSamplePositions(int per_segment, std::vector<Eigen::Vector3d>* positions,
+                                     int first_segment) const {
+  // The messages are built only for the error: a hot path.
+  if (per_segment < 1 || per_segment > 100000) {
     validation::requireIntInRange("samples per segment", per_segment, 1, 100000);
   }
-  positions->resize(1 + static_cast<std::size_t>(num_segments_) * per_segment);
-  std::size_t next = 0;
-  (*positions)[next++] = Eigen::Vector3d::Zero();
-  for (const Segment& seg : segments_) {
+  const std::size_t count = 1 + static_cast<std::size_t>(num_segments_) * per_segment;
+  if (first_segment < 0 || first_segment > num_segments_) {
+    validation::requireIntInRange("first segment of the samples", first_segment, 0,
+                                  num_segments_);
+  }
+  if (first_segment > 0 && positions->size() != count) {
+    throw std::invalid_argument("samples from segment " + std::to_string(first_segment) +
+                                " need the earlier ones: positions holds " +
+                                std::to_string(positions->size()) + ", expected " +
+                                std::to_string(count));
+  }
+  positions->resize(count);
+  std::size_t next = 1 + static_cast<std::size_t>(first_segment) * per_segment;
+  (*positions)[0] = Eigen::Vector3d::Zero();
+  for (int i = first_segment; i < num_segments_; ++i) {
+    const Segment& seg = segments_[i];
     // The arc lies in its bending plane: with a_k = sin(theta_k) / kappa, b_k = (1 -
     // cos(theta_k)) / kappa^2 and c_k = cos(theta_k) at theta_k = k kappa s / M, one step of the
     // angle sum formulas gives the next sample; (u b_k, v b_k, a_k) is its translation.

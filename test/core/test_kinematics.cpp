@@ -271,6 +271,53 @@ TEST(Kinematics, SteppedSamplesAreTheBackboneSamples) {
   EXPECT_THROW(pose_only.evenSamplePositions(0, &samples), std::invalid_argument);
 }
 
+
+TEST(Kinematics, APoseUpdateKeepsTheSegmentsBelowTheFirstChangedTendon) {
+  Kinematics kin(params(4));
+  const int m = kin.parameters().samples_per_segment;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> dist(-0.03, 0.03);
+  Eigen::VectorXd q(12);
+  for (int c = 0; c < 12; ++c) q[c] = dist(rng);
+  ChainState chain(kin);
+  std::vector<Eigen::Vector3d> samples;
+  chain.updatePose(q);
+  EXPECT_EQ(chain.keptSegments(), 0);
+  chain.evenSamplePositions(m, &samples, chain.keptSegments());
+  for (int trial = 0; trial < 100; ++trial) {
+    const int j = trial % 12;  // one tendon moves, as in the escape search's candidates
+    q[j] = dist(rng);
+    chain.updatePose(q);
+    EXPECT_EQ(chain.keptSegments(), j / 3);
+    chain.evenSamplePositions(m, &samples, chain.keptSegments());
+    ChainState fresh(kin);
+    fresh.updatePose(q);
+    std::vector<Eigen::Vector3d> fresh_samples;
+    fresh.evenSamplePositions(m, &fresh_samples);
+    ASSERT_EQ(samples.size(), fresh_samples.size());
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      ASSERT_EQ(samples[k], fresh_samples[k]) << "trial " << trial << ", sample " << k;
+    }
+    for (int i = 0; i < 4; ++i) {
+      ASSERT_EQ(chain.pose(tipOf(i)).matrix(), fresh.pose(tipOf(i)).matrix());
+    }
+  }
+  // The same state keeps every segment; a full update() and a throwing one keep none.
+  chain.updatePose(q);
+  EXPECT_EQ(chain.keptSegments(), 4);
+  chain.update(q);
+  EXPECT_EQ(chain.keptSegments(), 0);
+  Eigen::VectorXd collapsed = q;
+  collapsed.segment<3>(6).setConstant(-2.0 * kin.parameters().segment_length);
+  EXPECT_THROW(chain.updatePose(collapsed), std::domain_error);
+  chain.updatePose(q);
+  EXPECT_EQ(chain.keptSegments(), 0);
+  // Samples from a segment on need the earlier ones already there.
+  std::vector<Eigen::Vector3d> empty;
+  EXPECT_THROW(chain.evenSamplePositions(m, &empty, 1), std::invalid_argument);
+  EXPECT_THROW(chain.evenSamplePositions(m, &samples, 5), std::invalid_argument);
+  EXPECT_THROW(chain.evenSamplePositions(m, &samples, -1), std::invalid_argument);
+}
 TEST(Kinematics, TipJacobianStacksTipRows) {
   Kinematics kin(params(3));
   Eigen::VectorXd q(9);
