@@ -75,7 +75,7 @@ class ClosedLoopTrial : public ScenarioTrial {
   }
 
   void observe(const StepContext& ctx) override {
-    true_chain_.update(*ctx.true_state);  // for spawnDue on the constant-curvature plant
+    true_chain_.updatePose(*ctx.true_state);  // for spawnDue on the constant-curvature plant
     const TrueBody& body = *ctx.true_body;
     true_world_.updateBody(body.positions(true_world_.samplePoints()));
     const Eigen::Vector3d tip = body.tipPositions().tail<3>();

@@ -20,7 +20,7 @@ void TrueBody::update(const Eigen::VectorXd& state) {
     for (int i = 0; i < kinematics_->numSegments(); ++i) tips_.segment<3>(3 * i) = shape.tip(i);
     sensors_ = rod_->sensorPositions();
   } else {
-    chain_.update(state);
+    chain_.updatePose(state);  // the body's points only: no Jacobians
     tips_ = chain_.tipPositions();
     sensors_ = tips_;
   }

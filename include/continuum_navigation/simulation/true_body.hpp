@@ -56,7 +56,7 @@ class TrueBody {
   const CosseratRod* rod() const { return rod_.get(); }
   int numSegments() const { return kinematics_->numSegments(); }
   /// The chain at the last state (the body itself with the constant-curvature model; with the
-  /// rod it is not updated).
+  /// rod it is not updated), evaluated by ChainState::updatePose: positions and poses only.
   const ChainState& chain() const { return chain_; }
 
  private:
