@@ -117,5 +117,8 @@ void validateObstacles(const std::vector<Obstacle>& obstacles);
 
 /// Every obstacle moved to time t [s].
 std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double t);
+/// The same into moved, whose elements' storage (ids, dimensions) is reused: for a loop that
+/// moves the same obstacles every step.
+void obstaclesAt(const std::vector<Obstacle>& obstacles, double t, std::vector<Obstacle>* moved);
 
 }  // namespace continuum_navigation

@@ -232,4 +232,14 @@ std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double
   return moved;
 }
 
+void obstaclesAt(const std::vector<Obstacle>& obstacles, double t, std::vector<Obstacle>* moved) {
+  moved->resize(obstacles.size());
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    Obstacle& m = (*moved)[i];
+    m = obstacles[i];
+    m.pose = obstacles[i].poseAt(t);
+    m.reference_time = t;
+  }
+}
+
 }  // namespace continuum_navigation

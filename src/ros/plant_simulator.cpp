@@ -267,7 +267,8 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   // configuration, not from this topic).
   obstacles.insert(obstacles.end(), workspace_.begin(), workspace_.end());
   if (!obstacles.empty()) {
-    collision_world_->updateBody(body_->positions(collision_world_->samplePoints()));
+    body_->samplePositions(&true_samples_);
+    collision_world_->updateBody(true_samples_);
     collision_world_->setObstacles(obstacles);
     std_msgs::Float64 clearance;
     clearance.data = collision_world_->minClearance();

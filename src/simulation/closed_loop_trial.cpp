@@ -60,10 +60,10 @@ class ClosedLoopTrial : public ScenarioTrial {
     }
     // Fig. 2: the controller sees the estimate and the obstacles, never the true state.
     const MultiStageEkf& estimator = *ctx.estimator;
-    const std::vector<Obstacle> now = obstaclesAt(placed_, ctx.time);
+    obstaclesAt(placed_, ctx.time, &moved_);
     const Eigen::VectorXd u =
         controller_.step(estimator.state(), estimator.covariance(), *ctx.true_state,
-                         estimator.estimationError(), target_, target_velocity, now, &diag_);
+                         estimator.estimationError(), target_, target_velocity, moved_, &diag_);
     if (diag_.gate > 0.0 && std::isnan(gate_open_time_)) gate_open_time_ = ctx.time;
     if (diag_.limits.length_limited > 0 || diag_.limits.velocity_scale < 1.0 ||
         diag_.limits.velocity_limited > 0 || diag_.limits.saturated > 0) {
@@ -77,9 +77,11 @@ class ClosedLoopTrial : public ScenarioTrial {
   void observe(const StepContext& ctx) override {
     true_chain_.updatePose(*ctx.true_state);  // for spawnDue on the constant-curvature plant
     const TrueBody& body = *ctx.true_body;
-    true_world_.updateBody(body.positions(true_world_.samplePoints()));
+    body.samplePositions(&true_samples_);
+    true_world_.updateBody(true_samples_);
     const Eigen::Vector3d tip = body.tipPositions().tail<3>();
-    const std::vector<Obstacle> next = obstaclesAt(placed_, ctx.time);
+    obstaclesAt(placed_, ctx.time, &moved_);
+    const std::vector<Obstacle>& next = moved_;
     true_world_.setObstacles(next);
     Eigen::Vector3d target = target_, velocity;
     if (task_.task.mode == ScenarioMode::kCircle) {
@@ -222,6 +224,8 @@ class ClosedLoopTrial : public ScenarioTrial {
   AvoidanceController controller_;
   CollisionWorld true_world_;
   ChainState true_chain_;
+  std::vector<Eigen::Vector3d> true_samples_;  // the true body's collision samples [m]
+  std::vector<Obstacle> moved_;  // placed_ moved to the step's time
   AvoidanceDiagnostics diag_;
   Eigen::Vector3d target_ = Eigen::Vector3d::Constant(kNaN);  // p_d of the last command
   double dt_;

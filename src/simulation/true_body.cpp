@@ -54,6 +54,14 @@ std::vector<Eigen::Vector3d> TrueBody::positions(const std::vector<BackbonePoint
   return result;
 }
 
+void TrueBody::samplePositions(std::vector<Eigen::Vector3d>* samples) const {
+  if (rod_) {
+    *samples = positions(kinematics_->backboneSamples());
+  } else {
+    chain_.evenSamplePositions(kinematics_->parameters().samples_per_segment, samples);
+  }
+}
+
 double TrueBody::shapeError(const ChainState& estimate) const {
   const int n = kinematics_->numSegments();
   const int samples = kinematics_->parameters().samples_per_segment;

@@ -137,3 +137,25 @@ TEST(CosseratPlant, ShapeErrorIsZeroForTheTruthAndTheLargestGapOtherwise) {
   const double tip_gap = (body.tipPositions().tail<3>() - straight.tipPositions().tail<3>()).norm();
   EXPECT_NEAR(body.shapeError(straight), tip_gap, 1e-3 * tip_gap);
 }
+
+TEST(CosseratPlant, TheTrueBodysCollisionSamplesAreItsBackboneSamples) {
+  // What the evaluator's collision check measures: the backbone samples of the chain (stepped
+  // along its arcs) or of the rod, at the points of CollisionWorld::samplePoints().
+  ManipulatorParameters m;
+  const Kinematics kinematics(m);
+  Eigen::VectorXd q(9);
+  q << 0.01, -0.004, -0.006, 0.0, 0.003, -0.003, -0.008, 0.004, 0.004;
+  for (const bool rod : {false, true}) {
+    PlantParameters plant;
+    if (rod) plant.model = PlantParameters::Model::kCosserat;
+    TrueBody body(kinematics, plant, CosseratRodParameters());
+    body.update(q);
+    std::vector<Eigen::Vector3d> samples;
+    body.samplePositions(&samples);
+    const std::vector<Eigen::Vector3d> points = body.positions(kinematics.backboneSamples());
+    ASSERT_EQ(samples.size(), points.size());
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      EXPECT_LT((samples[k] - points[k]).norm(), 1e-14) << (rod ? "rod" : "chain") << " " << k;
+    }
+  }
+}

@@ -26,6 +26,35 @@ TEST(Obstacle, RotatesAtConstantAngularVelocity) {
   EXPECT_NO_THROW(o.validate());
 }
 
+TEST(Obstacle, MovingIntoAVectorEqualsMovingIntoANewOne) {
+  Obstacle box;
+  box.id = "a box with a name too long for a short string";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.04, 0.06};
+  box.linear_velocity = {0.01, -0.02, 0.0};
+  box.angular_velocity = {0.0, 0.3, 0.1};
+  const std::vector<Obstacle> placed = {
+      box, Obstacle::sphere("s", 0.01, {0.1, 0.0, 0.2}, {-0.02, 0.01, 0.0}, 1.0)};
+  // Reused: longer and shorter than before, holding other obstacles.
+  std::vector<Obstacle> moved(3, Obstacle::sphere("old", 0.5, {1.0, 1.0, 1.0}));
+  for (const double t : {0.0, 2.5, -1.0}) {
+    obstaclesAt(placed, t, &moved);
+    const std::vector<Obstacle> fresh = obstaclesAt(placed, t);
+    ASSERT_EQ(moved.size(), fresh.size());
+    for (std::size_t i = 0; i < fresh.size(); ++i) {
+      EXPECT_EQ(moved[i].id, fresh[i].id);
+      EXPECT_EQ(moved[i].shape, fresh[i].shape);
+      EXPECT_EQ(moved[i].dimensions, fresh[i].dimensions);
+      EXPECT_EQ(moved[i].pose.matrix(), fresh[i].pose.matrix());
+      EXPECT_EQ(moved[i].linear_velocity, fresh[i].linear_velocity);
+      EXPECT_EQ(moved[i].angular_velocity, fresh[i].angular_velocity);
+      EXPECT_EQ(moved[i].reference_time, t);
+    }
+  }
+  obstaclesAt({}, 1.0, &moved);
+  EXPECT_TRUE(moved.empty());
+}
+
 TEST(Obstacle, DimensionCountsFollowTheMessage) {
   EXPECT_EQ(dimensionCount(ObstacleShape::SPHERE), 1u);
   EXPECT_EQ(dimensionCount(ObstacleShape::BOX), 3u);

@@ -64,6 +64,7 @@ class PlantSimulator {
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<EmTracker> tracker_;
   std::unique_ptr<CollisionWorld> collision_world_;
+  std::vector<Eigen::Vector3d> true_samples_;  // the true body's collision samples [m]
   std::unique_ptr<BackboneTfPublisher> tf_publisher_;
   std::unique_ptr<TrueBody> body_;  // ~plant/model: the chain, or the Cosserat rod
 

@@ -50,6 +50,10 @@ class TrueBody {
 
   /// Positions of the given backbone points [m], in order (e.g. CollisionWorld::samplePoints()).
   std::vector<Eigen::Vector3d> positions(const std::vector<BackbonePoint>& points) const;
+  /// Positions of Kinematics::backboneSamples(), the points of CollisionWorld::samplePoints()
+  /// [m]: of the chain stepped along its arcs (ChainState::evenSamplePositions, positions() to
+  /// rounding, without a sine per sample), of the rod as positions().
+  void samplePositions(std::vector<Eigen::Vector3d>* samples) const;
 
   bool isCosserat() const { return rod_ != nullptr; }
   /// The rod (plant.model: cosserat), else nullptr.
