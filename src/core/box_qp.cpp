@@ -79,8 +79,10 @@ struct LineDerivative {
 
 // The minimiser of the convex piecewise quadratic f(u + alpha d) over [0, alpha_max]; exact: f'
 // is piecewise linear between the breakpoints where a penalty row switches on or off.
-double exactStep(const LineDerivative& derivative, double alpha_max) {
-  std::vector<double> breaks{0.0};
+// breaks: scratch storage, reused from step to step.
+double exactStep(const LineDerivative& derivative, double alpha_max, std::vector<double>* scratch) {
+  std::vector<double>& breaks = *scratch;
+  breaks.assign(1, 0.0);
   for (Eigen::Index a = 0; a < derivative.s.size(); ++a) {
     if (derivative.c[a] != 0.0) {
       const double at = derivative.s[a] / derivative.c[a];
@@ -152,22 +154,38 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
   derivative.w = p.weights;
   std::vector<Eigen::Index> free;
   free.reserve(n);
+  // The Newton step's storage, sized once: an iteration allocates nothing.
+  Eigen::MatrixXd h_free_storage(n, n);
+  Eigen::VectorXd g_free_storage(n), d_free_storage(n), direction(n);
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(n);
+  std::vector<double> breaks;
+  breaks.reserve(k + 2);
+  // The penalty rows in the Hessian: it is rebuilt only when they change.
+  std::vector<char> in_hessian(k, 0), active(k, 0);
+  bool hessian_built = false;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
     result.iterations = iteration;
     smooth_gradient = p.H * u - p.b;  // the quadratic's part, reused by the line search
     gradient = smooth_gradient;
-    hessian = p.H;
     double term_scale = p.b.cwiseAbs().maxCoeff() + h_max * u.cwiseAbs().maxCoeff();
     for (Eigen::Index a = 0; a < k; ++a) {
       const double g_u = p.G.row(a).dot(u);
       const double s = p.r[a] - g_u;
       derivative.s[a] = s;
+      active[a] = s > 0.0;
       if (s > 0.0) {
         gradient -= p.weights[a] * s * p.G.row(a).transpose();
-        hessian += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
         term_scale +=
             p.weights[a] * p.G.row(a).cwiseAbs().maxCoeff() * (std::abs(p.r[a]) + std::abs(g_u));
       }
+    }
+    if (!hessian_built || active != in_hessian) {
+      hessian = p.H;
+      for (Eigen::Index a = 0; a < k; ++a) {
+        if (active[a]) hessian += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
+      }
+      in_hessian = active;
+      hessian_built = true;
     }
     const double tolerance = relative * term_scale;
     free.clear();
@@ -198,14 +216,17 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
       continue;
     }
     const Eigen::Index nf = static_cast<Eigen::Index>(free.size());
-    Eigen::MatrixXd h_free(nf, nf);
-    Eigen::VectorXd g_free(nf);
+    auto h_free = h_free_storage.topLeftCorner(nf, nf);
+    auto g_free = g_free_storage.head(nf);
+    auto d_free = d_free_storage.head(nf);
     for (Eigen::Index i = 0; i < nf; ++i) {
       g_free[i] = gradient[free[i]];
       for (Eigen::Index j = 0; j < nf; ++j) h_free(i, j) = hessian(free[i], free[j]);
     }
-    const Eigen::VectorXd d_free = -h_free.ldlt().solve(g_free);
-    Eigen::VectorXd direction = Eigen::VectorXd::Zero(n);
+    ldlt.compute(h_free);
+    d_free = ldlt.solve(g_free);
+    d_free = -d_free;
+    direction.setZero();
     double alpha_max = std::numeric_limits<double>::infinity();
     Eigen::Index blocking = -1;
     for (Eigen::Index i = 0; i < nf; ++i) {
@@ -222,7 +243,7 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
     derivative.linear = direction.dot(smooth_gradient);
     derivative.curvature = direction.dot(p.H * direction);
     for (Eigen::Index a = 0; a < k; ++a) derivative.c[a] = p.G.row(a).dot(direction);
-    const double alpha = exactStep(derivative, alpha_max);
+    const double alpha = exactStep(derivative, alpha_max, &breaks);
     u = clamp(u + alpha * direction, p);
     if (blocking >= 0 && alpha >= alpha_max) {
       fixed[blocking] = direction[blocking] > 0.0 ? 1 : -1;
