@@ -50,6 +50,8 @@ EscapeSearch::EscapeSearch(const Kinematics& kinematics, const AvoidanceParamete
     predicted_worlds_.push_back(
         std::make_unique<CollisionWorld>(kinematics, parameters.body_radius));
   }
+  std::iota(order_.begin(), order_.end(), 0);
+  instant_clearance_.fill(std::numeric_limits<double>::infinity());
 }
 
 double EscapeSearch::instant(std::size_t k) const {
