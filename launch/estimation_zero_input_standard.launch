@@ -26,6 +26,7 @@
   <arg name="model" default="constant_curvature"/>
   <arg name="mount" default="config"/>
   <arg name="tendon_limits" default=""/>
+  <arg name="common_mode" default=""/>
   <arg name="process_noise" default=""/>
   <arg name="sensor_offset_x" default=""/>
   <arg name="sensor_offset_y" default=""/>

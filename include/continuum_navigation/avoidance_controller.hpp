@@ -141,6 +141,14 @@ class AvoidanceController {
   bool limitsOnActuators() const {
     return parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators;
   }
+  /// AvoidanceParameters::common_mode is `held`.
+  bool commonModeHeld() const {
+    return parameters_.common_mode == AvoidanceParameters::CommonMode::Held;
+  }
+  /// `held`: the tasks' Jacobians (terms_) and the centering without the common part.
+  void removeCommonMode(Eigen::VectorXd* centre);
+  /// `held`: u without its common part plus the pretension hold on the actuators' deviations.
+  Eigen::VectorXd holdCommonMode(Eigen::VectorXd u, const Eigen::VectorXd& actuator_state) const;
   /// Throws unless every deviation of `state` lies within (-L, L) (`what` names it).
   void requireDeviationsInRange(const std::string& what, const Eigen::VectorXd& state) const;
   /// While n < N: u = 0, the gate closed, no distances (the body pose is not known yet).

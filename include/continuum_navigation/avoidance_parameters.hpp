@@ -45,6 +45,23 @@ struct AvoidanceParameters {
   };
   /// `avoidance.tendon_limits`: `estimate` or `actuators`.
   TendonLimits tendon_limits = TendonLimits::Estimate;
+  /// What the commands do with the common part of a segment's three tendon motions, which
+  /// lengthens a constant-curvature segment (docs/avoidance.md#the-common-part-of-the-tendons).
+  enum class CommonMode {
+    /// The model's (the paper): the tasks may use it like any other motion.
+    Free,
+    /// For an arm whose backbone cannot extend, where it only stretches or slackens the tendons:
+    /// the tip and PSP tasks and the centering are taken without it, and the command's common
+    /// part only holds each segment's mean deviation at `pretension`, so the tendons stay taut.
+    Held,
+  };
+  /// `avoidance.common_mode`: `free` or `held`.
+  CommonMode common_mode = CommonMode::Free;
+  /// The mean deviation of each segment's three tendons that `held` keeps [m], in
+  /// [tendon_min, 0]: below 0 all three are pulled against the backbone by that much.
+  double pretension = -0.002;
+  /// How fast `held` brings a segment's mean deviation to `pretension` [1/s], in (0, 1e3].
+  double pretension_gain = 2.0;
   double c = 2.0;       ///< attractor stiffness c of Eq. 12 [1/s], >= 0 (Table I: 2)
   double eta = 2e-7;    ///< repulsion constant eta of Eq. 13 [m^4/s], >= 0 (Table I: 2e-7;
                         ///< 0 disables avoidance, for comparisons)
@@ -118,7 +135,8 @@ struct AvoidanceParameters {
   /// choices.
   void visitFields(FieldVisitor& visitor);
   /// The fields a running controller can change (live tuning, docs/live_tuning.md): all but the
-  /// physical quantities shared with the plant (body_radius, the tendon limits, dt).
+  /// physical quantities shared with the plant (body_radius, the tendon limits, dt) and the
+  /// choices that decide whether the controller reads the actuators (tendon_limits, common_mode).
   void visitLiveFields(FieldVisitor& visitor);
   static constexpr const char* kGroup = "avoidance";
 
@@ -130,6 +148,10 @@ struct AvoidanceParameters {
   static std::string tendonLimitsName(TendonLimits limits);
   /// @throws std::invalid_argument naming `avoidance.tendon_limits` on an unknown name.
   static TendonLimits parseTendonLimits(const std::string& name);
+  /// Name of a CommonMode value as written in YAML / `--set avoidance.common_mode=...`.
+  static std::string commonModeName(CommonMode mode);
+  /// @throws std::invalid_argument naming `avoidance.common_mode` on an unknown name.
+  static CommonMode parseCommonMode(const std::string& name);
 
 };
 

@@ -67,6 +67,8 @@
        doc="with model:=cosserat, the direction of gravity in the base frame: config (cosserat_config's gravity_*) | upright (-z) | horizontal (-x) | hanging (+z); its magnitude is cosserat_config's"/>
   <arg name="tendon_limits" default=""
        doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders); empty: avoidance_config's"/>
+  <arg name="common_mode" default=""
+       doc="avoidance_controller's avoidance/common_mode: free | held (the common part of each segment's tendon motion only holds the actuators' pretension, for a backbone that cannot extend; reads measured_state like tendon_limits:=actuators); empty: avoidance_config's"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders)"/>
 
@@ -108,7 +110,7 @@
          counted: the controller then holds until its first actuator state). -->
     <param name="publish_measured_state" value="true"/>
     <param name="wait_for_encoder_subscribers"
-           value="$(eval (1 if estimator and estimator_input == 'measured_state' else 0) + (1 if controller and tendon_limits == 'actuators' else 0))"/>
+           value="$(eval (1 if estimator and estimator_input == 'measured_state' else 0) + (1 if controller and (tendon_limits == 'actuators' or common_mode == 'held') else 0))"/>
     <rosparam if="$(arg workspace)" command="load" file="$(arg workspace_config)"/>
     <!-- rosbag record -a subscribes topic by topic as it finds them: once it listens to
          true_state, give it a moment for the rest. -->
@@ -156,6 +158,8 @@
     <param if="$(eval eta != '')" name="avoidance/eta" type="double" value="$(arg eta)"/>
     <param if="$(eval tendon_limits != '')" name="avoidance/tendon_limits"
            value="$(arg tendon_limits)"/>
+    <param if="$(eval common_mode != '')" name="avoidance/common_mode"
+           value="$(arg common_mode)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 

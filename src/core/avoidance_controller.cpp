@@ -1,5 +1,6 @@
 #include "continuum_navigation/avoidance_controller.hpp"
 
+#include "continuum_navigation/common_mode.hpp"
 #include "continuum_navigation/lateral_escape.hpp"
 #include "continuum_navigation/validation.hpp"
 
@@ -130,12 +131,14 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   }
   // Where the tendon length limits are (AvoidanceParameters::tendon_limits).
   const Eigen::VectorXd& limit_state = limitsOnActuators() ? actuator_state : estimated_state;
-  const Eigen::VectorXd centre = centering(limit_state, w);
+  Eigen::VectorXd centre = centering(limit_state, w);
+  if (commonModeHeld()) removeCommonMode(&centre);
   const bool any_active = anyActive(diag);
   if (unwinding_.continues(limit_state, any_active, w)) {
     return finish(unwindCommand(limit_state, centre, &diag), &diag, diagnostics);
   }
   Eigen::VectorXd u = combination_->command(limit_state, w, terms_, centre, &diag);
+  if (commonModeHeld()) u = holdCommonMode(std::move(u), actuator_state);
   u = limits(limit_state, u, &diag);
   u = escape(estimated_state, limit_state, u, obstacles, any_active, &diag);
   // A stalled attraction: the tip stays where the limits hold it (the combination's command
@@ -175,6 +178,12 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
   if (limitsOnActuators() && actuator_state.size() == 0) {
     throw std::invalid_argument(
         "avoidance.tendon_limits is 'actuators' but the step was given no actuator state");
+  }
+  // The estimate of an arm that cannot extend does not see the common part: only the
+  // actuators know the tendons' pretension.
+  if (commonModeHeld() && actuator_state.size() == 0) {
+    throw std::invalid_argument(
+        "avoidance.common_mode is 'held' but the step was given no actuator state");
   }
   if (actuator_state.size() != 0) {
     validation::requireSize("actuator state", actuator_state.size(), 3 * big_n);
@@ -365,6 +374,18 @@ Eigen::VectorXd AvoidanceController::centering(const Eigen::VectorXd& estimated_
   const Eigen::Index m = estimated_state.size();
   if (!(p.centering_gain > 0.0 && w > 0.0)) return Eigen::VectorXd::Zero(m);
   return w * p.centering_gain * (tendonMidRange(p, m) - estimated_state);
+}
+
+void AvoidanceController::removeCommonMode(Eigen::VectorXd* centre) {
+  for (Eigen::Matrix3Xd& jacobian : terms_.jacobians) common_mode::remove(jacobian);
+  common_mode::remove(centre);
+}
+
+Eigen::VectorXd AvoidanceController::holdCommonMode(Eigen::VectorXd u,
+                                                    const Eigen::VectorXd& actuator_state) const {
+  common_mode::remove(&u);
+  return u + common_mode::holdVelocity(actuator_state, parameters_.pretension,
+                                       parameters_.pretension_gain);
 }
 
 Eigen::VectorXd AvoidanceController::holdCommand(const Eigen::VectorXd& estimated_state,

@@ -25,6 +25,11 @@ const std::pair<AvoidanceParameters::TendonLimits, const char*> kTendonLimits[] 
     {AvoidanceParameters::TendonLimits::Actuators, "actuators"},
 };
 
+const std::pair<AvoidanceParameters::CommonMode, const char*> kCommonModes[] = {
+    {AvoidanceParameters::CommonMode::Free, "free"},
+    {AvoidanceParameters::CommonMode::Held, "held"},
+};
+
 /// The name of `value` in a choice's table; `field` names the parameter in the error.
 template <typename Choice, std::size_t N>
 std::string choiceName(const std::pair<Choice, const char*> (&table)[N], Choice value,
@@ -73,8 +78,19 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.escape_horizon", escape_horizon, 0.0, 60.0);
   requireInRange("avoidance.uncertainty_margin", uncertainty_margin, 0.0, 10.0);
   requireInRange("avoidance.model_error_margin", model_error_margin, 0.0, 1.0);
+  requireInRange("avoidance.pretension", pretension, tendon_min, 0.0);
+  requireInRange("avoidance.pretension_gain", pretension_gain, 1e-9, 1e3);
   combinationName(combination);  // throws on a value outside the enum
   tendonLimitsName(tendon_limits);
+  commonModeName(common_mode);
+}
+
+std::string AvoidanceParameters::commonModeName(CommonMode mode) {
+  return choiceName(kCommonModes, mode, "common_mode");
+}
+
+AvoidanceParameters::CommonMode AvoidanceParameters::parseCommonMode(const std::string& name) {
+  return parseChoice(kCommonModes, name, "common_mode");
 }
 
 std::string AvoidanceParameters::tendonLimitsName(TendonLimits limits) {
@@ -109,6 +125,8 @@ void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("escape_horizon", &escape_horizon);
   visitor.field("uncertainty_margin", &uncertainty_margin);
   visitor.field("model_error_margin", &model_error_margin);
+  visitor.field("pretension", &pretension);
+  visitor.field("pretension_gain", &pretension_gain);
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });
@@ -125,6 +143,10 @@ void AvoidanceParameters::visitFields(FieldVisitor& visitor) {
   visitor.choice(
       "tendon_limits", [this] { return tendonLimitsName(tendon_limits); },
       [this](const std::string& name) { tendon_limits = parseTendonLimits(name); });
+  // Not live: like the tendon limits it decides whether the controller reads the actuators.
+  visitor.choice(
+      "common_mode", [this] { return commonModeName(common_mode); },
+      [this](const std::string& name) { common_mode = parseCommonMode(name); });
 }
 
 }  // namespace continuum_navigation

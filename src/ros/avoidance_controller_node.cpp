@@ -94,7 +94,7 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   estimate_subscriber_ = node_handle_.subscribe("estimated_state", queue_size,
                                                 &AvoidanceControllerNode::onEstimate, this,
                                                 ros::TransportHints().tcpNoDelay());
-  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+  if (readsActuators()) {
     actuator_subscriber_ = node_handle_.subscribe("measured_state", queue_size,
                                                   &AvoidanceControllerNode::onActuatorState, this,
                                                   ros::TransportHints().tcpNoDelay());
@@ -299,7 +299,7 @@ AvoidanceControllerNode::InputFaults AvoidanceControllerNode::inputFaults(
         faults.estimate_age > estimate_timeout_ ? Estimate::kMissing : Estimate::kWaiting;
   }
   faults.target_refused = target_refused_;
-  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+  if (readsActuators()) {
     if (actuator_state_.size() == 0) {
       faults.actuators = InputFaults::Actuators::kMissing;
     } else {
@@ -553,7 +553,7 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   } else if (faults.actuators == InputFaults::Actuators::kMissing) {
     status.summary(Status::ERROR,
                    "no actuator state on measured_state yet (avoidance/tendon_limits: "
-                   "actuators): holding (u = 0)");
+                   "actuators or avoidance/common_mode: held): holding (u = 0)");
   } else if (faults.actuators == InputFaults::Actuators::kStale) {
     status.summaryf(Status::ERROR, "actuator state stale (%.3f s): holding (u = 0)",
                     faults.actuator_age);
@@ -613,7 +613,8 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("hold commands (input missing or stale)", hold_commands_);
   status.add("tendon limits on",
              AvoidanceParameters::tendonLimitsName(avoidance_parameters_.tendon_limits));
-  if (avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators) {
+  status.add("common mode", AvoidanceParameters::commonModeName(avoidance_parameters_.common_mode));
+  if (readsActuators()) {
     status.add("actuator state age [s]", faults.actuator_age);
     status.add("rejected actuator states", rejected_actuator_states_);
   }

@@ -1022,3 +1022,46 @@ TEST(AvoidanceController, AMovingTargetsVelocityIsFedForward) {
   EXPECT_THROW(controller.step(q, 0.0, tip, Eigen::Vector3d(NAN, 0.0, 0.0), {}),
                std::invalid_argument);
 }
+
+TEST(AvoidanceController, AHeldCommonModeLeavesOnlyThePretensionHold) {
+  // An arm whose backbone cannot extend: the command's common part per segment only brings the
+  // actuators' mean deviation to the pretension; the rest of it sums to zero per segment.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p = unlimited();
+  p.centering_gain = 1.0;
+  p.common_mode = AvoidanceParameters::CommonMode::Held;
+  p.pretension = -0.002;
+  p.pretension_gain = 2.0;
+  AvoidanceController held(kinematics, p);
+  const Eigen::Vector3d target(0.04, -0.03, 0.33);
+  const std::vector<Obstacle> obstacles = {Obstacle::sphere("s", 0.01, {0.03, 0.0, 0.1})};
+  Eigen::VectorXd actuators = state();
+  actuators.segment<3>(3).array() += 0.005;  // segment 2's tendons paid out: slack
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u = held.step(state(), Eigen::MatrixXd(), actuators, 0.0, target,
+                                      Eigen::Vector3d::Zero(), obstacles, &diag);
+  ASSERT_EQ(u.size(), 9);
+  ASSERT_EQ(diag.limits.velocity_scale, 1.0);  // nothing scaled: u is the held command
+  for (int s = 0; s < 3; ++s) {
+    const double mean = actuators.segment<3>(3 * s).mean();
+    EXPECT_NEAR(u.segment<3>(3 * s).mean(), 2.0 * (-0.002 - mean), 1e-12) << "segment " << s;
+  }
+  EXPECT_LT(u.segment<3>(3).mean(), -0.01);  // the slack segment is pulled taut
+  // The differential part still moves the tip toward the target, as the free command does.
+  AvoidanceParameters free_parameters = p;
+  free_parameters.common_mode = AvoidanceParameters::CommonMode::Free;
+  AvoidanceController free(kinematics, free_parameters);
+  const Eigen::VectorXd u_free = free.step(state(), Eigen::MatrixXd(), actuators, 0.0, target,
+                                           Eigen::Vector3d::Zero(), obstacles, nullptr);
+  const ChainState at = kinematics.evaluate(state());
+  const Eigen::Matrix3Xd j_tip = at.jacobian(tipOf(2));
+  Eigen::VectorXd differential = u;
+  for (int s = 0; s < 3; ++s) differential.segment<3>(3 * s).array() -= u.segment<3>(3 * s).mean();
+  const Eigen::Vector3d toward = target - at.position(tipOf(2));
+  EXPECT_GT((j_tip * differential).dot(toward), 0.0);
+  EXPECT_GT((j_tip * u_free).dot(toward), 0.0);
+  EXPECT_GT((u - u_free).norm(), 1e-6);
+  // Without the actuators' state there is no pretension to hold (the estimate of such an arm
+  // does not see it): refused.
+  EXPECT_THROW(held.step(state(), 0.0, target, obstacles), std::invalid_argument);
+}

@@ -213,6 +213,9 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("escape_horizon", -1.0, "'avoidance.escape_horizon' = -1");
   expectRejected("uncertainty_margin", -1.0, "'avoidance.uncertainty_margin' = -1");
   expectRejected("model_error_margin", 2.0, "'avoidance.model_error_margin' = 2");
+  expectRejected("pretension", 0.001, "'avoidance.pretension' = 0.001 is out of range");
+  expectRejected("pretension", -0.05, "'avoidance.pretension' = -0.05");  // below tendon_min
+  expectRejected("pretension_gain", 0.0, "'avoidance.pretension_gain' = 0");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
@@ -220,7 +223,9 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_THROW(table.set("avoidance.rho0", "near"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.tendon_limits", "encoders"), std::invalid_argument);
-  EXPECT_EQ(table.keys().size(), 22u);  // 20 numbers, the combination and the tendon limits
+  EXPECT_THROW(table.set("avoidance.common_mode", "fixed"), std::invalid_argument);
+  // 22 numbers, the combination, the tendon limits and the common mode
+  EXPECT_EQ(table.keys().size(), 25u);
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
@@ -230,6 +235,9 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_EQ(p.combination, AvoidanceParameters::Combination::Qp);
   table.set("avoidance.tendon_limits", "actuators");
   EXPECT_EQ(p.tendon_limits, AvoidanceParameters::TendonLimits::Actuators);
+  table.set("avoidance.common_mode", "held");
+  EXPECT_EQ(p.common_mode, AvoidanceParameters::CommonMode::Held);
+  EXPECT_EQ(table.get("avoidance.common_mode"), "held");
 }
 
 TEST(AvoidanceParameters, ReadsTheConfigFile) {

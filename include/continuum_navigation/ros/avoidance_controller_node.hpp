@@ -60,6 +60,11 @@ class AvoidanceControllerNode {
   AvoidanceControllerNode(ros::NodeHandle node_handle, ros::NodeHandle private_node_handle);
 
  private:
+  /// The actuators' state is an input: the tendon limits are on it, or the common mode is held.
+  bool readsActuators() const {
+    return avoidance_parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators ||
+           avoidance_parameters_.common_mode == AvoidanceParameters::CommonMode::Held;
+  }
   void onEstimate(const TendonState::ConstPtr& msg);
   void onActuatorState(const TendonState::ConstPtr& msg);
   void onObstacles(const ObstacleArray::ConstPtr& msg);
