@@ -160,7 +160,12 @@ class Loop(TimeCase):
     def test_controller_forgets_the_old_time_line(self):
         begin, end = self.phases["looped"]
         commands = self.recorder.arrived_in(self.recorder.arrivals, (begin, end))
-        old = [c for c in commands if c[1] > end + 1e-6]
+        # The answer to the last frame before the jump may be on its way when the clock jumps (it
+        # left the controller before the controller's clock moved): arriving within a frame
+        # period, stamped no later than that frame, it is in flight, not an answer after the jump.
+        in_flight = [c for c in commands
+                     if c[0] <= begin + DT and c[1] <= self.jump_from + 1e-6]
+        old = [c for c in commands if c[1] > end + 1e-6 and c not in in_flight]
         self.assertEqual(old, [], "commands stamped in the old time line: %s" % old[:3])
         self.assertMovesOnArrival("looped", after=LATENCY)
         self.assertStatus("avoidance_controller", "avoidance controller", "looped",
