@@ -227,8 +227,7 @@ void validateObstacles(const std::vector<Obstacle>& obstacles) {
 
 std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double t) {
   std::vector<Obstacle> moved;
-  moved.reserve(obstacles.size());
-  for (const Obstacle& o : obstacles) moved.push_back(o.at(t));
+  obstaclesAt(obstacles, t, &moved);
   return moved;
 }
 
