@@ -71,6 +71,16 @@ static void BM_StagedStepGated(benchmark::State& state) {
 }
 BENCHMARK(BM_StagedStepGated)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
 
+/// As BM_StagedStepGated with an interacting multiple model of two process-noise modes
+/// (estimator.process_noise_modes = 2: two EKF updates, mixing and mode weights per step).
+/// Arg: N (3, 8).
+static void BM_StagedStepTwoModes(benchmark::State& state) {
+  EstimatorParameters p;
+  p.process_noise_modes = 2;
+  timeFullyActiveSteps(state, p, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_StagedStepTwoModes)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
+
 /// Worst case of the iterated EKF: every update re-linearises update_iterations times
 /// (iteration_tolerance = 0), as right after a segment is activated.
 static void BM_StagedStepThreeActiveAllIterations(benchmark::State& state) {

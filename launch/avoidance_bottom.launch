@@ -28,6 +28,7 @@
   <arg name="tendon_limits" default=""/>
   <arg name="common_mode" default=""/>
   <arg name="process_noise" default=""/>
+  <arg name="process_noise_modes" default=""/>
   <arg name="sensor_offset_x" default=""/>
   <arg name="sensor_offset_y" default=""/>
   <arg name="sensor_offset_z" default=""/>

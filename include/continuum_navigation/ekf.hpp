@@ -10,6 +10,10 @@
  * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
  * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
  * long runs. Sensors are per segment tip; a frame can carry any subset of them.
+ *
+ * With setProcessNoiseModes() it is an interacting multiple model (IMM) filter: M EKFs that
+ * differ only in Q, mixed before every prediction and weighted after every update by the
+ * likelihood of their innovations; state() and covariance() are then the mixture's.
  */
 #pragma once
 
@@ -136,6 +140,25 @@ class Ekf {
   void setSensorOffset(const Eigen::Vector3d& offset);
   const Eigen::Vector3d& sensorOffset() const { return sensor_offset_; }
 
+  /**
+   * @brief Interacting multiple model over the process noise (Bar-Shalom's IMM): mode j uses
+   *        Q_j = scales[j] process_noise I. Before each prediction the modes' estimates are
+   *        mixed through a Markov chain that leaves a mode with probability switch_probability
+   *        per nominal period (shared equally among the others); after each update a mode's
+   *        probability is multiplied by the Gaussian likelihood of its innovations N(nu_j; 0,
+   *        S_j) and renormalised. state() and covariance() are the mixture's mean and covariance
+   *        (spread of the modes included); the outlier gate and priorInnovation() use the
+   *        mixture's prior. One scale (the default, {1}) is the plain EKF.
+   *        Every mode restarts from the current estimate with equal probability.
+   * @param scales M factors on Q [-], 1 <= M <= 8, each in (0, 1e6].
+   * @param switch_probability [-], in (0, 0.5] (ignored for M = 1).
+   * @throws std::invalid_argument otherwise (then nothing changes).
+   */
+  void setProcessNoiseModes(const std::vector<double>& scales, double switch_probability);
+  int numModes() const { return static_cast<int>(mode_scales_.size()); }
+  /// Probability of each process-noise mode after the last update (1 for a single mode) [-].
+  const Eigen::VectorXd& modeProbabilities() const { return mode_probability_; }
+
  private:
   /// g_i(x) and C_i on `chain`: the tip, or the sensor attached to it.
   void measurementAndJacobian(const ChainState& chain, int i, Eigen::Vector3d* position,
@@ -149,6 +172,16 @@ class Ekf {
   void priorProducts();
   void gate();  // drops the outliers from rows_ (setOutlierGate)
   void joseph();  // p_ from k_, c_, cp_
+  /// Gain, (iterated) correction of x_ and Joseph update of p_ from the prior in x_, p_, prior_
+  /// and the products of rows_ (c_, cp_, s_), nu_ holding the stacked prior innovations.
+  void correct(const Eigen::VectorXd& y);
+  /// IMM: every mode's update with rows_, the modes' probabilities, then x_, p_ as the mixture.
+  void updateModes(const Eigen::VectorXd& y);
+  /// IMM: mixed initial conditions of every mode (Markov chain over `periods` nominal periods).
+  void mixModes(double periods);
+  /// IMM: x_, p_ = mean and covariance of the modes weighted by mode_probability_.
+  void combineModes();
+  void resetModes();  // every mode = x_, p_, equal probabilities
 
   const Kinematics* kinematics_;
   double process_noise_;
@@ -171,10 +204,19 @@ class Ekf {
   std::vector<long> segment_updates_;  // updates since each segment was added
   std::vector<int> gate_streak_;  // readings in a row that failed the gate, per tip
   std::vector<bool> gated_now_;   // per tip, in the last update
+  std::vector<int> reacquired_now_;  // segments whose covariance the gate grew, this update
   std::uint64_t gated_ = 0;
   std::uint64_t reacquisitions_ = 0;
   ChainState prior_;
   ChainState posterior_;
+  // IMM over the process noise (setProcessNoiseModes); one mode = the plain EKF.
+  std::vector<double> mode_scales_{1.0};
+  double mode_switch_ = 0.0;
+  Eigen::VectorXd mode_probability_ = Eigen::VectorXd::Ones(1);
+  std::vector<Eigen::VectorXd> mode_x_;
+  std::vector<Eigen::MatrixXd> mode_p_;
+  std::vector<Eigen::VectorXd> mixed_x_;
+  std::vector<Eigen::MatrixXd> mixed_p_;
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
   Eigen::MatrixXd c_;   // C of the tips in use
   Eigen::MatrixXd cp_;  // C P

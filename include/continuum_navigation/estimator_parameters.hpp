@@ -109,6 +109,17 @@ struct EstimatorParameters {
   /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
   /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for
   /// position-only sensors whose offset the tracker bridge cannot remove.
+  /// Process-noise modes of an interacting multiple model filter [-], in [1, 8]: 1 = one EKF with
+  /// Q (Eq. 8); M > 1 runs M EKFs that differ only in Q, mode j with Q process_noise_mode_ratio^j,
+  /// mixed each step and weighted by the likelihood of their innovations (Ekf::
+  /// setProcessNoiseModes), so process_noise is the largest walk the filter allows and the tracker
+  /// data decide how much of it the arm shows (docs/estimation.md).
+  int process_noise_modes = 1;
+  /// Factor between consecutive process-noise modes [-], in [1e-6, 0.9].
+  double process_noise_mode_ratio = 0.01;
+  /// Probability per nominal period dt that the arm leaves its process-noise mode [-], in
+  /// [1e-6, 0.5]: 1 / (rate dt) periods is the mean time the filter expects a mode to last.
+  double process_noise_mode_switch = 0.01;
   double sensor_offset_x = 0.0;
   double sensor_offset_y = 0.0;
   double sensor_offset_z = 0.0;
@@ -125,8 +136,8 @@ struct EstimatorParameters {
   /// `~estimator/<field>` on the ROS parameter server).
   void visitFields(FieldVisitor& visitor);
   /// The fields a running estimator can change (MultiStageEkf::retune, docs/live_tuning.md): all
-  /// but init_state, activation, activation_window, state_bound_fraction, dt and the sensor
-  /// offset.
+  /// but init_state, activation, activation_window, state_bound_fraction, dt, the sensor
+  /// offset and the process-noise modes.
   void visitLiveFields(FieldVisitor& visitor);
   static constexpr const char* kGroup = "estimator";
 };

@@ -12,6 +12,8 @@
        doc="lock step (sim_time): how long the plant waits for a step's command, and the estimator for the command of a frame's interval, before each goes on [s wall]; the same for both, so that the estimator never predicts with an older command than the plant applied"/>
   <arg name="process_noise" default=""
        doc="override estimator/process_noise Q [m^2] (e.g. 1.0e-8 for a plant that is not the model: model:=cosserat)"/>
+  <arg name="process_noise_modes" default=""
+       doc="override estimator/process_noise_modes: 1 = one EKF with Q, 2 or more = an interacting multiple model over Q (Q, Q / 100, ...) that lets the tracker data decide how much of Q the arm shows"/>
   <arg name="sensor_offset_x" default=""
        doc="override estimator/sensor_offset_x [m]: where each EM sensor sits in its segment's tip frame (position-only sensors beside the backbone, e.g. model:=cosserat's 4 mm: sensor_offset_y:=0.004)"/>
   <arg name="sensor_offset_y" default="" doc="override estimator/sensor_offset_y [m]"/>
@@ -132,6 +134,8 @@
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
     <param if="$(eval process_noise != '')" name="estimator/process_noise" type="double"
            value="$(arg process_noise)"/>
+    <param if="$(eval process_noise_modes != '')" name="estimator/process_noise_modes"
+           type="int" value="$(arg process_noise_modes)"/>
     <param if="$(eval sensor_offset_x != '')" name="estimator/sensor_offset_x" type="double"
            value="$(arg sensor_offset_x)"/>
     <param if="$(eval sensor_offset_y != '')" name="estimator/sensor_offset_y" type="double"

@@ -4,6 +4,8 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -65,6 +67,7 @@ void Ekf::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& p0) {
   innovation_.setZero(x_.size());
   innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
   segment_updates_.assign(x_.size() / 3, 0);
+  resetModes();
   posterior_.update(x_);
 }
 
@@ -83,6 +86,15 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   x_.swap(x);
   p_.swap(p);
   clampState();
+  for (std::size_t j = 0; j < mode_x_.size() && numModes() > 1; ++j) {
+    Eigen::VectorXd xj(n3 + 3);
+    xj << mode_x_[j], x_.tail<3>();
+    Eigen::MatrixXd pj = Eigen::MatrixXd::Zero(n3 + 3, n3 + 3);
+    pj.topLeftCorner(n3, n3) = mode_p_[j];
+    pj.bottomRightCorner<3, 3>() = p_.bottomRightCorner<3, 3>();
+    mode_x_[j].swap(xj);
+    mode_p_[j].swap(pj);
+  }
   innovation_.setZero(x_.size());
   innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
   segment_updates_.push_back(0);
@@ -91,8 +103,80 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
 
 void Ekf::predict(const Eigen::VectorXd& u, double dt, double noise_scale) {
   validation::requireSize("EKF input", u.size(), x_.size());
-  x_ += dt * u;                                           // f of Eq. 6
-  p_.diagonal().array() += noise_scale * process_noise_;  // A P A^T + Q with A = I (Eq. 9)
+  if (numModes() == 1) {
+    x_ += dt * u;                                           // f of Eq. 6
+    p_.diagonal().array() += noise_scale * process_noise_;  // A P A^T + Q with A = I (Eq. 9)
+    clampState();
+    return;
+  }
+  mixModes(noise_scale);
+  for (int j = 0; j < numModes(); ++j) {
+    mode_x_[j] = (mixed_x_[j] + dt * u).cwiseMax(-state_bound_).cwiseMin(state_bound_);
+    mode_p_[j] = mixed_p_[j];
+    mode_p_[j].diagonal().array() += noise_scale * mode_scales_[j] * process_noise_;
+  }
+  combineModes();  // the mixture's prior: the gate and the innovations are judged on it
+}
+
+void Ekf::setProcessNoiseModes(const std::vector<double>& scales, double switch_probability) {
+  validation::requireIntInRange("estimator.process_noise_modes", static_cast<int>(scales.size()),
+                                1, 8);
+  for (const double scale : scales) {
+    validation::requireInRange("EKF process noise mode scale", scale, 1e-12, 1e6);
+  }
+  if (scales.size() > 1) {
+    validation::requireInRange("estimator.process_noise_mode_switch", switch_probability, 1e-9,
+                               0.5);
+  }
+  mode_scales_ = scales;
+  mode_switch_ = switch_probability;
+  resetModes();
+}
+
+void Ekf::resetModes() {
+  const int modes = numModes();
+  mode_probability_ = Eigen::VectorXd::Constant(modes, 1.0 / modes);
+  mode_x_.assign(modes, x_);
+  mode_p_.assign(modes, p_);
+}
+
+void Ekf::mixModes(double periods) {
+  // Markov chain over the modes: stay with 1 - s, move to each other mode with s / (M - 1).
+  const int modes = numModes();
+  const double leave = std::min(0.5, mode_switch_ * periods);
+  auto transition = [&](int from, int to) {
+    return from == to ? 1.0 - leave : leave / (modes - 1);
+  };
+  Eigen::VectorXd predicted = Eigen::VectorXd::Zero(modes);
+  for (int j = 0; j < modes; ++j) {
+    for (int i = 0; i < modes; ++i) predicted[j] += transition(i, j) * mode_probability_[i];
+  }
+  mixed_x_.resize(modes);
+  mixed_p_.resize(modes);
+  for (int j = 0; j < modes; ++j) {
+    mixed_x_[j].setZero(x_.size());
+    for (int i = 0; i < modes; ++i) {
+      mixed_x_[j] += transition(i, j) * mode_probability_[i] / predicted[j] * mode_x_[i];
+    }
+    mixed_p_[j].setZero(x_.size(), x_.size());
+    for (int i = 0; i < modes; ++i) {
+      const Eigen::VectorXd d = mode_x_[i] - mixed_x_[j];
+      mixed_p_[j] += transition(i, j) * mode_probability_[i] / predicted[j] *
+                     (mode_p_[i] + d * d.transpose());
+    }
+  }
+  mode_probability_ = predicted;
+}
+
+void Ekf::combineModes() {
+  x_.setZero();
+  for (int j = 0; j < numModes(); ++j) x_ += mode_probability_[j] * mode_x_[j];
+  p_.setZero();
+  for (int j = 0; j < numModes(); ++j) {
+    const Eigen::VectorXd d = mode_x_[j] - x_;
+    p_ += mode_probability_[j] * (mode_p_[j] + d * d.transpose());
+  }
+  p_ = 0.5 * (p_ + p_.transpose());
   clampState();
 }
 
@@ -243,6 +327,19 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
     posterior_.update(x_);
     return 0;
   }
+  if (numModes() > 1) {
+    updateModes(y);
+  } else {
+    nu_.resize(3 * m);
+    for (int r = 0; r < m; ++r) nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * rows_[r]);
+    correct(y);
+  }
+  posterior_.update(x_);
+  return m;
+}
+
+void Ekf::correct(const Eigen::VectorXd& y) {
+  const int m = static_cast<int>(rows_.size());
   Eigen::Vector3d tip;
   Eigen::Matrix3Xd jac;
 
@@ -251,19 +348,14 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   // (iterated EKF, Gauss-Newton on the same prior) re-linearise g at the latest iterate x_i:
   // x_{i+1} = x_pred + K_i (y - g(x_i) - C_i (x_pred - x_i)).
   x_pred_ = x_;
-  nu_.resize(3 * m);
   for (int it = 0; it < iterations_; ++it) {
-    for (int r = 0; r < m; ++r) {
-      const int i = rows_[r];
-      if (it == 0) {
-        nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * i);
-      } else {
+    if (it > 0) {
+      for (int r = 0; r < m; ++r) {
+        const int i = rows_[r];
         measurementAndJacobian(posterior_, i, &tip, &jac);
         nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
         c_.middleRows<3>(3 * r) = jac;
       }
-    }
-    if (it > 0) {
       nu_.noalias() -= c_ * (x_pred_ - x_);
       innovationProducts();
     }
@@ -278,8 +370,46 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
     posterior_.update(x_);
   }
   joseph();
-  posterior_.update(x_);
-  return m;
+}
+
+void Ekf::updateModes(const Eigen::VectorXd& y) {
+  // Each mode's own update with the tips the gate kept (judged on the mixture's prior), and the
+  // log-likelihood of its innovations, -(nu^T S^-1 nu + log det S) / 2 (the constant cancels).
+  const int m = static_cast<int>(rows_.size());
+  Eigen::VectorXd log_likelihood(numModes());
+  Eigen::Vector3d tip;
+  for (int j = 0; j < numModes(); ++j) {
+    x_ = mode_x_[j];
+    p_ = mode_p_[j];
+    for (const int i : reacquired_now_) {
+      p_.block<3, 3>(3 * i, 3 * i).diagonal().array() += reacquire_covariance_;
+    }
+    prior_.update(x_);
+    nu_.resize(3 * m);
+    for (int r = 0; r < m; ++r) {
+      const int i = rows_[r];
+      measurementAndJacobian(prior_, i, &tip, &prior_jacobians_[i]);
+      nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
+    }
+    priorProducts();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(s_);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
+      throw std::runtime_error("EKF innovation covariance is not positive definite");
+    }
+    log_likelihood[j] = -0.5 * (nu_.dot(ldlt.solve(nu_)) + ldlt.vectorD().array().log().sum());
+    correct(y);
+    mode_x_[j] = x_;
+    mode_p_[j] = p_;
+  }
+  // Bayes' rule on the predicted mode probabilities, relative to the likeliest mode so that a
+  // reading far from every mode does not underflow them all.
+  const Eigen::VectorXd likelihood =
+      (log_likelihood.array() - log_likelihood.maxCoeff()).exp().matrix();
+  const Eigen::VectorXd weights = mode_probability_.cwiseProduct(likelihood);
+  if (weights.sum() > 0.0 && std::isfinite(weights.sum())) {
+    mode_probability_ = weights / weights.sum();
+  }
+  combineModes();
 }
 
 void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use) {
@@ -304,6 +434,7 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
 }
 
 void Ekf::gate() {
+  reacquired_now_.clear();
   if (!(gate_threshold_ > 0.0)) return;
   const int n = numSegments();
   gate_streak_.resize(n, 0);
@@ -326,6 +457,7 @@ void Ekf::gate() {
       // segment ending at this tip is lost (the tips before it still agree, or re-acquire
       // themselves). Its covariance grows by P0, and the reading is used.
       p_.block<3, 3>(3 * i, 3 * i).diagonal().array() += reacquire_covariance_;
+      reacquired_now_.push_back(i);
       gate_streak_[i] = 0;
       ++reacquisitions_;
       reacquired = true;

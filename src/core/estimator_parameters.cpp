@@ -55,6 +55,9 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("activation_window", &activation_window);
   visitor.field("state_bound_fraction", &state_bound_fraction);
   visitor.field("dt", &dt);
+  visitor.field("process_noise_modes", &process_noise_modes);
+  visitor.field("process_noise_mode_ratio", &process_noise_mode_ratio);
+  visitor.field("process_noise_mode_switch", &process_noise_mode_switch);
   visitor.field("sensor_offset_x", &sensor_offset_x);
   visitor.field("sensor_offset_y", &sensor_offset_y);
   visitor.field("sensor_offset_z", &sensor_offset_z);
@@ -84,6 +87,9 @@ void EstimatorParameters::validate() const {
   requireIntInRange("estimator.update_iterations", update_iterations, 1, 100);
   requireInRange("estimator.iteration_tolerance", iteration_tolerance, 0.0, 1.0);
   requireInRange("estimator.dt", dt, 1e-6, 1.0);
+  requireIntInRange("estimator.process_noise_modes", process_noise_modes, 1, 8);
+  requireInRange("estimator.process_noise_mode_ratio", process_noise_mode_ratio, 1e-6, 0.9);
+  requireInRange("estimator.process_noise_mode_switch", process_noise_mode_switch, 1e-6, 0.5);
   requireInRange("estimator.sensor_offset_x", sensor_offset_x, -0.1, 0.1);
   requireInRange("estimator.sensor_offset_y", sensor_offset_y, -0.1, 0.1);
   requireInRange("estimator.sensor_offset_z", sensor_offset_z, -0.1, 0.1);

@@ -32,6 +32,13 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
 
 void MultiStageEkf::configureEkf() {
   ekf_.setNoise(parameters_.process_noise, parameters_.measurement_noise);
+  if (ekf_.numModes() != parameters_.process_noise_modes) {
+    std::vector<double> scales(static_cast<std::size_t>(parameters_.process_noise_modes));
+    for (std::size_t j = 0; j < scales.size(); ++j) {
+      scales[j] = std::pow(parameters_.process_noise_mode_ratio, static_cast<double>(j));
+    }
+    ekf_.setProcessNoiseModes(scales, parameters_.process_noise_mode_switch);
+  }
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
   ekf_.setSensorOffset(parameters_.sensorOffset());
   // A newly activated segment is not gated during its first activation_window samples.

@@ -505,6 +505,15 @@ void PoseEstimator::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status
   status.add("missing tips (dropout)", estimator_->missingMeasurements());
   status.add("outlier tips (gated)", estimator_->gatedMeasurements());
   status.add("tips re-acquired after the gate", estimator_->reacquisitions());
+  const Eigen::VectorXd& modes = estimator_->ekf().modeProbabilities();
+  if (modes.size() > 1) {
+    // Mode j walks with Q process_noise_mode_ratio^j: the first is the configured Q.
+    std::string probabilities;
+    for (Eigen::Index j = 0; j < modes.size(); ++j) {
+      probabilities += (j ? " " : "") + std::to_string(modes[j]);
+    }
+    status.add("process noise mode probabilities (Q, Q ratio, ...)", probabilities);
+  }
   status.add("rejected commands", rejected_commands_);
   status.add("tips not following the commands", following_check_->faultyTips());
   status.add("frames processed without their command", late_commands_);

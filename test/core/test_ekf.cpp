@@ -2,6 +2,8 @@
 #include "continuum_navigation/ekf.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 
+#include "random_arm.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -12,18 +14,8 @@
 using namespace continuum_navigation;
 
 namespace {
-ManipulatorParameters segments(int n) {
-  ManipulatorParameters p;
-  p.num_segments = n;
-  return p;
-}
-
-Eigen::VectorXd uniformState(int size, double half_range, std::mt19937_64* rng) {
-  std::uniform_real_distribution<double> dist(-half_range, half_range);
-  Eigen::VectorXd x(size);
-  for (int i = 0; i < size; ++i) x[i] = dist(*rng);
-  return x;
-}
+using test::segments;
+using test::uniformState;
 }  // namespace
 
 TEST(Ekf, ConvergesOnOneSegmentWithoutNoise) {

@@ -15,6 +15,9 @@ Private parameters (each check runs only if its parameter is set):
   ~expect_status             list of "task|LEVEL|text": some /diagnostics status of that task
                              (OK, WARN or ERROR) whose message contains text, during the run
   ~forbid_status             list of texts no /diagnostics status message may contain
+  ~max_nominal_mode_probability  with estimator/process_noise_modes > 1: the last probability
+                             the estimator's diagnostics give its first mode (the configured Q)
+                             is below this
   ~max_hold_commands         the controller's diagnostics never count more hold commands (u = 0
                              for a missing, stale or mis-stamped input) than this
   ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
@@ -55,6 +58,7 @@ class ScenarioTest(unittest.TestCase):
         cls.last_estimate = None
         rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
         cls.gated_outliers = None
+        cls.mode_probabilities = None
         cls.hold_commands = -1  # none reported yet
         cls.statuses = set()  # (task, level, message) seen on /diagnostics
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=100)
@@ -122,6 +126,8 @@ class ScenarioTest(unittest.TestCase):
             for value in status.values:
                 if value.key == "outlier tips (gated)":
                     cls.gated_outliers = int(value.value)
+                if value.key.startswith("process noise mode probabilities"):
+                    cls.mode_probabilities = [float(p) for p in value.value.split()]
                 if value.key.startswith("hold commands"):
                     cls.hold_commands = max(cls.hold_commands, int(value.value))
 
@@ -186,6 +192,14 @@ class ScenarioTest(unittest.TestCase):
                                 "%d outlier tips gated, expected >= %d" % (self.gated_outliers,
                                                                            wanted))
 
+    def test_nominal_mode_probability(self):
+        limit = rospy.get_param("~max_nominal_mode_probability")
+        self.assertIsNotNone(self.mode_probabilities, "no process-noise mode probabilities in the"
+                             " estimator's diagnostics")
+        self.assertAlmostEqual(sum(self.mode_probabilities), 1.0, delta=1e-4)
+        self.assertLess(self.mode_probabilities[0], limit,
+                        "mode probabilities %s" % self.mode_probabilities)
+
     def test_expected_status(self):
         levels = {"OK": 0, "WARN": 1, "ERROR": 2}
         for expectation in rospy.get_param("~expect_status"):
@@ -212,6 +226,7 @@ CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clea
           "test_clearance_reaches_below": "~clearance_below",
           "test_target_reached": "~max_target_error", "test_frames": "~check_frames",
           "test_outliers_gated": "~min_gated_outliers",
+          "test_nominal_mode_probability": "~max_nominal_mode_probability",
           "test_expected_status": "~expect_status",
           "test_forbidden_status": "~forbid_status",
           "test_hold_commands": "~max_hold_commands",
