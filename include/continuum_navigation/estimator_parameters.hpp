@@ -105,10 +105,6 @@ struct EstimatorParameters {
   /// this [m], in [0, 1] (second-order linearisation error of a 0.1 mm step is ~1 um).
   double iteration_tolerance = 1e-4;
   double dt = 0.025;  ///< Delta t of Eq. 6 [s] (Table I: 0.025), in [1e-6, 1]
-  /// Where each EM sensor sits in the tip frame of its segment (z along the backbone), as
-  /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
-  /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for
-  /// position-only sensors whose offset the tracker bridge cannot remove.
   /// Process-noise modes of an interacting multiple model filter [-], in [1, 8]: 1 = one EKF with
   /// Q (Eq. 8); M > 1 runs M EKFs that differ only in Q, mode j with Q process_noise_mode_ratio^j,
   /// mixed each step and weighted by the likelihood of their innovations (Ekf::
@@ -118,8 +114,12 @@ struct EstimatorParameters {
   /// Factor between consecutive process-noise modes [-], in [1e-6, 0.9].
   double process_noise_mode_ratio = 0.01;
   /// Probability per nominal period dt that the arm leaves its process-noise mode [-], in
-  /// [1e-6, 0.5]: 1 / (rate dt) periods is the mean time the filter expects a mode to last.
+  /// [1e-6, 0.5]: the filter expects a mode to last 1 / process_noise_mode_switch periods.
   double process_noise_mode_switch = 0.01;
+  /// Where each EM sensor sits in the tip frame of its segment (z along the backbone), as
+  /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
+  /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for
+  /// position-only sensors whose offset the tracker bridge cannot remove.
   double sensor_offset_x = 0.0;
   double sensor_offset_y = 0.0;
   double sensor_offset_z = 0.0;
