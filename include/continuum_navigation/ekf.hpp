@@ -166,6 +166,8 @@ class Ekf {
   void clampState();
   void innovationProducts();  // cp_ = C P and s_ = C P C^T + R from c_, p_
   void gain();                // k_ from cp_, s_
+  /// y_i - g_i(prior_), storing tip i's prior Jacobian in prior_jacobians_[i].
+  Eigen::Vector3d tipInnovation(const Eigen::VectorXd& y, int i);
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
   void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
   /// c_ from the prior Jacobians of rows_, then innovationProducts().
@@ -181,6 +183,8 @@ class Ekf {
   void mixModes(double periods);
   /// IMM: x_, p_ = mean and covariance of the modes weighted by mode_probability_.
   void combineModes();
+  /// Mean and covariance (spread of the means included) of mode_x_, mode_p_ under weights.
+  void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) const;
   void resetModes();  // every mode = x_, p_, equal probabilities
 
   const Kinematics* kinematics_;

@@ -86,14 +86,16 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   x_.swap(x);
   p_.swap(p);
   clampState();
-  for (std::size_t j = 0; j < mode_x_.size() && numModes() > 1; ++j) {
-    Eigen::VectorXd xj(n3 + 3);
-    xj << mode_x_[j], x_.tail<3>();
-    Eigen::MatrixXd pj = Eigen::MatrixXd::Zero(n3 + 3, n3 + 3);
-    pj.topLeftCorner(n3, n3) = mode_p_[j];
-    pj.bottomRightCorner<3, 3>() = p_.bottomRightCorner<3, 3>();
-    mode_x_[j].swap(xj);
-    mode_p_[j].swap(pj);
+  if (numModes() > 1) {
+    for (std::size_t j = 0; j < mode_x_.size(); ++j) {  // each mode gains the same new block
+      Eigen::VectorXd xj(n3 + 3);
+      xj << mode_x_[j], x_.tail<3>();
+      Eigen::MatrixXd pj = Eigen::MatrixXd::Zero(n3 + 3, n3 + 3);
+      pj.topLeftCorner(n3, n3) = mode_p_[j];
+      pj.bottomRightCorner<3, 3>() = p_.bottomRightCorner<3, 3>();
+      mode_x_[j].swap(xj);
+      mode_p_[j].swap(pj);
+    }
   }
   innovation_.setZero(x_.size());
   innovation_covariance_.assign(x_.size() / 3, Eigen::Matrix3d::Zero());
@@ -153,31 +155,31 @@ void Ekf::mixModes(double periods) {
   }
   mixed_x_.resize(modes);
   mixed_p_.resize(modes);
+  Eigen::VectorXd weights(modes);
   for (int j = 0; j < modes; ++j) {
-    mixed_x_[j].setZero(x_.size());
     for (int i = 0; i < modes; ++i) {
-      mixed_x_[j] += transition(i, j) * mode_probability_[i] / predicted[j] * mode_x_[i];
+      weights[i] = transition(i, j) * mode_probability_[i] / predicted[j];
     }
-    mixed_p_[j].setZero(x_.size(), x_.size());
-    for (int i = 0; i < modes; ++i) {
-      const Eigen::VectorXd d = mode_x_[i] - mixed_x_[j];
-      mixed_p_[j] += transition(i, j) * mode_probability_[i] / predicted[j] *
-                     (mode_p_[i] + d * d.transpose());
-    }
+    momentMatch(weights, &mixed_x_[j], &mixed_p_[j]);
   }
   mode_probability_ = predicted;
 }
 
 void Ekf::combineModes() {
-  x_.setZero();
-  for (int j = 0; j < numModes(); ++j) x_ += mode_probability_[j] * mode_x_[j];
-  p_.setZero();
-  for (int j = 0; j < numModes(); ++j) {
-    const Eigen::VectorXd d = mode_x_[j] - x_;
-    p_ += mode_probability_[j] * (mode_p_[j] + d * d.transpose());
-  }
+  momentMatch(mode_probability_, &x_, &p_);
   p_ = 0.5 * (p_ + p_.transpose());
   clampState();
+}
+
+void Ekf::momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x,
+                      Eigen::MatrixXd* p) const {
+  x->setZero(x_.size());
+  for (int i = 0; i < numModes(); ++i) *x += weights[i] * mode_x_[i];
+  p->setZero(x_.size(), x_.size());
+  for (int i = 0; i < numModes(); ++i) {
+    const Eigen::VectorXd d = mode_x_[i] - *x;
+    *p += weights[i] * (mode_p_[i] + d * d.transpose());
+  }
 }
 
 namespace {
@@ -377,7 +379,6 @@ void Ekf::updateModes(const Eigen::VectorXd& y) {
   // log-likelihood of its innovations, -(nu^T S^-1 nu + log det S) / 2 (the constant cancels).
   const int m = static_cast<int>(rows_.size());
   Eigen::VectorXd log_likelihood(numModes());
-  Eigen::Vector3d tip;
   for (int j = 0; j < numModes(); ++j) {
     x_ = mode_x_[j];
     p_ = mode_p_[j];
@@ -386,11 +387,7 @@ void Ekf::updateModes(const Eigen::VectorXd& y) {
     }
     prior_.update(x_);
     nu_.resize(3 * m);
-    for (int r = 0; r < m; ++r) {
-      const int i = rows_[r];
-      measurementAndJacobian(prior_, i, &tip, &prior_jacobians_[i]);
-      nu_.segment<3>(3 * r) = y.segment<3>(3 * i) - tip;
-    }
+    for (int r = 0; r < m; ++r) nu_.segment<3>(3 * r) = tipInnovation(y, rows_[r]);
     priorProducts();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(s_);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
@@ -412,6 +409,12 @@ void Ekf::updateModes(const Eigen::VectorXd& y) {
   combineModes();
 }
 
+Eigen::Vector3d Ekf::tipInnovation(const Eigen::VectorXd& y, int i) {
+  Eigen::Vector3d tip;
+  measurementAndJacobian(prior_, i, &tip, &prior_jacobians_[i]);
+  return y.segment<3>(3 * i) - tip;
+}
+
 void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   const int n = numSegments();
   innovation_.setZero(3 * n);
@@ -419,11 +422,9 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
   prior_jacobians_.resize(n);
   gated_now_.assign(n, false);
   rows_.clear();
-  Eigen::Vector3d tip;
   for (int i = 0; i < n; ++i) {
     if (!use[i]) continue;
-    measurementAndJacobian(prior_, i, &tip, &prior_jacobians_[i]);
-    innovation_.segment<3>(3 * i) = y.segment<3>(3 * i) - tip;
+    innovation_.segment<3>(3 * i) = tipInnovation(y, i);
     rows_.push_back(i);
   }
   // S of all the tips in use; its diagonal blocks are each tip's S_i (the gate, the tests).
