@@ -134,6 +134,10 @@ class AvoidanceController {
                                        double lateral);
 
  private:
+  /// Hands the diagnostics to the caller, if it asked for them, keeps u as the last command and
+  /// returns it.
+  Eigen::VectorXd finish(Eigen::VectorXd u, AvoidanceDiagnostics* diag,
+                         AvoidanceDiagnostics* diagnostics);
   void validateInputs(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
                       const Eigen::VectorXd& actuator_state, double epsilon,
                       const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;

@@ -126,6 +126,12 @@ struct AvoidanceParameters {
   /// Model error the covariance does not contain (a real arm is not constant curvature) [m],
   /// >= 0; 0: off. See uncertainty_margin.
   double model_error_margin = 0.0;
+  /// `qp` only, not in the paper: mu of the term mu^2 |u - u_prev|^2 added to the second QP,
+  /// u_prev the controller's last command [-], in [0, 100]; 0: off. The tip task leaves most
+  /// tendon directions to the damping lambda^2 alone, so with the repulsions and the bounds
+  /// active the minimiser can jump between far-apart vertices of the bounds from one step to
+  /// the next (full-speed reversals); the term makes such a jump cost what it costs a motor.
+  double command_smoothing = 0.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -22,6 +22,9 @@ namespace continuum_navigation {
 struct TaskTerms {
   std::vector<Eigen::Matrix3Xd> jacobians;  ///< J_e, then J_a of each obstacle's PSP, 3 x 3 N
   std::vector<Eigen::Vector3d> velocities;  ///< w p_dot_pd (Eq. 12), then w p_dot_O (Eq. 13) [m/s]
+  /// The controller's last command, 3 N [m/s]; empty before the first step and after
+  /// AvoidanceController::resetModes().
+  Eigen::VectorXd previous_command;
 };
 
 class TaskCombination {

@@ -25,13 +25,14 @@ bool anyActive(const AvoidanceDiagnostics& diag) {
                      [](const ObstacleInfluence& inf) { return inf.active; });
 }
 
-/// Hands the diagnostics to the caller, if it asked for them, and returns u.
-Eigen::VectorXd finish(Eigen::VectorXd u, AvoidanceDiagnostics* diag,
-                       AvoidanceDiagnostics* diagnostics) {
+}  // namespace
+
+Eigen::VectorXd AvoidanceController::finish(Eigen::VectorXd u, AvoidanceDiagnostics* diag,
+                                            AvoidanceDiagnostics* diagnostics) {
   if (diagnostics) *diagnostics = std::move(*diag);
+  terms_.previous_command = u;
   return u;
 }
-}  // namespace
 
 AvoidanceController::AvoidanceController(const Kinematics& kinematics,
                                          const AvoidanceParameters& parameters)
@@ -68,6 +69,7 @@ int AvoidanceController::closestPsp(const BackbonePoint& point) const {
 }
 
 void AvoidanceController::resetModes() {
+  terms_.previous_command.resize(0);
   unwinding_.reset();
   inside_obstacles_.reset();
   escaping_ = false;

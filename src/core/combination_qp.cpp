@@ -17,8 +17,9 @@ Eigen::VectorXd QpCombination::command(const Eigen::VectorXd& estimated_state, d
   // 1. the repulsions alone, damped as in the priority combination: minimise
   //    sum_a max(0, n_a^T v_a - n_a^T J_a u)^2 + lambda^2 |u|^2 -> u_1;
   // 2. the attraction, the damping and the centering u_c (which acts in the null space of J_e):
-  //    minimise |J_e u - v_e|^2 + lambda^2 |u - u_c|^2 subject to n_a^T J_a u >= n_a^T J_a u_1
-  //    (weight repulsion_weight): every PSP leaves its obstacle at least as fast as in 1.
+  //    minimise |J_e u - v_e|^2 + lambda^2 |u - u_c|^2 (+ mu^2 |u - u_prev|^2, command_smoothing)
+  //    subject to n_a^T J_a u >= n_a^T J_a u_1 (weight repulsion_weight): every PSP leaves its
+  //    obstacle at least as fast as in 1.
   const AvoidanceParameters& p = parameters_;
   const Eigen::Index m = estimated_state.size();
   const double lambda2 = p.damping * p.damping;
@@ -42,6 +43,11 @@ Eigen::VectorXd QpCombination::command(const Eigen::VectorXd& estimated_state, d
   const Eigen::Matrix3Xd& j_e = terms.jacobians[0];
   qp_.H = j_e.transpose() * j_e + lambda2 * Eigen::MatrixXd::Identity(m, m);
   qp_.b = j_e.transpose() * terms.velocities[0] + lambda2 * centre;
+  if (p.command_smoothing > 0.0 && terms.previous_command.size() == m) {
+    const double mu2 = p.command_smoothing * p.command_smoothing;  // + mu^2 |u - u_prev|^2
+    qp_.H.diagonal().array() += mu2;
+    qp_.b += mu2 * terms.previous_command;
+  }
   qp_.weights = Eigen::VectorXd::Constant(rows, p.repulsion_weight);
   // Cold start: the minimiser is unique, and the step does not depend on the previous one.
   const Eigen::VectorXd u = solveBoxQp(qp_).u;

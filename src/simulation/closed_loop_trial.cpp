@@ -71,7 +71,20 @@ class ClosedLoopTrial : public ScenarioTrial {
     }
     if (diag_.escape_searched) ++escape_search_steps_;
     if (diag_.escaping) ++escape_steps_;
+    countReversal(u);
     return u;
+  }
+
+  /// A full-speed reversal: the command turned by more than 120 degrees from the last one, both
+  /// at least a tenth of the velocity limit on some tendon (what a motor cannot follow).
+  void countReversal(const Eigen::VectorXd& u) {
+    const double floor = 0.1 * controller_.parameters().tendon_velocity_max;
+    const bool fast = u.cwiseAbs().maxCoeff() >= floor;
+    if (fast && previous_fast_ && u.dot(previous_u_) < -0.5 * u.norm() * previous_u_.norm()) {
+      ++command_reversals_;
+    }
+    previous_u_ = u;
+    previous_fast_ = fast;
   }
 
   void observe(const StepContext& ctx) override {
@@ -117,6 +130,7 @@ class ClosedLoopTrial : public ScenarioTrial {
     m->set("limit_steps", limit_steps_);
     m->set("escape_search_steps", escape_search_steps_);
     m->set("escape_steps", escape_steps_);
+    m->set("command_reversals", command_reversals_);
     m->set("control_steps", ctx.step);
     m->set("duration", ctx.step * dt_);
     int moved = 0, turned = 0;
@@ -244,6 +258,9 @@ class ClosedLoopTrial : public ScenarioTrial {
   int limit_steps_ = 0;
   int escape_search_steps_ = 0;
   int escape_steps_ = 0;
+  int command_reversals_ = 0;
+  Eigen::VectorXd previous_u_;
+  bool previous_fast_ = false;
   double tracking_sq_ = 0.0;
   long tracking_samples_ = 0;
   std::vector<double> obstacle_min_clearance_;
@@ -311,12 +328,13 @@ std::unique_ptr<ScenarioTrial> makeClosedLoopTrial(const Kinematics& kinematics,
 void summarizeClosedLoop(const std::vector<TrialResult>& trials, Metrics* summary) {
   std::vector<double> clearance;
   int collisions = 0, not_reached = 0;
-  double search_steps = 0.0, steps = 0.0;
+  double search_steps = 0.0, steps = 0.0, reversals = 0.0;
   for (const TrialResult& t : trials) {
     if (t.metrics.get("collision") > 0.0) ++collisions;
     if (std::isnan(t.metrics.get("time_to_target"))) ++not_reached;
     clearance.push_back(t.metrics.get("min_clearance"));
     search_steps += t.metrics.get("escape_search_steps");
+    reversals += t.metrics.get("command_reversals");
     steps += t.metrics.get("control_steps");
   }
   summary->set("collisions", collisions);
@@ -325,6 +343,7 @@ void summarizeClosedLoop(const std::vector<TrialResult>& trials, Metrics* summar
   summary->set("min_clearance_min", sampleQuantile(clearance, 0.0));
   summary->set("target_not_reached", not_reached);
   summary->set("escape_search_step_fraction", steps > 0.0 ? search_steps / steps : kNaN);
+  summary->set("command_reversal_step_fraction", steps > 0.0 ? reversals / steps : kNaN);
 }
 
 std::unique_ptr<Scenario> makeFixedScenarioEvaluation(const FixedScenario& scenario) {

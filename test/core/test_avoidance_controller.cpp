@@ -818,6 +818,26 @@ TEST(AvoidanceController, ResetModesForgetsTheUnwinding) {
   EXPECT_TRUE(diag.unwinding);
 }
 
+TEST(AvoidanceController, CommandSmoothingRemembersTheLastCommandUntilResetModes) {
+  // The qp's mu^2 |u - u_prev|^2 pulls toward the command of the step before; resetModes()
+  // forgets it, so that the next step is a new controller's.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  AvoidanceParameters p;
+  p.command_smoothing = 0.5;
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(9);
+  const Eigen::Vector3d first(0.05, 0.0, 0.30), second(-0.05, 0.02, 0.31);
+  AvoidanceController fresh(kinematics, p);
+  const Eigen::VectorXd u_fresh = fresh.step(q, 0.0, second, {});
+  AvoidanceController controller(kinematics, p);
+  const Eigen::VectorXd u_first = controller.step(q, 0.0, first, {});
+  const Eigen::VectorXd u_smoothed = controller.step(q, 0.0, second, {});
+  EXPECT_GT((u_smoothed - u_fresh).norm(), 1e-3 * u_fresh.norm());
+  EXPECT_LT((u_smoothed - u_first).norm(), (u_fresh - u_first).norm());  // it lies nearer
+  controller.step(q, 0.0, first, {});
+  controller.resetModes();
+  EXPECT_NEAR((controller.step(q, 0.0, second, {}) - u_fresh).norm(), 0.0, 1e-12);
+}
+
 TEST(AvoidanceController, EscapesAPinnedPose) {
   // PinnedCase: without the escape the command stays at ~0 and the second sphere hits.
   const Kinematics kinematics{ManipulatorParameters{}};

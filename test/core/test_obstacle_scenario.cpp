@@ -80,6 +80,27 @@ TEST(ObstacleScenario, MultiMeetsTheGoalsOnASmallBatch) {
   }
 }
 
+TEST(ObstacleScenario, CommandSmoothingStopsTheFullSpeedReversals) {
+  // Three spheres pushing from different sides: the qp's minimiser jumps between vertices of the
+  // bounds and the command reverses at full speed in several % of the steps (1000 trials, seed
+  // 1: 8.6 %); with avoidance.command_smoothing = 0.5 in about 1 % (docs/avoidance.md).
+  const EvaluationResult plain = run("obstacles_multi", 24);
+  const EvaluationResult smooth = run("obstacles_multi", 24, "avoidance.command_smoothing", "0.5");
+  const double before = plain.summary.get("command_reversal_step_fraction");
+  const double after = smooth.summary.get("command_reversal_step_fraction");
+  EXPECT_GT(before, 0.03);
+  EXPECT_LT(after, 0.3 * before);
+  EXPECT_EQ(smooth.summary.get("collisions"), 0.0);
+  EXPECT_LE(smooth.summary.get("final_tip_error_p95"), 5e-3);
+  EXPECT_EQ(smooth.summary.get("target_not_reached"), 0.0);
+  double reversals = 0.0, steps = 0.0;
+  for (const TrialResult& t : smooth.trials) {
+    reversals += t.metrics.get("command_reversals");
+    steps += t.metrics.get("control_steps");
+  }
+  EXPECT_DOUBLE_EQ(after, reversals / steps);
+}
+
 TEST(ObstacleScenario, ObstaclesNeverStartWithinRho0OfTheBody) {
   // With a 1 mm approach every sphere would appear on the body; its start is moved back along
   // its path until it is rho0 from the true body (the trial is lengthened accordingly).

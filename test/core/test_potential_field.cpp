@@ -216,6 +216,7 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("pretension", 0.001, "'avoidance.pretension' = 0.001 is out of range");
   expectRejected("pretension", -0.05, "'avoidance.pretension' = -0.05");  // below tendon_min
   expectRejected("pretension_gain", 0.0, "'avoidance.pretension_gain' = 0");
+  expectRejected("command_smoothing", 101.0, "'avoidance.command_smoothing' = 101");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
@@ -224,8 +225,8 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.tendon_limits", "encoders"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.common_mode", "fixed"), std::invalid_argument);
-  // 22 numbers, the combination, the tendon limits and the common mode
-  EXPECT_EQ(table.keys().size(), 25u);
+  // 23 numbers, the combination, the tendon limits and the common mode
+  EXPECT_EQ(table.keys().size(), 26u);
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);

@@ -127,3 +127,40 @@ TEST(TaskCombination, QpCountsTheBoundsItStopsAt) {
   EXPECT_EQ(length.limits.saturated, 1);
   EXPECT_EQ(length.limits.velocity_limited, 0);
 }
+
+TEST(TaskCombination, QpCommandSmoothingPullsTowardTheLastCommand) {
+  // A tip task that leaves tendon 2 to the damping alone: without smoothing u_2 = 0; with
+  // mu^2 |u - u_prev|^2 the minimiser of lambda^2 u_2^2 + mu^2 (u_2 - p_2)^2 is
+  // mu^2 p_2 / (lambda^2 + mu^2), and the realised tip task barely moves.
+  AvoidanceParameters p = wide(Combination::Qp);
+  p.command_smoothing = 0.5;
+  TaskTerms terms = tipTask();
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(3);
+  const Eigen::VectorXd cold = commandOf(p, q, terms, &diag);  // no previous command: off
+  // From rest it is slower: (J^T J + (lambda^2 + mu^2) I) u = J^T v.
+  terms.previous_command = Eigen::Vector3d(0.0, 0.0, 0.0);
+  const double lambda2 = p.damping * p.damping, mu2 = 0.25;
+  EXPECT_NEAR(cold[0], 1.0 / (2.0 + lambda2), 1e-9);
+  EXPECT_NEAR(commandOf(p, q, terms, &diag)[0], 1.0 / (2.0 + lambda2 + mu2), 1e-9);
+  terms.previous_command = Eigen::Vector3d(0.0, 0.0, 2.0);  // tendon 2 was moving
+  terms.jacobians[0].row(1).setZero();                       // and nothing asks it to stop
+  const Eigen::VectorXd u = commandOf(p, q, terms, &diag);
+  EXPECT_NEAR(u[2], mu2 * 2.0 / (lambda2 + mu2), 1e-9);
+  // A previous command of another size (a new arm) is ignored, never read out of range.
+  terms.previous_command = Eigen::VectorXd::Ones(6);
+  EXPECT_NEAR(commandOf(p, q, terms, &diag)[2], 0.0, 1e-12);
+  // The smoothing is the qp's term: the other combinations do not read it.
+  AvoidanceParameters priority = wide(Combination::Priority);
+  priority.command_smoothing = 0.5;
+  terms.previous_command = Eigen::Vector3d(0.0, 0.0, 2.0);
+  EXPECT_NEAR(commandOf(priority, q, terms, &diag)[2], 0.0, 1e-12);
+  // Out of range, named.
+  p.command_smoothing = -0.1;
+  try {
+    p.validate();
+    FAIL() << "a negative command_smoothing was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("avoidance.command_smoothing"), std::string::npos);
+  }
+}

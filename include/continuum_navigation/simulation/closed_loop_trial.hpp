@@ -33,7 +33,9 @@ struct ClosedLoopTask {
  * Per-trial metrics: collision (0/1), min_clearance [m] (+inf without obstacles),
  * final_tip_error [m] (to the target at the end), time_to_target [s] (first |p_tip - p_d| below
  * placement.target_tolerance; NaN if never), gate_open_time [s], gate_open_at_spawn (0/1),
- * limit_steps, escape_search_steps, escape_steps (AvoidanceDiagnostics), control_steps,
+ * limit_steps, escape_search_steps, escape_steps (AvoidanceDiagnostics), command_reversals
+ * (steps whose command turned by more than 120 degrees from the last one, both at least a tenth
+ * of the velocity limit on some tendon), control_steps,
  * duration [s], starts_moved_back, paths_turned (aims moved or turned at placement),
  * min_clearance_<k> per obstacle (fixed ones first, then the aims); in circle mode also
  * tracking_rmse [m] (true tip to p_d over the steps with the gate open). Time-series columns:
@@ -47,7 +49,8 @@ std::unique_ptr<ScenarioTrial> makeClosedLoopTrial(const Kinematics& kinematics,
 /**
  * @brief Summary keys of closed-loop trials: collisions (count), collision_fraction,
  *        min_clearance_p5, min_clearance_min [m], target_not_reached (count),
- *        escape_search_step_fraction (escape-search steps over all control steps).
+ *        escape_search_step_fraction (escape-search steps over all control steps),
+ *        command_reversal_step_fraction (command_reversals over all control steps).
  */
 void summarizeClosedLoop(const std::vector<TrialResult>& trials, Metrics* summary);
 
