@@ -27,6 +27,7 @@
   <arg name="mount" default="config"/>
   <arg name="tendon_limits" default=""/>
   <arg name="common_mode" default=""/>
+  <arg name="command_smoothing" default=""/>
   <arg name="process_noise" default=""/>
   <arg name="process_noise_modes" default=""/>
   <arg name="sensor_offset_x" default=""/>

@@ -71,6 +71,8 @@
        doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders); empty: avoidance_config's"/>
   <arg name="common_mode" default=""
        doc="avoidance_controller's avoidance/common_mode: free | held (the common part of each segment's tendon motion only holds the actuators' pretension, for a backbone that cannot extend; reads measured_state like tendon_limits:=actuators); empty: avoidance_config's"/>
+  <arg name="command_smoothing" default=""
+       doc="avoidance_controller's avoidance/command_smoothing mu [-]: mu^2 |u - u_prev|^2 in the qp against full-speed reversals of the command (0: off); empty: avoidance_config's"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders)"/>
 
@@ -164,6 +166,8 @@
            value="$(arg tendon_limits)"/>
     <param if="$(eval common_mode != '')" name="avoidance/common_mode"
            value="$(arg common_mode)"/>
+    <param if="$(eval command_smoothing != '')" name="avoidance/command_smoothing" type="double"
+           value="$(arg command_smoothing)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 

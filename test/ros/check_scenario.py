@@ -20,6 +20,10 @@ Private parameters (each check runs only if its parameter is set):
                              is below this
   ~max_hold_commands         the controller's diagnostics never count more hold commands (u = 0
                              for a missing, stale or mis-stamped input) than this
+  ~max_command_reversal_fraction  the controller's commands on tendon_velocity: at most this
+                             fraction turns by more than 120 degrees from the one before, both at
+                             least ~reversal_speed [m/s] on some tendon (default 5 mm/s, a tenth
+                             of the velocity limit), as the evaluator's command_reversals count
   ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
                              nodelets (asked before the run starts: the plant waits for this
                              node's subscription, and its end shuts the manager down)
@@ -34,7 +38,7 @@ import unittest
 import rospy
 import rostest
 import tf2_ros
-from continuum_navigation.msg import TendonState
+from continuum_navigation.msg import TendonState, TendonVelocity
 from diagnostic_msgs.msg import DiagnosticArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
@@ -57,6 +61,11 @@ class ScenarioTest(unittest.TestCase):
         cls.monitor.subscribe()
         cls.last_estimate = None
         rospy.Subscriber("estimated_state", TendonState, cls.on_estimate, queue_size=10)
+        cls.commands = 0
+        cls.reversals = 0
+        cls.last_command = None
+        cls.reversal_speed = rospy.get_param("~reversal_speed", 0.005)
+        rospy.Subscriber("tendon_velocity", TendonVelocity, cls.on_command, queue_size=None)
         cls.gated_outliers = None
         cls.mode_probabilities = None
         cls.hold_commands = -1  # none reported yet
@@ -118,6 +127,19 @@ class ScenarioTest(unittest.TestCase):
     @classmethod
     def on_estimate(cls, msg):
         cls.last_estimate = msg
+
+    @classmethod
+    def on_command(cls, msg):
+        u = list(msg.velocities)
+        fast = bool(u) and max(abs(v) for v in u) >= cls.reversal_speed
+        last = cls.last_command
+        if fast and last is not None and len(last) == len(u):
+            dot = sum(a * b for a, b in zip(u, last))
+            norms = math.sqrt(sum(a * a for a in u) * sum(b * b for b in last))
+            if dot < -0.5 * norms:
+                cls.reversals += 1
+        cls.commands += 1
+        cls.last_command = u if fast else None
 
     @classmethod
     def on_diagnostics(cls, msg):
@@ -214,6 +236,14 @@ class ScenarioTest(unittest.TestCase):
             found = sorted(set(m for _, _, m in self.statuses if text in m))
             self.assertEqual(found, [], "status containing '%s'" % text)
 
+    def test_command_reversals(self):
+        limit = rospy.get_param("~max_command_reversal_fraction")
+        self.assertGreater(self.commands, 100, "too few commands on tendon_velocity")
+        fraction = float(self.reversals) / self.commands
+        print("commands reversed at speed: %d of %d" % (self.reversals, self.commands))
+        self.assertLessEqual(fraction, limit, "%d of %d commands reversed at speed" % (
+            self.reversals, self.commands))
+
     def test_hold_commands(self):
         # In lock step every input arrives in time, whatever the load: no step may be held.
         self.assertGreaterEqual(self.hold_commands, 0, "no controller diagnostics received")
@@ -230,6 +260,7 @@ CHECKS = {"test_estimation": "~max_tip_error", "test_collision_free": "~min_clea
           "test_expected_status": "~expect_status",
           "test_forbidden_status": "~forbid_status",
           "test_hold_commands": "~max_hold_commands",
+          "test_command_reversals": "~max_command_reversal_fraction",
           "test_nodelets": "~expect_nodelets"}
 
 if __name__ == "__main__":
