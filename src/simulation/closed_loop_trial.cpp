@@ -79,12 +79,15 @@ class ClosedLoopTrial : public ScenarioTrial {
   /// at least a tenth of the velocity limit on some tendon (what a motor cannot follow).
   void countReversal(const Eigen::VectorXd& u) {
     const double floor = 0.1 * controller_.parameters().tendon_velocity_max;
-    const bool fast = u.cwiseAbs().maxCoeff() >= floor;
-    if (fast && previous_fast_ && u.dot(previous_u_) < -0.5 * u.norm() * previous_u_.norm()) {
+    if (u.cwiseAbs().maxCoeff() < floor) {
+      previous_fast_u_.resize(0);
+      return;
+    }
+    if (previous_fast_u_.size() == u.size() &&
+        u.dot(previous_fast_u_) < -0.5 * u.norm() * previous_fast_u_.norm()) {
       ++command_reversals_;
     }
-    previous_u_ = u;
-    previous_fast_ = fast;
+    previous_fast_u_ = u;
   }
 
   void observe(const StepContext& ctx) override {
@@ -259,8 +262,7 @@ class ClosedLoopTrial : public ScenarioTrial {
   int escape_search_steps_ = 0;
   int escape_steps_ = 0;
   int command_reversals_ = 0;
-  Eigen::VectorXd previous_u_;
-  bool previous_fast_ = false;
+  Eigen::VectorXd previous_fast_u_;  // the last command, if it was fast (else empty)
   double tracking_sq_ = 0.0;
   long tracking_samples_ = 0;
   std::vector<double> obstacle_min_clearance_;

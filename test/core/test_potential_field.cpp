@@ -217,6 +217,7 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("pretension", -0.05, "'avoidance.pretension' = -0.05");  // below tendon_min
   expectRejected("pretension_gain", 0.0, "'avoidance.pretension_gain' = 0");
   expectRejected("command_smoothing", 101.0, "'avoidance.command_smoothing' = 101");
+  expectRejected("command_smoothing", -0.1, "'avoidance.command_smoothing' = -0.1");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);

@@ -155,12 +155,4 @@ TEST(TaskCombination, QpCommandSmoothingPullsTowardTheLastCommand) {
   priority.command_smoothing = 0.5;
   terms.previous_command = Eigen::Vector3d(0.0, 0.0, 2.0);
   EXPECT_NEAR(commandOf(priority, q, terms, &diag)[2], 0.0, 1e-12);
-  // Out of range, named.
-  p.command_smoothing = -0.1;
-  try {
-    p.validate();
-    FAIL() << "a negative command_smoothing was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("avoidance.command_smoothing"), std::string::npos);
-  }
 }

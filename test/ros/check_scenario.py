@@ -22,8 +22,9 @@ Private parameters (each check runs only if its parameter is set):
                              for a missing, stale or mis-stamped input) than this
   ~max_command_reversal_fraction  the controller's commands on tendon_velocity: at most this
                              fraction turns by more than 120 degrees from the one before, both at
-                             least ~reversal_speed [m/s] on some tendon (default 5 mm/s, a tenth
-                             of the velocity limit), as the evaluator's command_reversals count
+                             least a tenth of the velocity limit (the plant's
+                             manipulator/tendon_velocity_max) on some tendon, as the evaluator's
+                             command_reversals count
   ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
                              nodelets (asked before the run starts: the plant waits for this
                              node's subscription, and its end shuts the manager down)
@@ -64,7 +65,8 @@ class ScenarioTest(unittest.TestCase):
         cls.commands = 0
         cls.reversals = 0
         cls.last_command = None
-        cls.reversal_speed = rospy.get_param("~reversal_speed", 0.005)
+        cls.reversal_speed = 0.1 * rospy.get_param(
+            "/plant_simulator/manipulator/tendon_velocity_max", 0.05)
         rospy.Subscriber("tendon_velocity", TendonVelocity, cls.on_command, queue_size=None)
         cls.gated_outliers = None
         cls.mode_probabilities = None
