@@ -4,7 +4,8 @@
 // {1, 3, 10, 30, 100} obstacles. A tenth of the obstacles (at least one) lie within rho0 of the
 // body, 4 cm from backbone points spread along it and approaching at 2 cm/s; the others are
 // static, 0.5-1 m from the base. Shapes cycle sphere, box, capsule. The far-only scenes (every
-// obstacle static, 0.5-1 m away) measure what obstacles beyond rho0 cost.
+// obstacle static, 0.5-1 m away) measure what obstacles beyond rho0 cost, passed in whole every
+// step or kept between steps (ObstacleScene).
 // Run: .catkin_ws/devel/lib/continuum_navigation/bench_scaling
 //      (scripts/plot_scaling.py turns its JSON output into the table and figure of BENCHMARKS.md)
 #include "continuum_navigation/avoidance_controller.hpp"
@@ -175,6 +176,43 @@ static void BM_ScalingControlStepFar(benchmark::State& state) {
 }
 BENCHMARK(BM_ScalingControlStepFar)
     ->ArgsProduct({{3, 10}, {1, 100}})
+    ->Unit(benchmark::kMicrosecond);
+
+namespace {
+/// The control step on the scene of M obstacles kept between steps (ObstacleScene): validated
+/// and placed once, each far one one bounding-sphere test a step. Args: N, M.
+void controlStepOnScene(benchmark::State& state, bool far_only) {
+  const int n = static_cast<int>(state.range(0));
+  const Kinematics kinematics(arm(n));
+  AvoidanceController controller(kinematics, AvoidanceParameters{});
+  const Eigen::VectorXd q = benchState(n);
+  const ObstacleScene obstacles(scene(kinematics, q, static_cast<int>(state.range(1)), far_only));
+  const Eigen::Vector3d target =
+      ChainState(kinematics, q).position(tipOf(n - 1)) + Eigen::Vector3d(0.01, 0.0, 0.0);
+  const Eigen::Vector3d still = Eigen::Vector3d::Zero();
+  for (auto _ : state) {
+    Eigen::VectorXd u = controller.step(q, Eigen::MatrixXd(), Eigen::VectorXd(), 0.0, target,
+                                        still, obstacles, 0.0);
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+}  // namespace
+
+/// BM_ScalingControlStepFar with the obstacles kept between steps. Args: N, M.
+static void BM_ScalingControlStepFarScene(benchmark::State& state) {
+  controlStepOnScene(state, /*far_only=*/true);
+}
+BENCHMARK(BM_ScalingControlStepFarScene)
+    ->ArgsProduct({{3, 10}, {1, 100}})
+    ->Unit(benchmark::kMicrosecond);
+
+/// BM_ScalingControlStep (a tenth of the obstacles near and approaching) with the obstacles kept
+/// between steps. Args: N, M.
+static void BM_ScalingControlStepScene(benchmark::State& state) {
+  controlStepOnScene(state, /*far_only=*/false);
+}
+BENCHMARK(BM_ScalingControlStepScene)
+    ->ArgsProduct({{3, 10}, {1, 10, 100}})
     ->Unit(benchmark::kMicrosecond);
 
 /// The full cycle of one tracker frame: the EKF step, then the control step on its estimate,

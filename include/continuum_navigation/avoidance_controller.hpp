@@ -31,12 +31,14 @@
 #include "continuum_navigation/kinematics.hpp"
 #include "continuum_navigation/look_ahead.hpp"
 #include "continuum_navigation/obstacle.hpp"
+#include "continuum_navigation/obstacle_scene.hpp"
 #include "continuum_navigation/potential_field.hpp"
 #include "continuum_navigation/task_combination.hpp"
 #include "continuum_navigation/unwinding.hpp"
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,6 +115,27 @@ class AvoidanceController {
                        const std::vector<Obstacle>& obstacles,
                        AvoidanceDiagnostics* diagnostics = nullptr);
 
+  /**
+   * @brief step() with obstacles kept between steps (obstacle_scene.hpp): each is moved to
+   *        `time` and measured only if it may come within its reach of the body (its bounding
+   *        sphere against a box around the estimated backbone, over the look-ahead's horizon);
+   *        the others cannot push (Eq. 13 is zero beyond rho0) and cost one such test. The
+   *        command is that of the list step on every obstacle moved to `time`, but for the
+   *        escape search, which looks at the obstacles within reach of the arm's reach ball.
+   *        The diagnostics list only the obstacles measured, in scene order
+   *        (AvoidanceDiagnostics::scene_indices), and count the others (scene_left_out).
+   * @param scene kept obstacles; a scene is followed from step to step by its address and
+   *        version (InsideObstacles by scene index when an id is empty).
+   * @param time the step's time [s], on the obstacles' clock (Obstacle::reference_time), finite.
+   * @throws std::invalid_argument as step(), and on a range of influence at or below
+   *         min_distance of any of the scene's obstacles (checked once per scene version).
+   */
+  Eigen::VectorXd step(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
+                       const Eigen::VectorXd& actuator_state, double epsilon,
+                       const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity,
+                       const ObstacleScene& scene, double time,
+                       AvoidanceDiagnostics* diagnostics = nullptr);
+
   /// Forgets what step() carries from one step to the next (the count of steps with the
   /// attraction blocked, the unwinding, the best blocked pose and a stall, an escape under way,
   /// the obstacles that were near the body), e.g. on a new target: the next step is that of a
@@ -134,13 +157,39 @@ class AvoidanceController {
                                        double lateral);
 
  private:
+  /// A step's obstacles: a list at the step's time, or a kept scene at `time`.
+  struct StepObstacles {
+    const std::vector<Obstacle>* list = nullptr;
+    const ObstacleScene* scene = nullptr;
+    double time = 0.0;  // [s]
+  };
+
+  /// The step after its inputs are checked.
+  Eigen::VectorXd run(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
+                      const Eigen::VectorXd& actuator_state, double epsilon,
+                      const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity,
+                      const StepObstacles& source, AvoidanceDiagnostics* diagnostics);
+  /// The scene's obstacles that may come within their reach of the body (world_ as of this
+  /// step), moved to `time`; records which in diag.
+  const std::vector<Obstacle>& nearObstacles(const ObstacleScene& scene, double time,
+                                             const Eigen::MatrixXd& covariance,
+                                             AvoidanceDiagnostics* diag);
+  /// The scene's obstacles the escape search looks at, moved to `time` (reachableObstacles in
+  /// the .cpp says which).
+  const std::vector<Obstacle>& reachableObstacles(const ObstacleScene& scene, double time);
+  /// The scene's obstacles `indices` moved to `time`, into `moved` (its storage reused).
+  static void movedTo(const ObstacleScene& scene, const std::vector<std::size_t>& indices,
+                      double time, std::vector<Obstacle>* moved);
   /// Hands the diagnostics to the caller, if it asked for them, keeps u as the last command and
   /// returns it.
   Eigen::VectorXd finish(Eigen::VectorXd u, AvoidanceDiagnostics* diag,
                          AvoidanceDiagnostics* diagnostics);
+  /// Every input but the obstacles.
   void validateInputs(const Eigen::VectorXd& estimated_state, const Eigen::MatrixXd& covariance,
                       const Eigen::VectorXd& actuator_state, double epsilon,
-                      const Eigen::Vector3d& target, const std::vector<Obstacle>& obstacles) const;
+                      const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity) const;
+  /// Throws unless the obstacle's own range of influence is 0 or beyond min_distance.
+  void requireRangeOfInfluence(const Obstacle& obstacle) const;
   /// AvoidanceParameters::tendon_limits is `actuators`.
   bool limitsOnActuators() const {
     return parameters_.tendon_limits == AvoidanceParameters::TendonLimits::Actuators;
@@ -197,8 +246,9 @@ class AvoidanceController {
                          AvoidanceDiagnostics* diag) const;
   /// The escape search when a push is pinned, or again while an escape under way is near.
   Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& limit_state,
-                         const Eigen::VectorXd& u, const std::vector<Obstacle>& obstacles,
-                         bool any_active, AvoidanceDiagnostics* diag);
+                         const Eigen::VectorXd& u, const StepObstacles& source,
+                         const std::vector<Obstacle>& obstacles, bool any_active,
+                         AvoidanceDiagnostics* diag);
   /// Counts the step toward the unwinding if the length limits blocked its attraction; flags a
   /// stalled attraction as an unreachable target and returns whether it is stalled.
   bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,
@@ -218,6 +268,12 @@ class AvoidanceController {
   std::vector<BodyDistance> measured_;  // this step's distance to each obstacle (or its volume)
   bool escaping_ = false;  // the last step's command was an escape move
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
+  // With a scene: the obstacles of this step (near, and for the escape search reachable), their
+  // scene indices, and the scene whose ranges of influence were checked.
+  std::vector<std::size_t> near_indices_, reachable_indices_;
+  std::vector<Obstacle> near_obstacles_, reachable_obstacles_;
+  const ObstacleScene* checked_scene_ = nullptr;
+  std::uint64_t checked_scene_version_ = 0;
 };
 
 }  // namespace continuum_navigation

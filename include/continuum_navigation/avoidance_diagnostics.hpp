@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,11 @@ struct AvoidanceDiagnostics {
   /// w p_dot_pd of Eq. 12, plus w p_dot_d for a moving target [m/s]
   Eigen::Vector3d attractive_velocity = Eigen::Vector3d::Zero();
   std::vector<ObstacleInfluence> obstacles;  ///< one per obstacle, in input order
+  /// With an ObstacleScene: the scene index of each entry of `obstacles` (the scene's obstacles
+  /// that were measured); empty with a list.
+  std::vector<std::size_t> scene_indices;
+  /// With an ObstacleScene: its obstacles left out of the step, beyond their reach of the body.
+  std::size_t scene_left_out = 0;
   Eigen::VectorXd unlimited_command;    ///< Eq. 14 with saturated tendons held, before the velocity
                                         ///< limit, 3 N [m/s]
   potential_field::LimitReport limits;  ///< what the limits did

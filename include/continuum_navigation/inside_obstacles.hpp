@@ -46,11 +46,15 @@ class InsideObstacles {
    *        the look-ahead to the volume it sweeps, which contains it; only an obstacle whose
    *        measured volume reaches the backbone is measured again as it is now.
    * @param measured_now whether `measured` is to the obstacles as they are now (no look-ahead).
+   * @param indices what follows an obstacle without an id from step to step, one per obstacle
+   *        (a scene's indices when the obstacles are the part of it near the body); nullptr:
+   *        its index in `obstacles`.
    * @return one flag per obstacle, in input order.
    * @throws std::invalid_argument if the sizes differ.
    */
   const std::vector<bool>& find(const ChainState& chain, const std::vector<Obstacle>& obstacles,
-                                const std::vector<BodyDistance>& measured, bool measured_now);
+                                const std::vector<BodyDistance>& measured, bool measured_now,
+                                const std::vector<std::size_t>* indices = nullptr);
 
   /// Forgets which obstacles were near the body (e.g. after a gap in the estimates).
   void reset() { near_.clear(); }

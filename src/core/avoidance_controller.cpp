@@ -108,16 +108,63 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
                                           const Eigen::Vector3d& target_velocity,
                                           const std::vector<Obstacle>& obstacles,
                                           AvoidanceDiagnostics* diagnostics) {
-  validateInputs(estimated_state, covariance, actuator_state, epsilon, target, obstacles);
-  validation::requireFinite("target velocity", target_velocity);
+  validateInputs(estimated_state, covariance, actuator_state, epsilon, target, target_velocity);
+  validateObstacles(obstacles);
+  for (const Obstacle& o : obstacles) requireRangeOfInfluence(o);
+  StepObstacles source;
+  source.list = &obstacles;
+  return run(estimated_state, covariance, actuator_state, epsilon, target, target_velocity,
+             source, diagnostics);
+}
+
+Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state,
+                                          const Eigen::MatrixXd& covariance,
+                                          const Eigen::VectorXd& actuator_state, double epsilon,
+                                          const Eigen::Vector3d& target,
+                                          const Eigen::Vector3d& target_velocity,
+                                          const ObstacleScene& scene, double time,
+                                          AvoidanceDiagnostics* diagnostics) {
+  validateInputs(estimated_state, covariance, actuator_state, epsilon, target, target_velocity);
+  if (!std::isfinite(time)) {
+    throw std::invalid_argument("step time = " + validation::formatValue(time) +
+                                " s is not finite");
+  }
+  // The scene validated its obstacles when they were set; what depends on this controller's
+  // parameters is checked once per version.
+  if (&scene != checked_scene_ || scene.version() != checked_scene_version_) {
+    for (const Obstacle& o : scene.obstacles()) requireRangeOfInfluence(o);
+    checked_scene_ = &scene;
+    checked_scene_version_ = scene.version();
+  }
+  StepObstacles source;
+  source.scene = &scene;
+  source.time = time;
+  return run(estimated_state, covariance, actuator_state, epsilon, target, target_velocity,
+             source, diagnostics);
+}
+
+Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
+                                         const Eigen::MatrixXd& covariance,
+                                         const Eigen::VectorXd& actuator_state, double epsilon,
+                                         const Eigen::Vector3d& target,
+                                         const Eigen::Vector3d& target_velocity,
+                                         const StepObstacles& source,
+                                         AvoidanceDiagnostics* diagnostics) {
   AvoidanceDiagnostics diag;
   diag.epsilon = epsilon;
   diag.active_segments = static_cast<int>(estimated_state.size() / 3);
   diag.target = target;
   if (diag.active_segments < kinematics_->numSegments()) {
-    return finish(partialStateCommand(estimated_state, obstacles, &diag), &diag, diagnostics);
+    // Without the whole body there are no distances: a scene's obstacles are all left out.
+    if (source.scene) diag.scene_left_out = source.scene->size();
+    const std::vector<Obstacle>& listed = source.list ? *source.list : near_obstacles_;
+    if (source.scene) near_obstacles_.clear();
+    return finish(partialStateCommand(estimated_state, listed, &diag), &diag, diagnostics);
   }
   chain_.update(estimated_state);
+  world_.updateBody(chain_);
+  const std::vector<Obstacle>& obstacles =
+      source.list ? *source.list : nearObstacles(*source.scene, source.time, covariance, &diag);
   const double w = potential_field::gate(epsilon, parameters_.omega);
   diag.gate = w;
   attraction(target, target_velocity, w, obstacles.size(), &diag);
@@ -142,11 +189,38 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   Eigen::VectorXd u = combination_->command(limit_state, w, terms_, centre, &diag);
   if (commonModeHeld()) u = holdCommonMode(std::move(u), actuator_state);
   u = limits(limit_state, u, &diag);
-  u = escape(estimated_state, limit_state, u, obstacles, any_active, &diag);
+  u = escape(estimated_state, limit_state, u, source, obstacles, any_active, &diag);
   // A stalled attraction: the tip stays where the limits hold it (the combination's command
   // there only chatters between the limits or circles the closest point).
   if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(limit_state, &diag);
   return finish(std::move(u), &diag, diagnostics);
+}
+
+const std::vector<Obstacle>& AvoidanceController::nearObstacles(const ObstacleScene& scene,
+                                                                double time,
+                                                                const Eigen::MatrixXd& covariance,
+                                                                AvoidanceDiagnostics* diag) {
+  // With the look-ahead the distances are to the volume each obstacle sweeps over its horizon.
+  scene.near(world_.backboneBox(), time, look_ahead_.horizon(), parameters_.body_radius,
+             parameters_.rho0, largestMargin(covariance), &near_indices_);
+  movedTo(scene, near_indices_, time, &near_obstacles_);
+  diag->scene_indices = near_indices_;
+  diag->scene_left_out = scene.size() - near_indices_.size();
+  return near_obstacles_;
+}
+
+void AvoidanceController::movedTo(const ObstacleScene& scene,
+                                  const std::vector<std::size_t>& indices, double time,
+                                  std::vector<Obstacle>* moved) {
+  // Assignment keeps the storage of ids and dimensions from step to step.
+  moved->resize(indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const Obstacle& o = scene.obstacles()[indices[k]];
+    Obstacle& m = (*moved)[k];
+    m = o;
+    m.pose = o.poseAt(time);
+    m.reference_time = time;
+  }
 }
 
 void AvoidanceController::requireDeviationsInRange(const std::string& what,
@@ -168,7 +242,7 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
                                          const Eigen::MatrixXd& covariance,
                                          const Eigen::VectorXd& actuator_state, double epsilon,
                                          const Eigen::Vector3d& target,
-                                         const std::vector<Obstacle>& obstacles) const {
+                                         const Eigen::Vector3d& target_velocity) const {
   const int big_n = kinematics_->numSegments();
   if (estimated_state.size() == 0 || estimated_state.size() % 3 != 0 ||
       estimated_state.size() > 3 * big_n) {
@@ -206,17 +280,19 @@ void AvoidanceController::validateInputs(const Eigen::VectorXd& estimated_state,
                                 " is out of range: expected [0, inf)");
   }
   validation::requireFinite("target", target);
-  validateObstacles(obstacles);
-  for (const Obstacle& o : obstacles) {
-    // Eq. 13 pushes only where rho0 lies beyond its floor min_distance.
-    if (o.range_of_influence != 0.0 && !(o.range_of_influence > parameters_.min_distance)) {
-      throw std::invalid_argument("obstacle '" + o.id + "'.range_of_influence = " +
-                                  validation::formatValue(o.range_of_influence) +
-                                  " m is out of range: expected 0 or > avoidance.min_distance = " +
-                                  validation::formatValue(parameters_.min_distance) + " m");
-    }
+  validation::requireFinite("target velocity", target_velocity);
+}
+
+void AvoidanceController::requireRangeOfInfluence(const Obstacle& o) const {
+  // Eq. 13 pushes only where rho0 lies beyond its floor min_distance.
+  if (o.range_of_influence != 0.0 && !(o.range_of_influence > parameters_.min_distance)) {
+    throw std::invalid_argument("obstacle '" + o.id + "'.range_of_influence = " +
+                                validation::formatValue(o.range_of_influence) +
+                                " m is out of range: expected 0 or > avoidance.min_distance = " +
+                                validation::formatValue(parameters_.min_distance) + " m");
   }
 }
+
 
 Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& estimated_state,
                                                          const std::vector<Obstacle>& obstacles,
@@ -258,7 +334,6 @@ void AvoidanceController::attraction(const Eigen::Vector3d& target,
 void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
                                      const Eigen::MatrixXd& covariance, double w,
                                      AvoidanceDiagnostics* diag) {
-  world_.updateBody(chain_);
   look_ahead_.setObstacles(obstacles, &world_);
   diag->obstacles.reserve(obstacles.size());
   measured_.resize(obstacles.size());
@@ -289,7 +364,8 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
     diag->obstacles.push_back(std::move(inf));
   }
   const std::vector<bool>& inside =
-      inside_obstacles_.find(chain_, obstacles, measured_, !(look_ahead_.horizon() > 0.0));
+      inside_obstacles_.find(chain_, obstacles, measured_, !(look_ahead_.horizon() > 0.0),
+                             diag->scene_indices.empty() ? nullptr : &diag->scene_indices);
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     diag->obstacles[i].inside = inside[i];
     if (inside[i]) diag->obstacle_inside = true;
@@ -425,6 +501,7 @@ Eigen::VectorXd AvoidanceController::limits(const Eigen::VectorXd& estimated_sta
 Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_state,
                                             const Eigen::VectorXd& limit_state,
                                             const Eigen::VectorXd& u,
+                                            const StepObstacles& source,
                                             const std::vector<Obstacle>& obstacles,
                                             bool any_active, AvoidanceDiagnostics* diag) {
   Eigen::VectorXd command = u;
@@ -441,7 +518,8 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
                                 parameters_, u);
     if (pin.pinned || (escaping_ && pin.near)) {
       diag->escape_searched = true;
-      command = escape_search_.command(estimated_state, u, obstacles);
+      command = escape_search_.command(
+          estimated_state, u, source.scene ? reachableObstacles(*source.scene, source.time) : obstacles);
       // The search clamps its moves on the estimate; the actuators' limits have the last word.
       if (limitsOnActuators()) {
         command = potential_field::limitCommand(limit_state, command, parameters_, nullptr);
@@ -451,6 +529,20 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
   }
   escaping_ = diag->escaping;
   return command;
+}
+
+const std::vector<Obstacle>& AvoidanceController::reachableObstacles(const ObstacleScene& scene,
+                                                                     double time) {
+  // Every pose the search looks at lies within the arm's reach of the base (each segment's arc
+  // is at most L + tendon_max long). What stays beyond its reach of that ball over the horizon
+  // is farther than rho0 > min_distance from every candidate at every instant: the choice can
+  // differ from the list's only between candidates that all keep farther than that.
+  const Eigen::Vector3d corner = Eigen::Vector3d::Constant(reach_radius_);
+  scene.near(Eigen::AlignedBox3d(-corner, corner), time, parameters_.escape_horizon,
+             parameters_.body_radius, parameters_.rho0, parameters_.model_error_margin,
+             &reachable_indices_);
+  movedTo(scene, reachable_indices_, time, &reachable_obstacles_);
+  return reachable_obstacles_;
 }
 
 bool AvoidanceController::countBlocked(const Eigen::VectorXd& u, double w, bool any_active,

@@ -12,15 +12,22 @@ InsideObstacles::InsideObstacles(const Kinematics& kinematics, double body_radiu
 const std::vector<bool>& InsideObstacles::find(const ChainState& chain,
                                                const std::vector<Obstacle>& obstacles,
                                                const std::vector<BodyDistance>& measured,
-                                               bool measured_now) {
+                                               bool measured_now,
+                                               const std::vector<std::size_t>* indices) {
   validation::requireSize("measured obstacle distances",
                           static_cast<Eigen::Index>(measured.size()),
                           static_cast<Eigen::Index>(obstacles.size()));
+  if (indices) {
+    validation::requireSize("obstacle indices", static_cast<Eigen::Index>(indices->size()),
+                            static_cast<Eigen::Index>(obstacles.size()));
+  }
   inside_.assign(obstacles.size(), false);
   next_near_.clear();
   bool world_set = false;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const std::string key = obstacles[i].id.empty() ? "#" + std::to_string(i) : obstacles[i].id;
+    const std::string key = obstacles[i].id.empty()
+                                ? "#" + std::to_string(indices ? (*indices)[i] : i)
+                                : obstacles[i].id;
     // An obstacle the controller was repelling that reaches the backbone: a collision under way.
     // Neither does the obstacle inside a volume that does not reach it.
     if (measured[i].reaches_backbone && near_.count(key) == 0) {

@@ -1,0 +1,39 @@
+#include "continuum_navigation/obstacle_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+namespace continuum_navigation {
+
+ObstacleScene::ObstacleScene(std::vector<Obstacle> obstacles) { set(std::move(obstacles)); }
+
+void ObstacleScene::set(std::vector<Obstacle> obstacles) {
+  validateObstacles(obstacles);
+  std::vector<Bound> bounds;
+  bounds.reserve(obstacles.size());
+  for (const Obstacle& o : obstacles) {
+    bounds.push_back({o.pose.translation(), o.boundingRadius(), o.linear_velocity.norm(),
+                      o.reference_time, o.range_of_influence});
+  }
+  obstacles_ = std::move(obstacles);
+  bounds_ = std::move(bounds);
+  ++version_;
+}
+
+void ObstacleScene::near(const Eigen::AlignedBox3d& body_box, double time, double sweep,
+                         double body_radius, double rho0, double margin,
+                         std::vector<std::size_t>* indices) const {
+  indices->clear();
+  for (std::size_t i = 0; i < bounds_.size(); ++i) {
+    const Bound& b = bounds_[i];
+    // The farthest its origin gets from where it was at reference_time within the interval.
+    const double travel =
+        b.speed * std::max(std::abs(time - b.reference_time), std::abs(time + sweep - b.reference_time));
+    const double reach = std::max(b.range_of_influence, rho0) + margin;
+    const double bound = body_box.exteriorDistance(b.centre) - b.radius - travel - body_radius;
+    if (!(bound >= reach)) indices->push_back(i);
+  }
+}
+
+}  // namespace continuum_navigation
