@@ -3,6 +3,7 @@
 # Read by the estimator node (ROS parameters ~estimator/...) and by `evaluate --config`.
 estimator:
   process_noise: 1.0e-10         # Q = process_noise I [m^2] (Table I)
+  actuation_noise: 0.0           # relative error of the commanded motion [-]: Q += (a dt u)^2
   measurement_noise: 2.5e-5      # R = measurement_noise I [m^2] (Table I, (5 mm)^2)
   initial_covariance: 1.3333333333333333e-4  # P0 = initial_covariance I [m^2]: (20 mm)^2 / 3
   init_state: 0.0                # InitState(): every tendon of a new segment [m] (0 = straight)

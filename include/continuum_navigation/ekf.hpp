@@ -129,6 +129,14 @@ class Ekf {
   void setNoise(double process_noise, double measurement_noise);
 
   double processNoise() const { return process_noise_; }
+
+  /**
+   * @brief From the next prediction on, Q gains (actuation_noise dt u_j)^2 on its diagonal: a
+   *        relative error of the commanded motion (EstimatorParameters::actuation_noise).
+   * @param actuation_noise [-], in [0, 10]. @throws std::invalid_argument otherwise.
+   */
+  void setActuationNoise(double actuation_noise);
+  double actuationNoise() const { return actuation_noise_; }
   double measurementNoise() const { return measurement_noise_; }
 
   /**
@@ -183,12 +191,15 @@ class Ekf {
   void mixModes(double periods);
   /// IMM: x_, p_ = mean and covariance of the modes weighted by mode_probability_.
   void combineModes();
+  /// P += diag((actuation_noise dt u)^2).
+  void addActuationNoise(const Eigen::VectorXd& u, double dt, Eigen::MatrixXd* p) const;
   /// Mean and covariance (spread of the means included) of mode_x_, mode_p_ under weights.
   void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) const;
   void resetModes();  // every mode = x_, p_, equal probabilities
 
   const Kinematics* kinematics_;
   double process_noise_;
+  double actuation_noise_ = 0.0;  // [-], setActuationNoise()
   double measurement_noise_;
   double state_bound_;
   int iterations_ = 1;

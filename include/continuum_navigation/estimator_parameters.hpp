@@ -53,6 +53,10 @@ ActivationCriterion activationCriterionFromString(const std::string& name);
  */
 struct EstimatorParameters {
   double process_noise = 1e-10;       ///< Q diagonal [m^2] (Table I: 1e-10), >= 0
+  /// Relative error of the commanded tendon motion [-], in [0, 10]: each prediction adds
+  /// (actuation_noise dt u_j)^2 to Q's diagonal, so that P grows with the motion a model that is
+  /// not the arm (a rod, a real arm) renders wrongly; 0: Q alone (Eq. 9, the paper).
+  double actuation_noise = 0.0;
   double measurement_noise = 2.5e-5;  ///< R diagonal [m^2] (Table I: 2.5e-5 = (5 mm)^2), > 0
   /// P0 diagonal for a newly activated segment [m^2]. Not given in the paper; default
   /// (20 mm)^2 / 3 = 1.333e-4, the variance of a tendon deviation uniform in +-20 mm.

@@ -32,6 +32,11 @@ void Ekf::setNoise(double process_noise, double measurement_noise) {
   measurement_noise_ = measurement_noise;
 }
 
+void Ekf::setActuationNoise(double actuation_noise) {
+  validation::requireInRange("estimator.actuation_noise", actuation_noise, 0.0, 10.0);
+  actuation_noise_ = actuation_noise;
+}
+
 void Ekf::setSensorOffset(const Eigen::Vector3d& offset) {
   validation::requireFinite("estimator sensor offset", offset);
   sensor_offset_ = offset;
@@ -103,11 +108,19 @@ void Ekf::addSegment(const Eigen::Vector3d& q_new, const Eigen::Matrix3d& p_new)
   posterior_.update(x_);
 }
 
+void Ekf::addActuationNoise(const Eigen::VectorXd& u, double dt, Eigen::MatrixXd* p) const {
+  // Every mode alike: the error of the motion does not depend on how fast the arm walks.
+  if (actuation_noise_ > 0.0) {
+    p->diagonal().array() += (actuation_noise_ * dt * u.array()).square();
+  }
+}
+
 void Ekf::predict(const Eigen::VectorXd& u, double dt, double noise_scale) {
   validation::requireSize("EKF input", u.size(), x_.size());
   if (numModes() == 1) {
     x_ += dt * u;                                           // f of Eq. 6
     p_.diagonal().array() += noise_scale * process_noise_;  // A P A^T + Q with A = I (Eq. 9)
+    addActuationNoise(u, dt, &p_);
     clampState();
     return;
   }
@@ -116,6 +129,7 @@ void Ekf::predict(const Eigen::VectorXd& u, double dt, double noise_scale) {
     mode_x_[j] = (mixed_x_[j] + dt * u).cwiseMax(-state_bound_).cwiseMin(state_bound_);
     mode_p_[j] = mixed_p_[j];
     mode_p_[j].diagonal().array() += noise_scale * mode_scales_[j] * process_noise_;
+    addActuationNoise(u, dt, &mode_p_[j]);
   }
   combineModes();  // the mixture's prior: the gate and the innovations are judged on it
 }

@@ -32,6 +32,7 @@ ActivationCriterion activationCriterionFromString(const std::string& name) {
 
 void EstimatorParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("process_noise", &process_noise);
+  visitor.field("actuation_noise", &actuation_noise);
   visitor.field("measurement_noise", &measurement_noise);
   visitor.field("initial_covariance", &initial_covariance);
   visitor.field("activation_threshold", &activation_threshold);
@@ -66,6 +67,7 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
 void EstimatorParameters::validate() const {
   using namespace validation;
   requireInRange("estimator.process_noise", process_noise, 0.0, 1.0);
+  requireInRange("estimator.actuation_noise", actuation_noise, 0.0, 10.0);
   requireInRange("estimator.measurement_noise", measurement_noise, 1e-18, 1.0);
   requireInRange("estimator.initial_covariance", initial_covariance, 1e-18, 1.0);
   requireInRange("estimator.init_state", init_state, -1.0, 1.0);

@@ -32,6 +32,7 @@ MultiStageEkf::MultiStageEkf(const Kinematics& kinematics, const EstimatorParame
 
 void MultiStageEkf::configureEkf() {
   ekf_.setNoise(parameters_.process_noise, parameters_.measurement_noise);
+  ekf_.setActuationNoise(parameters_.actuation_noise);
   if (ekf_.numModes() != parameters_.process_noise_modes) {
     std::vector<double> scales(static_cast<std::size_t>(parameters_.process_noise_modes));
     for (std::size_t j = 0; j < scales.size(); ++j) {

@@ -1,5 +1,6 @@
 // EKF of Eqs. 8-11: convergence, closed-form update, covariance health, sensor masks.
 #include "continuum_navigation/ekf.hpp"
+#include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
 
 #include "random_arm.hpp"
@@ -9,7 +10,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include <cmath>
 #include <random>
+#include <string>
 
 using namespace continuum_navigation;
 
@@ -178,4 +181,53 @@ TEST(Ekf, KeepsTheEstimateInsideTheStateBound) {
   ekf.update(Eigen::Vector3d(0.0, 0.0, -0.5), {true});
   EXPECT_GE(ekf.state().minCoeff(), -0.05);
   EXPECT_TRUE(ekf.covariance().allFinite());
+}
+
+TEST(Ekf, ActuationNoiseGrowsTheCovarianceWithTheCommandedMotion) {
+  // Q + diag((a dt u)^2): P's diagonal grows by the square of a fraction of each tendon's motion,
+  // the off-diagonal and a tendon that does not move are as without it.
+  const Kinematics kin(segments(2));
+  const double q = 1e-10, a = 0.5, dt = 0.025;
+  Eigen::VectorXd u(6);
+  u << 0.05, -0.02, 0.0, 0.01, 0.0, -0.05;
+  const Eigen::MatrixXd p0 = 1e-6 * Eigen::MatrixXd::Identity(6, 6) +
+                             1e-7 * Eigen::MatrixXd::Ones(6, 6);  // correlated
+  for (const int modes : {1, 2}) {
+    Ekf plain(kin, q, 2.5e-5, 0.1), noisy(kin, q, 2.5e-5, 0.1);
+    noisy.setActuationNoise(a);
+    EXPECT_EQ(noisy.actuationNoise(), a);
+    if (modes == 2) {
+      plain.setProcessNoiseModes({1.0, 0.01}, 0.01);
+      noisy.setProcessNoiseModes({1.0, 0.01}, 0.01);
+    }
+    plain.reset(Eigen::VectorXd::Zero(6), p0);
+    noisy.reset(Eigen::VectorXd::Zero(6), p0);
+    plain.predict(u, dt);
+    noisy.predict(u, dt);
+    const Eigen::MatrixXd added = noisy.covariance() - plain.covariance();
+    const Eigen::VectorXd expected = (a * dt * u).array().square().matrix();
+    EXPECT_LT((added - Eigen::MatrixXd(expected.asDiagonal())).cwiseAbs().maxCoeff(), 1e-18)
+        << modes << " modes";
+    EXPECT_EQ(noisy.state(), plain.state());
+  }
+  Ekf ekf(kin, q, 2.5e-5, 0.1);
+  EXPECT_THROW(ekf.setActuationNoise(-0.1), std::invalid_argument);
+  EXPECT_THROW(ekf.setActuationNoise(11.0), std::invalid_argument);
+  EXPECT_THROW(ekf.setActuationNoise(std::nan("")), std::invalid_argument);
+  EXPECT_EQ(ekf.actuationNoise(), 0.0);
+  // The estimator's parameter: checked with its name, handed to the EKF, live-tunable.
+  EstimatorParameters p;
+  p.actuation_noise = 12.0;
+  try {
+    p.validate();
+    FAIL() << "estimator.actuation_noise = 12 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.actuation_noise"), std::string::npos);
+  }
+  p.actuation_noise = 0.3;
+  MultiStageEkf estimator(kin, p);
+  EXPECT_EQ(estimator.ekf().actuationNoise(), 0.3);
+  p.actuation_noise = 0.6;
+  estimator.retune(p);
+  EXPECT_EQ(estimator.ekf().actuationNoise(), 0.6);
 }
