@@ -124,8 +124,8 @@ class AvoidanceController {
    *        escape search, which looks at the obstacles within reach of the arm's reach ball.
    *        The diagnostics list only the obstacles measured, in scene order
    *        (AvoidanceDiagnostics::scene_indices), and count the others (scene_left_out).
-   * @param scene kept obstacles; a scene is followed from step to step by its address and
-   *        version (InsideObstacles by scene index when an id is empty).
+   * @param scene kept obstacles, followed from step to step by its version (InsideObstacles
+   *        follows an obstacle without an id by its scene index).
    * @param time the step's time [s], on the obstacles' clock (Obstacle::reference_time), finite.
    * @throws std::invalid_argument as step(), and on a range of influence at or below
    *         min_distance of any of the scene's obstacles (checked once per scene version).
@@ -269,10 +269,9 @@ class AvoidanceController {
   bool escaping_ = false;  // the last step's command was an escape move
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
   // With a scene: the obstacles of this step (near, and for the escape search reachable), their
-  // scene indices, and the scene whose ranges of influence were checked.
+  // scene indices, and the scene version whose ranges of influence were checked.
   std::vector<std::size_t> near_indices_, reachable_indices_;
   std::vector<Obstacle> near_obstacles_, reachable_obstacles_;
-  const ObstacleScene* checked_scene_ = nullptr;
   std::uint64_t checked_scene_version_ = 0;
 };
 

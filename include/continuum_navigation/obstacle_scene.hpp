@@ -36,8 +36,9 @@ class ObstacleScene {
 
   const std::vector<Obstacle>& obstacles() const { return obstacles_; }
   std::size_t size() const { return obstacles_.size(); }
-  /// Changes with every set(): a step that checks what depends on its own parameters (a range of
-  /// influence against min_distance) does so once per version.
+  /// Unique to what set() kept, across every scene of the process (0: nothing set yet): a step
+  /// that checks what depends on its own parameters (a range of influence against
+  /// min_distance) does so once per version.
   std::uint64_t version() const { return version_; }
 
   /**

@@ -131,9 +131,8 @@ Eigen::VectorXd AvoidanceController::step(const Eigen::VectorXd& estimated_state
   }
   // The scene validated its obstacles when they were set; what depends on this controller's
   // parameters is checked once per version.
-  if (&scene != checked_scene_ || scene.version() != checked_scene_version_) {
+  if (scene.version() != checked_scene_version_) {
     for (const Obstacle& o : scene.obstacles()) requireRangeOfInfluence(o);
-    checked_scene_ = &scene;
     checked_scene_version_ = scene.version();
   }
   StepObstacles source;
@@ -156,10 +155,13 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
   diag.target = target;
   if (diag.active_segments < kinematics_->numSegments()) {
     // Without the whole body there are no distances: a scene's obstacles are all left out.
-    if (source.scene) diag.scene_left_out = source.scene->size();
-    const std::vector<Obstacle>& listed = source.list ? *source.list : near_obstacles_;
-    if (source.scene) near_obstacles_.clear();
-    return finish(partialStateCommand(estimated_state, listed, &diag), &diag, diagnostics);
+    if (source.scene) {
+      near_obstacles_.clear();
+      diag.scene_left_out = source.scene->size();
+    }
+    return finish(partialStateCommand(estimated_state,
+                                      source.list ? *source.list : near_obstacles_, &diag),
+                  &diag, diagnostics);
   }
   chain_.update(estimated_state);
   world_.updateBody(chain_);
@@ -292,7 +294,6 @@ void AvoidanceController::requireRangeOfInfluence(const Obstacle& o) const {
                                 validation::formatValue(parameters_.min_distance) + " m");
   }
 }
-
 
 Eigen::VectorXd AvoidanceController::partialStateCommand(const Eigen::VectorXd& estimated_state,
                                                          const std::vector<Obstacle>& obstacles,

@@ -1,6 +1,7 @@
 #include "continuum_navigation/obstacle_scene.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <utility>
 
@@ -18,7 +19,9 @@ void ObstacleScene::set(std::vector<Obstacle> obstacles) {
   }
   obstacles_ = std::move(obstacles);
   bounds_ = std::move(bounds);
-  ++version_;
+  // One counter for every scene: a scene set at the address of another has another version.
+  static std::atomic<std::uint64_t> last_version{0};
+  version_ = ++last_version;
 }
 
 void ObstacleScene::near(const Eigen::AlignedBox3d& body_box, double time, double sweep,

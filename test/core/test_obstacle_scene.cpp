@@ -84,6 +84,10 @@ TEST(ObstacleScene, SetValidatesAndKeepsTheSceneOnError) {
   EXPECT_EQ(scene.version(), one);
   ASSERT_EQ(scene.size(), 1u);
   EXPECT_EQ(scene.obstacles()[0].id, "a");
+  // Versions are unique across scenes: a controller that checked one does not take another
+  // (at the same address, or set with the same count of set() calls) for it.
+  const ObstacleScene other(scene.obstacles());
+  EXPECT_NE(other.version(), scene.version());
 }
 
 namespace {
