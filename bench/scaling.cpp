@@ -4,8 +4,9 @@
 // {1, 3, 10, 30, 100} obstacles. A tenth of the obstacles (at least one) lie within rho0 of the
 // body, 4 cm from backbone points spread along it and approaching at 2 cm/s; the others are
 // static, 0.5-1 m from the base. Shapes cycle sphere, box, capsule. The far-only scenes (every
-// obstacle static, 0.5-1 m away) measure what obstacles beyond rho0 cost, passed in whole every
-// step or kept between steps (ObstacleScene).
+// obstacle static, 0.5-1 m from the base and at least 0.3 m from the backbone, moved out along
+// its direction where a long arm comes nearer) measure what obstacles beyond rho0 cost, passed
+// in whole every step or kept between steps (ObstacleScene).
 // Run: .catkin_ws/devel/lib/continuum_navigation/bench_scaling
 //      (scripts/plot_scaling.py turns its JSON output into the table and figure of BENCHMARKS.md)
 #include "continuum_navigation/avoidance_controller.hpp"
@@ -14,6 +15,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -53,6 +56,19 @@ Obstacle shaped(int k, const std::string& id, const Eigen::Vector3d& centre,
   return o;
 }
 
+/// Distance from a point to the nearest of the backbone points at fifths of each segment [m].
+double backboneDistance(const ChainState& chain, const Eigen::Vector3d& point) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < chain.numSegments(); ++s) {
+    for (const double f : {0.0, 0.2, 0.4, 0.6, 0.8, 1.0}) {
+      nearest = std::min(nearest, (chain.position({s, f}) - point).norm());
+    }
+  }
+  return nearest;
+}
+
+constexpr double kFarFromBackbone = 0.3;  // [m], the far-only scene's least distance
+
 /// The scene of M obstacles about the arm at state q (see the file comment); far_only: none near.
 std::vector<Obstacle> scene(const Kinematics& kinematics, const Eigen::VectorXd& q, int m,
                             bool far_only = false) {
@@ -75,7 +91,13 @@ std::vector<Obstacle> scene(const Kinematics& kinematics, const Eigen::VectorXd&
     } else {
       const Eigen::Vector3d direction =
           Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-      obstacles.push_back(shaped(k, id, far(rng) * direction, Eigen::Vector3d::Zero()));
+      Eigen::Vector3d centre = far(rng) * direction;
+      // In the far-only scene every obstacle lies beyond rho0 of a long arm too: moved out until
+      // 0.3 m from the backbone.
+      while (far_only && backboneDistance(chain, centre) < kFarFromBackbone) {
+        centre += 0.1 * direction;
+      }
+      obstacles.push_back(shaped(k, id, centre, Eigen::Vector3d::Zero()));
     }
   }
   return obstacles;

@@ -139,9 +139,9 @@ class CollisionWorld {
   /// Capsule end points (the backbone samples) as of the last updateBody(), world [m].
   const std::vector<Eigen::Vector3d>& samplePositions() const { return samples_; }
 
-  /// The axis-aligned box around every backbone sample as of the last updateBody() [m] (the body
-  /// lies within body_radius of it); empty before.
-  const Eigen::AlignedBox3d& backboneBox() const { return backbone_box_; }
+  /// The axis-aligned boxes around each segment's backbone samples as of the last updateBody()
+  /// [m] (the body lies within body_radius of their union); empty boxes before.
+  const std::vector<Eigen::AlignedBox3d>& segmentBoxes() const { return segment_boxes_; }
 
  private:
   struct Impl;
@@ -150,13 +150,12 @@ class CollisionWorld {
   std::vector<BackbonePoint> sample_points_;
   std::vector<Eigen::Vector3d> samples_;
   std::vector<Eigen::AlignedBox3d> segment_boxes_;  // around each segment's samples (and its base)
-  Eigen::AlignedBox3d backbone_box_;                 // the union of segment_boxes_
   bool body_set_ = false;
   int base_capsules_ = 0;
   std::unique_ptr<Impl> impl_;
 
   void bodyMoved();             // after samples_ changed
-  void placeSegmentBoxes();     // segment_boxes_ and backbone_box_ around samples_
+  void placeSegmentBoxes();     // segment_boxes_ around samples_
   void placeCapsule(int k) const;  // FCL capsule k (body and axis) between samples_ k and k + 1
   double sphereClearance(const Obstacle& sphere) const;  // clearance() of a sphere, closed form
   int firstCapsule(const Obstacle& obstacle) const;  // the first capsule checked against it

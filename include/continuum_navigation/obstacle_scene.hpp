@@ -42,20 +42,23 @@ class ObstacleScene {
   std::uint64_t version() const { return version_; }
 
   /**
-   * @brief The obstacles that may come within their reach of a body inside `body_box` at some
+   * @brief The obstacles that may come within their reach of a body inside `boxes` at some
    *        instant of [time, time + sweep]; every other one stays farther.
    *
    * Obstacle i is left out when its bounding sphere (Obstacle::boundingRadius about its origin,
    * which rotation does not move), grown by how far its origin can travel from its
    * reference_time to any instant of the interval, lies farther than reach_i + body_radius from
-   * the box: reach_i = max(range_of_influence_i, rho0) + margin.
-   * @param body_box box around the backbone [m]. @param time [s]. @param sweep [s], >= 0.
+   * every box: reach_i = max(range_of_influence_i, rho0) + margin. The box around all of them
+   * is tried first, so that a far obstacle costs one point-to-box distance.
+   * @param boxes boxes whose union contains the backbone (e.g. one per segment) [m].
+   * @param time [s]. @param sweep [s], >= 0.
    * @param body_radius [m]. @param rho0 the controller's range of influence [m].
    * @param margin what any distance may be lowered by (AvoidanceController's margins) [m].
    * @param indices the indices into obstacles() of those that may, in increasing order.
    */
-  void near(const Eigen::AlignedBox3d& body_box, double time, double sweep, double body_radius,
-            double rho0, double margin, std::vector<std::size_t>* indices) const;
+  void near(const std::vector<Eigen::AlignedBox3d>& boxes, double time, double sweep,
+            double body_radius, double rho0, double margin,
+            std::vector<std::size_t>* indices) const;
 
  private:
   /// What near() reads of an obstacle, kept contiguous for the loop over a large scene.

@@ -203,7 +203,7 @@ const std::vector<Obstacle>& AvoidanceController::nearObstacles(const ObstacleSc
                                                                 const Eigen::MatrixXd& covariance,
                                                                 AvoidanceDiagnostics* diag) {
   // With the look-ahead the distances are to the volume each obstacle sweeps over its horizon.
-  scene.near(world_.backboneBox(), time, look_ahead_.horizon(), parameters_.body_radius,
+  scene.near(world_.segmentBoxes(), time, look_ahead_.horizon(), parameters_.body_radius,
              parameters_.rho0, largestMargin(covariance), &near_indices_);
   movedTo(scene, near_indices_, time, &near_obstacles_);
   diag->scene_indices = near_indices_;
@@ -539,7 +539,7 @@ const std::vector<Obstacle>& AvoidanceController::reachableObstacles(const Obsta
   // is farther than rho0 > min_distance from every candidate at every instant: the choice can
   // differ from the list's only between candidates that all keep farther than that.
   const Eigen::Vector3d corner = Eigen::Vector3d::Constant(reach_radius_);
-  scene.near(Eigen::AlignedBox3d(-corner, corner), time, parameters_.escape_horizon,
+  scene.near({Eigen::AlignedBox3d(-corner, corner)}, time, parameters_.escape_horizon,
              parameters_.body_radius, parameters_.rho0, parameters_.model_error_margin,
              &reachable_indices_);
   movedTo(scene, reachable_indices_, time, &reachable_obstacles_);

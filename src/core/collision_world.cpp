@@ -222,8 +222,6 @@ void CollisionWorld::placeSegmentBoxes() {
     const std::size_t first = s * per_segment;
     for (std::size_t k = first; k <= first + per_segment; ++k) box.extend(samples_[k]);
   }
-  backbone_box_.setEmpty();
-  for (const Eigen::AlignedBox3d& box : segment_boxes_) backbone_box_.extend(box);
 }
 
 void CollisionWorld::setObstacles(const std::vector<Obstacle>& obstacles) {

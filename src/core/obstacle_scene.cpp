@@ -24,18 +24,25 @@ void ObstacleScene::set(std::vector<Obstacle> obstacles) {
   version_ = ++last_version;
 }
 
-void ObstacleScene::near(const Eigen::AlignedBox3d& body_box, double time, double sweep,
-                         double body_radius, double rho0, double margin,
+void ObstacleScene::near(const std::vector<Eigen::AlignedBox3d>& boxes, double time,
+                         double sweep, double body_radius, double rho0, double margin,
                          std::vector<std::size_t>* indices) const {
   indices->clear();
+  Eigen::AlignedBox3d all;
+  for (const Eigen::AlignedBox3d& box : boxes) all.extend(box);
   for (std::size_t i = 0; i < bounds_.size(); ++i) {
     const Bound& b = bounds_[i];
     // The farthest its origin gets from where it was at reference_time within the interval.
-    const double travel =
-        b.speed * std::max(std::abs(time - b.reference_time), std::abs(time + sweep - b.reference_time));
-    const double reach = std::max(b.range_of_influence, rho0) + margin;
-    const double bound = body_box.exteriorDistance(b.centre) - b.radius - travel - body_radius;
-    if (!(bound >= reach)) indices->push_back(i);
+    const double travel = b.speed * std::max(std::abs(time - b.reference_time),
+                                             std::abs(time + sweep - b.reference_time));
+    // Farther than this from the origin's start, no part of it reaches.
+    const double reach =
+        std::max(b.range_of_influence, rho0) + margin + b.radius + travel + body_radius;
+    if (!(all.exteriorDistance(b.centre) < reach)) continue;
+    const bool within = std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& box) {
+      return box.exteriorDistance(b.centre) < reach;
+    });
+    if (within) indices->push_back(i);
   }
 }
 

@@ -15,9 +15,13 @@
 using namespace continuum_navigation;
 
 namespace {
-/// A backbone box of the straight arm: the z axis from 0 to 0.36 m.
-Eigen::AlignedBox3d straightArm() {
-  return Eigen::AlignedBox3d(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.36));
+/// The backbone boxes of the straight arm: the z axis from 0 to 0.36 m, one box per segment.
+std::vector<Eigen::AlignedBox3d> straightArm() {
+  std::vector<Eigen::AlignedBox3d> boxes;
+  for (int s = 0; s < 3; ++s) {
+    boxes.emplace_back(Eigen::Vector3d(0.0, 0.0, 0.12 * s), Eigen::Vector3d(0.0, 0.0, 0.12 * (s + 1)));
+  }
+  return boxes;
 }
 
 std::vector<std::size_t> nearOf(const ObstacleScene& scene, double time, double sweep) {
@@ -62,6 +66,16 @@ TEST(ObstacleScene, NearKeepsWhatMayComeWithinReach) {
   EXPECT_EQ(nearOf(ObstacleScene({box}), 0.0, 0.0), (std::vector<std::size_t>{0}));
   box.pose.translation().x() += 2e-4;
   EXPECT_TRUE(nearOf(ObstacleScene({box}), 0.0, 0.0).empty());
+  // A bent arm: up z, then along x. In the corner of the box around both segments, 0.12 m from
+  // each segment's own box, an obstacle is beyond reach.
+  const std::vector<Eigen::AlignedBox3d> bent = {
+      Eigen::AlignedBox3d(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.12)),
+      Eigen::AlignedBox3d(Eigen::Vector3d(0.0, 0.0, 0.12), Eigen::Vector3d(0.12, 0.0, 0.12))};
+  const ObstacleScene corner({Obstacle::sphere("corner", 0.01, {0.12, 0.0, 0.0})});
+  corner.near(bent, 0.0, 0.0, 0.015, 0.07, 0.0, &indices);
+  EXPECT_TRUE(indices.empty());
+  corner.near(bent, 0.0, 0.0, 0.015, 0.07, 0.03, &indices);  // a margin that brings it in
+  EXPECT_EQ(indices, (std::vector<std::size_t>{0}));
 }
 
 TEST(ObstacleScene, SetValidatesAndKeepsTheSceneOnError) {
