@@ -28,8 +28,10 @@
   <arg name="tendon_limits" default=""/>
   <arg name="common_mode" default=""/>
   <arg name="command_smoothing" default=""/>
+  <arg name="uncertainty_margin" default=""/>
   <arg name="process_noise" default=""/>
   <arg name="process_noise_modes" default=""/>
+  <arg name="actuation_noise" default=""/>
   <arg name="sensor_offset_x" default=""/>
   <arg name="sensor_offset_y" default=""/>
   <arg name="sensor_offset_z" default=""/>

@@ -14,6 +14,8 @@
        doc="override estimator/process_noise Q [m^2] (e.g. 1.0e-8 for a plant that is not the model: model:=cosserat)"/>
   <arg name="process_noise_modes" default=""
        doc="override estimator/process_noise_modes: 1 = one EKF with Q, 2 or more = an interacting multiple model over Q (Q, Q / 100, ...) that lets the tracker data decide how much of Q the arm shows"/>
+  <arg name="actuation_noise" default=""
+       doc="override estimator/actuation_noise a [-]: each prediction adds (a dt u_j)^2 to Q's diagonal, a relative error of the commanded motion (0: Q alone); empty: estimator.yaml's"/>
   <arg name="sensor_offset_x" default=""
        doc="override estimator/sensor_offset_x [m]: where each EM sensor sits in its segment's tip frame (position-only sensors beside the backbone, e.g. model:=cosserat's 4 mm: sensor_offset_y:=0.004)"/>
   <arg name="sensor_offset_y" default="" doc="override estimator/sensor_offset_y [m]"/>
@@ -73,6 +75,8 @@
        doc="avoidance_controller's avoidance/common_mode: free | held (the common part of each segment's tendon motion only holds the actuators' pretension, for a backbone that cannot extend; reads measured_state like tendon_limits:=actuators); empty: avoidance_config's"/>
   <arg name="command_smoothing" default=""
        doc="avoidance_controller's avoidance/command_smoothing mu [-]: mu^2 |u - u_prev|^2 in the qp against full-speed reversals of the command (0: off); empty: avoidance_config's"/>
+  <arg name="uncertainty_margin" default=""
+       doc="avoidance_controller's avoidance/uncertainty_margin k [-]: rho of Eq. 13 lowered by k standard deviations of the PSP's estimated position along the push (0: off); empty: avoidance_config's"/>
   <arg name="estimator_input" default="command"
        doc="pose_estimator ~input: command (tendon_velocity) | measured_state (measured tendon deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders)"/>
 
@@ -138,6 +142,8 @@
            value="$(arg process_noise)"/>
     <param if="$(eval process_noise_modes != '')" name="estimator/process_noise_modes"
            type="int" value="$(arg process_noise_modes)"/>
+    <param if="$(eval actuation_noise != '')" name="estimator/actuation_noise" type="double"
+           value="$(arg actuation_noise)"/>
     <param if="$(eval sensor_offset_x != '')" name="estimator/sensor_offset_x" type="double"
            value="$(arg sensor_offset_x)"/>
     <param if="$(eval sensor_offset_y != '')" name="estimator/sensor_offset_y" type="double"
@@ -168,6 +174,8 @@
            value="$(arg common_mode)"/>
     <param if="$(eval command_smoothing != '')" name="avoidance/command_smoothing" type="double"
            value="$(arg command_smoothing)"/>
+    <param if="$(eval uncertainty_margin != '')" name="avoidance/uncertainty_margin"
+           type="double" value="$(arg uncertainty_margin)"/>
     <param name="queue_size" value="$(arg queue_size)"/>
   </node>
 
