@@ -118,7 +118,8 @@ class AvoidanceController {
   /**
    * @brief step() with obstacles kept between steps (obstacle_scene.hpp): each is moved to
    *        `time` and measured only if it may come within its reach of the body (its bounding
-   *        sphere against a box around the estimated backbone, over the look-ahead's horizon);
+   *        sphere against boxes around the estimated backbone's segments, over the look-ahead's
+   *        horizon);
    *        the others cannot push (Eq. 13 is zero beyond rho0) and cost one such test. The
    *        command is that of the list step on every obstacle moved to `time`, but for the
    *        escape search, which looks at the obstacles within reach of the arm's reach ball.

@@ -23,8 +23,10 @@ struct Fixture {
   CollisionWorld world{kinematics, kBody};
   InsideObstacles inside{kinematics, kBody, kRho0};
 
-  /// One step's flags with the controller's distances over look-ahead `horizon` [s].
-  std::vector<bool> find(const std::vector<Obstacle>& obstacles, double horizon) {
+  /// One step's flags with the controller's distances over look-ahead `horizon` [s]; indices:
+  /// what follows an obstacle without an id (InsideObstacles::find).
+  std::vector<bool> find(const std::vector<Obstacle>& obstacles, double horizon,
+                         const std::vector<std::size_t>* indices = nullptr) {
     LookAhead look_ahead(horizon);
     world.updateBody(chain);
     look_ahead.setObstacles(obstacles, &world);
@@ -32,7 +34,7 @@ struct Fixture {
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
       measured.push_back(look_ahead.distance(world, i));
     }
-    return inside.find(chain, obstacles, measured, !(horizon > 0.0));
+    return inside.find(chain, obstacles, measured, !(horizon > 0.0), indices);
   }
 };
 }  // namespace
@@ -93,6 +95,16 @@ TEST(InsideObstacles, AnObstacleReachingTheBackboneWhileRepelledIsACollisionUnde
   unnamed.pose.translation().x() = 0.0;
   EXPECT_EQ(f.find({unnamed}, 0.0), out);
   EXPECT_EQ(f.find({at(0.5), unnamed}, 0.0), std::vector<bool>({false, true}));
+  // Or by the index the caller gives (a scene's, when only its near part is measured): the same
+  // index is the same obstacle wherever it sits in the list, another index another one.
+  f.inside.reset();
+  unnamed.pose.translation().x() = 0.02;
+  const std::vector<std::size_t> seven = {7}, far_and_seven = {2, 7}, three = {3};
+  EXPECT_EQ(f.find({unnamed}, 0.0, &seven), out);
+  unnamed.pose.translation().x() = 0.0;
+  EXPECT_EQ(f.find({at(0.5), unnamed}, 0.0, &far_and_seven), std::vector<bool>({false, false}));
+  EXPECT_EQ(f.find({unnamed}, 0.0, &three), in);
+  EXPECT_THROW(f.find({unnamed}, 0.0, &far_and_seven), std::invalid_argument);
 }
 
 TEST(InsideObstacles, WithTheLookAheadOnlyTheObstacleAsItIsNowCounts) {
