@@ -40,6 +40,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -171,16 +172,12 @@ class AvoidanceController {
                       const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity,
                       const StepObstacles& source, AvoidanceDiagnostics* diagnostics);
   /// The scene's obstacles that may come within their reach of the body (world_ as of this
-  /// step), moved to `time`; records which in diag.
+  /// step), margin the largest distance margin [m], moved to `time`; records which in diag.
   const std::vector<Obstacle>& nearObstacles(const ObstacleScene& scene, double time,
-                                             const Eigen::MatrixXd& covariance,
-                                             AvoidanceDiagnostics* diag);
+                                             double margin, AvoidanceDiagnostics* diag);
   /// The scene's obstacles the escape search looks at, moved to `time` (reachableObstacles in
   /// the .cpp says which).
   const std::vector<Obstacle>& reachableObstacles(const ObstacleScene& scene, double time);
-  /// The scene's obstacles `indices` moved to `time`, into `moved` (its storage reused).
-  static void movedTo(const ObstacleScene& scene, const std::vector<std::size_t>& indices,
-                      double time, std::vector<Obstacle>* moved);
   /// Hands the diagnostics to the caller, if it asked for them, keeps u as the last command and
   /// returns it.
   Eigen::VectorXd finish(Eigen::VectorXd u, AvoidanceDiagnostics* diag,
@@ -213,9 +210,10 @@ class AvoidanceController {
   void attraction(const Eigen::Vector3d& target, const Eigen::Vector3d& target_velocity, double w,
                   std::size_t num_obstacles, AvoidanceDiagnostics* diag);
   /// Eq. 13 at the PSP closest to each obstacle: J_a and w p_dot_O, the other tasks of terms_;
-  /// marks the obstacles inside the body.
+  /// marks the obstacles inside the body. largest_margin: largestMargin(covariance) if already
+  /// known this step; computed into it when first needed.
   void repulsions(const std::vector<Obstacle>& obstacles, const Eigen::MatrixXd& covariance,
-                  double w, AvoidanceDiagnostics* diag);
+                  std::optional<double>* largest_margin, double w, AvoidanceDiagnostics* diag);
   /// One obstacle's influence from its distance d (PSP, Eq. 13 push, approach feed-forward).
   /// covariance: P of the estimate, or empty (distanceMargin).
   ObstacleInfluence influence(const Obstacle& obstacle, const BodyDistance& d,
@@ -248,8 +246,7 @@ class AvoidanceController {
   /// The escape search when a push is pinned, or again while an escape under way is near.
   Eigen::VectorXd escape(const Eigen::VectorXd& estimated_state, const Eigen::VectorXd& limit_state,
                          const Eigen::VectorXd& u, const StepObstacles& source,
-                         const std::vector<Obstacle>& obstacles, bool any_active,
-                         AvoidanceDiagnostics* diag);
+                         bool any_active, AvoidanceDiagnostics* diag);
   /// Counts the step toward the unwinding if the length limits blocked its attraction; flags a
   /// stalled attraction as an unreachable target and returns whether it is stalled.
   bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,
@@ -269,9 +266,9 @@ class AvoidanceController {
   std::vector<BodyDistance> measured_;  // this step's distance to each obstacle (or its volume)
   bool escaping_ = false;  // the last step's command was an escape move
   TaskTerms terms_;        // the tasks of Eq. 14 in the current step
-  // With a scene: the obstacles of this step (near, and for the escape search reachable), their
-  // scene indices, and the scene version whose ranges of influence were checked.
-  std::vector<std::size_t> near_indices_, reachable_indices_;
+  // With a scene: the obstacles of this step (near, and for the escape search reachable), the
+  // latter's scene indices, and the scene version whose ranges of influence were checked.
+  std::vector<std::size_t> reachable_indices_;
   std::vector<Obstacle> near_obstacles_, reachable_obstacles_;
   std::uint64_t checked_scene_version_ = 0;
 };

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -120,5 +121,8 @@ std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double
 /// The same into moved, whose elements' storage (ids, dimensions) is reused: for a loop that
 /// moves the same obstacles every step.
 void obstaclesAt(const std::vector<Obstacle>& obstacles, double t, std::vector<Obstacle>* moved);
+/// The same for the obstacles `indices` (into `obstacles`) only, in that order.
+void obstaclesAt(const std::vector<Obstacle>& obstacles, const std::vector<std::size_t>& indices,
+                 double t, std::vector<Obstacle>* moved);
 
 }  // namespace continuum_navigation

@@ -165,15 +165,19 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
   }
   chain_.update(estimated_state);
   world_.updateBody(chain_);
+  // An upper bound on every PSP's distance margin: a scene's selection needs it first.
+  std::optional<double> largest_margin;
+  if (source.scene) largest_margin = largestMargin(covariance);
   const std::vector<Obstacle>& obstacles =
-      source.list ? *source.list : nearObstacles(*source.scene, source.time, covariance, &diag);
+      source.list ? *source.list
+                  : nearObstacles(*source.scene, source.time, *largest_margin, &diag);
   const double w = potential_field::gate(epsilon, parameters_.omega);
   diag.gate = w;
   attraction(target, target_velocity, w, obstacles.size(), &diag);
   // The base of segment 1 is the world origin.
   const bool reachable = target.norm() <= reach_radius_;
   diag.target_unreachable = !reachable;
-  repulsions(obstacles, covariance, w, &diag);
+  repulsions(obstacles, covariance, &largest_margin, w, &diag);
   if (diag.obstacle_inside) {
     // Eq. 13 has no direction out of an obstacle that reaches the backbone (none at all out of
     // one that contains the arm), and the true body cannot be inside a solid: hold until it is
@@ -191,7 +195,7 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
   Eigen::VectorXd u = combination_->command(limit_state, w, terms_, centre, &diag);
   if (commonModeHeld()) u = holdCommonMode(std::move(u), actuator_state);
   u = limits(limit_state, u, &diag);
-  u = escape(estimated_state, limit_state, u, source, obstacles, any_active, &diag);
+  u = escape(estimated_state, limit_state, u, source, any_active, &diag);
   // A stalled attraction: the tip stays where the limits hold it (the combination's command
   // there only chatters between the limits or circles the closest point).
   if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(limit_state, &diag);
@@ -199,30 +203,14 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
 }
 
 const std::vector<Obstacle>& AvoidanceController::nearObstacles(const ObstacleScene& scene,
-                                                                double time,
-                                                                const Eigen::MatrixXd& covariance,
+                                                                double time, double margin,
                                                                 AvoidanceDiagnostics* diag) {
   // With the look-ahead the distances are to the volume each obstacle sweeps over its horizon.
   scene.near(world_.segmentBoxes(), time, look_ahead_.horizon(), parameters_.body_radius,
-             parameters_.rho0, largestMargin(covariance), &near_indices_);
-  movedTo(scene, near_indices_, time, &near_obstacles_);
-  diag->scene_indices = near_indices_;
-  diag->scene_left_out = scene.size() - near_indices_.size();
+             parameters_.rho0, margin, &diag->scene_indices);
+  obstaclesAt(scene.obstacles(), diag->scene_indices, time, &near_obstacles_);
+  diag->scene_left_out = scene.size() - diag->scene_indices.size();
   return near_obstacles_;
-}
-
-void AvoidanceController::movedTo(const ObstacleScene& scene,
-                                  const std::vector<std::size_t>& indices, double time,
-                                  std::vector<Obstacle>* moved) {
-  // Assignment keeps the storage of ids and dimensions from step to step.
-  moved->resize(indices.size());
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const Obstacle& o = scene.obstacles()[indices[k]];
-    Obstacle& m = (*moved)[k];
-    m = o;
-    m.pose = o.poseAt(time);
-    m.reference_time = time;
-  }
 }
 
 void AvoidanceController::requireDeviationsInRange(const std::string& what,
@@ -333,12 +321,12 @@ void AvoidanceController::attraction(const Eigen::Vector3d& target,
 }
 
 void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
-                                     const Eigen::MatrixXd& covariance, double w,
+                                     const Eigen::MatrixXd& covariance,
+                                     std::optional<double>* largest_margin, double w,
                                      AvoidanceDiagnostics* diag) {
   look_ahead_.setObstacles(obstacles, &world_);
   diag->obstacles.reserve(obstacles.size());
   measured_.resize(obstacles.size());
-  std::optional<double> largest_margin;  // computed once, when first needed
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     BodyDistance& d = measured_[i];
     // Broad phase: an obstacle whose bounding sphere lies beyond its reach cannot push (Eq. 13
@@ -346,13 +334,13 @@ void AvoidanceController::repulsions(const std::vector<Obstacle>& obstacles,
     const double reach = std::max(rangeOfInfluence(obstacles[i]), parameters_.rho0);
     const double bound = look_ahead_.distanceLowerBound(world_, i);
     if (bound - parameters_.model_error_margin >= reach) {
-      if (!largest_margin) largest_margin = largestMargin(covariance);
-      if (bound - *largest_margin >= reach) {
+      if (!*largest_margin) *largest_margin = largestMargin(covariance);
+      if (bound - **largest_margin >= reach) {
         d = BodyDistance();
         d.distance = bound;
         terms_.velocities[1 + i].setZero();
         diag->obstacles.push_back(
-            culledInfluence(obstacles[i], bound - *largest_margin, &terms_.jacobians[1 + i]));
+            culledInfluence(obstacles[i], bound - **largest_margin, &terms_.jacobians[1 + i]));
         continue;
       }
     }
@@ -502,9 +490,8 @@ Eigen::VectorXd AvoidanceController::limits(const Eigen::VectorXd& estimated_sta
 Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_state,
                                             const Eigen::VectorXd& limit_state,
                                             const Eigen::VectorXd& u,
-                                            const StepObstacles& source,
-                                            const std::vector<Obstacle>& obstacles,
-                                            bool any_active, AvoidanceDiagnostics* diag) {
+                                            const StepObstacles& source, bool any_active,
+                                            AvoidanceDiagnostics* diag) {
   Eigen::VectorXd command = u;
   // Held near a fixed surface, a one-tendon move at full speed leaves the body at its limits
   // against it, where the ordinary command can no longer bend it away from a moving obstacle
@@ -520,7 +507,8 @@ Eigen::VectorXd AvoidanceController::escape(const Eigen::VectorXd& estimated_sta
     if (pin.pinned || (escaping_ && pin.near)) {
       diag->escape_searched = true;
       command = escape_search_.command(
-          estimated_state, u, source.scene ? reachableObstacles(*source.scene, source.time) : obstacles);
+          estimated_state, u,
+          source.scene ? reachableObstacles(*source.scene, source.time) : *source.list);
       // The search clamps its moves on the estimate; the actuators' limits have the last word.
       if (limitsOnActuators()) {
         command = potential_field::limitCommand(limit_state, command, parameters_, nullptr);
@@ -542,7 +530,7 @@ const std::vector<Obstacle>& AvoidanceController::reachableObstacles(const Obsta
   scene.near({Eigen::AlignedBox3d(-corner, corner)}, time, parameters_.escape_horizon,
              parameters_.body_radius, parameters_.rho0, parameters_.model_error_margin,
              &reachable_indices_);
-  movedTo(scene, reachable_indices_, time, &reachable_obstacles_);
+  obstaclesAt(scene.obstacles(), reachable_indices_, time, &reachable_obstacles_);
   return reachable_obstacles_;
 }
 

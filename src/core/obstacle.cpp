@@ -231,13 +231,25 @@ std::vector<Obstacle> obstaclesAt(const std::vector<Obstacle>& obstacles, double
   return moved;
 }
 
+namespace {
+/// `to` = `from` moved to time t; assignment keeps to's storage of id and dimensions.
+void moveInto(const Obstacle& from, double t, Obstacle* to) {
+  *to = from;
+  to->pose = from.poseAt(t);
+  to->reference_time = t;
+}
+}  // namespace
+
 void obstaclesAt(const std::vector<Obstacle>& obstacles, double t, std::vector<Obstacle>* moved) {
   moved->resize(obstacles.size());
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    Obstacle& m = (*moved)[i];
-    m = obstacles[i];
-    m.pose = obstacles[i].poseAt(t);
-    m.reference_time = t;
+  for (std::size_t i = 0; i < obstacles.size(); ++i) moveInto(obstacles[i], t, &(*moved)[i]);
+}
+
+void obstaclesAt(const std::vector<Obstacle>& obstacles, const std::vector<std::size_t>& indices,
+                 double t, std::vector<Obstacle>* moved) {
+  moved->resize(indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    moveInto(obstacles.at(indices[k]), t, &(*moved)[k]);
   }
 }
 
