@@ -15,7 +15,10 @@
  */
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+
+#include <vector>
 
 namespace continuum_navigation {
 
@@ -37,11 +40,44 @@ struct BoxQpResult {
 };
 
 /**
- * @brief Solves the problem from the starting point clamp(start, lo, hi); with an empty start, from
- *        the clamped minimiser of the piece of f at 0 without the bounds.
- * @throws std::invalid_argument on inconsistent sizes, lo > hi, a weight <= 0 or a non-finite
- *         entry.
+ * @brief The solver with its working storage: a solver kept from call to call (one per control
+ *        loop) allocates only where a problem's size differs from the last one's. The result is
+ *        that of solveBoxQp() to the bit.
  */
+class BoxQpSolver {
+ public:
+  /**
+   * @brief Solves the problem from the starting point clamp(start, lo, hi); with an empty start,
+   *        from the clamped minimiser of the piece of f at 0 without the bounds.
+   * @return the result, valid until the next call.
+   * @throws std::invalid_argument on inconsistent sizes, lo > hi, a weight <= 0 or a non-finite
+   *         entry.
+   */
+  const BoxQpResult& solve(const BoxQpProblem& problem, const Eigen::VectorXd& start = {},
+                           int max_iterations = 50);
+
+ private:
+  /// result_.u = the clamped minimiser of the piece of f that 0 lies on, without the bounds.
+  void startAtPieceMinimiser(const BoxQpProblem& p);
+  /// The factorisation object for size x size matrices.
+  Eigen::LDLT<Eigen::MatrixXd>& factorisation(Eigen::Index size);
+
+  BoxQpResult result_;
+  Eigen::VectorXd gradient_, smooth_gradient_, piece_b_, h_direction_;
+  Eigen::MatrixXd hessian_;
+  Eigen::MatrixXd h_free_;
+  // ldlt_[m]: the factorisation of m x m matrices, so that none is resized from call to call.
+  std::vector<Eigen::LDLT<Eigen::MatrixXd>> ldlt_;
+  Eigen::VectorXd g_free_, d_free_, direction_;
+  Eigen::VectorXd row_scale_;  // max_j |g_aj| of each penalty row
+  Eigen::VectorXd slack_, slope_;
+  std::vector<int> fixed_;
+  std::vector<Eigen::Index> free_;
+  std::vector<char> in_hessian_, active_;
+  std::vector<double> breaks_;
+};
+
+/// BoxQpSolver().solve(problem, start, max_iterations) (a solver of its own for one call).
 BoxQpResult solveBoxQp(const BoxQpProblem& problem, const Eigen::VectorXd& start = {},
                        int max_iterations = 50);
 

@@ -30,7 +30,9 @@ class QpCombination : public TaskCombination {
   void countBoundTendons(const Eigen::VectorXd& u, AvoidanceDiagnostics* diag) const;
 
   const AvoidanceParameters parameters_;
-  BoxQpProblem qp_;  // allocations reused from step to step
+  BoxQpProblem qp_;     // allocations reused from step to step
+  BoxQpSolver solver_;  // the same
+  Eigen::VectorXd repulsion_only_;  // u_1 of the first QP
 };
 
 }  // namespace continuum_navigation

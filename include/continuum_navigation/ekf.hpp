@@ -206,7 +206,8 @@ class Ekf {
   double iteration_tolerance_ = 0.0;
   Eigen::Vector3d sensor_offset_ = Eigen::Vector3d::Zero();
   bool sensor_at_tip_ = true;
-  std::vector<int> rows_;  // tips used in the current update
+  std::vector<int> rows_;       // tips used in the current update
+  std::vector<int> kept_rows_;  // gate(): rows_ without the dropped readings
   Eigen::VectorXd x_;
   Eigen::MatrixXd p_;
   Eigen::VectorXd innovation_;

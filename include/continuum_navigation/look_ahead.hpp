@@ -37,7 +37,8 @@ class LookAhead {
 
  private:
   double horizon_;
-  std::vector<Obstacle> swept_;  // pieces of the swept volumes (h > 0)
+  std::vector<Obstacle> swept_;   // pieces of the swept volumes (h > 0)
+  std::vector<Obstacle> pieces_;  // one obstacle's pieces, storage kept between steps
   // Obstacle i's pieces are swept_[first_piece_[i]] to swept_[first_piece_[i + 1] - 1].
   std::vector<std::size_t> first_piece_;
 };

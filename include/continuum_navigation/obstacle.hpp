@@ -104,6 +104,10 @@ struct Obstacle {
    */
   std::vector<Obstacle> sweptVolume(double horizon) const;
 
+  /// sweptVolume(horizon) assigned into *pieces, whose elements keep their storage (no
+  /// allocation when a control loop sweeps the same obstacles every step).
+  void sweptVolume(double horizon, std::vector<Obstacle>* pieces) const;
+
   /// Radius of the smallest sphere about the origin that contains the shape [m].
   double boundingRadius() const;
 

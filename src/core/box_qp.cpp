@@ -45,8 +45,8 @@ void check(const BoxQpProblem& p) {
   }
 }
 
-Eigen::VectorXd clamp(const Eigen::VectorXd& u, const BoxQpProblem& p) {
-  return u.cwiseMax(p.lo).cwiseMin(p.hi);
+void clampInPlace(const BoxQpProblem& p, Eigen::VectorXd* u) {
+  *u = u->cwiseMax(p.lo).cwiseMin(p.hi);
 }
 
 }  // namespace
@@ -66,7 +66,9 @@ namespace {
 struct LineDerivative {
   double linear;     // d^T (H u - b)
   double curvature;  // d^T H d
-  Eigen::VectorXd s, c, w;
+  const Eigen::VectorXd& s;
+  const Eigen::VectorXd& c;
+  const Eigen::VectorXd& w;
   double operator()(double alpha) const {
     double value = linear + alpha * curvature;
     for (Eigen::Index a = 0; a < s.size(); ++a) {
@@ -107,6 +109,43 @@ double exactStep(const LineDerivative& derivative, double alpha_max, std::vector
 }  // namespace
 
 BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int max_iterations) {
+  BoxQpSolver solver;
+  return solver.solve(p, start, max_iterations);
+}
+
+Eigen::LDLT<Eigen::MatrixXd>& BoxQpSolver::factorisation(Eigen::Index size) {
+  if (static_cast<Eigen::Index>(ldlt_.size()) <= size) ldlt_.resize(size + 1);
+  return ldlt_[size];
+}
+
+void BoxQpSolver::startAtPieceMinimiser(const BoxQpProblem& p) {
+  // Its clamped variables are usually the active bounds, which saves most of the active-set
+  // iterations of a start at 0 (18 -> 13 in bench_avoidance).
+  const Eigen::Index n = p.b.size();
+  hessian_ = p.H;
+  piece_b_ = p.b;
+  for (Eigen::Index a = 0; a < p.r.size(); ++a) {
+    if (p.r[a] > 0.0) {
+      hessian_ += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
+      piece_b_ += p.weights[a] * p.r[a] * p.G.row(a).transpose();
+    }
+  }
+  if (n > 0) {
+    Eigen::LDLT<Eigen::MatrixXd>& ldlt = factorisation(n);
+    ldlt.compute(hessian_);
+    result_.u = ldlt.solve(piece_b_);
+    clampInPlace(p, &result_.u);
+  } else {
+    result_.u.resize(0);
+  }
+  if (!result_.u.allFinite()) {
+    result_.u.setZero(n);
+    clampInPlace(p, &result_.u);
+  }
+}
+
+const BoxQpResult& BoxQpSolver::solve(const BoxQpProblem& p, const Eigen::VectorXd& start,
+                                      int max_iterations) {
   // Primal active-set method: a working set of variables fixed at a bound; Newton's direction
   // for the others on the current piece of f; an exact line search along it, stopped at the first
   // bound it reaches (which joins the working set); at a minimiser over the free variables the
@@ -114,86 +153,79 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
   check(p);
   const Eigen::Index n = p.b.size();
   const Eigen::Index k = p.r.size();
-  BoxQpResult result;
+  result_.iterations = 0;
+  result_.converged = false;
   if (start.size() == n) {
-    result.u = clamp(start, p);
+    result_.u = start;
+    clampInPlace(p, &result_.u);
   } else {
-    // Default start: the minimiser of the piece of f that 0 lies on, without the bounds, clamped
-    // to them. Its clamped variables are usually the active bounds, which saves most of the
-    // active-set iterations of a start at 0 (18 -> 13 in bench_avoidance).
-    Eigen::MatrixXd h0 = p.H;
-    Eigen::VectorXd b0 = p.b;
-    for (Eigen::Index a = 0; a < k; ++a) {
-      if (p.r[a] > 0.0) {
-        h0 += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
-        b0 += p.weights[a] * p.r[a] * p.G.row(a).transpose();
-      }
-    }
-    result.u = n > 0 ? clamp(h0.ldlt().solve(b0), p) : Eigen::VectorXd();
-    if (!result.u.allFinite()) result.u = clamp(Eigen::VectorXd::Zero(n), p);
+    startAtPieceMinimiser(p);
   }
-  Eigen::VectorXd& u = result.u;
+  Eigen::VectorXd& u = result_.u;
   // Tolerance on the free gradient, relative to the size of its terms (|H u|, |b|, the penalty
   // rows), so that neither units nor a tiny right-hand side stop the iteration early.
   const double h_max = p.H.cwiseAbs().maxCoeff();
   const double relative = 1e-11;
+  row_scale_.resize(k);
+  for (Eigen::Index a = 0; a < k; ++a) row_scale_[a] = p.G.row(a).cwiseAbs().maxCoeff();
   // -1: fixed at lo, +1: fixed at hi, 0: free. Start with the bounds the start point sits on.
-  std::vector<int> fixed(n, 0);
+  fixed_.assign(n, 0);
   for (Eigen::Index j = 0; j < n; ++j) {
     if (p.lo[j] == p.hi[j] || u[j] <= p.lo[j]) {
-      fixed[j] = -1;
+      fixed_[j] = -1;
     } else if (u[j] >= p.hi[j]) {
-      fixed[j] = 1;
+      fixed_[j] = 1;
     }
   }
-  Eigen::VectorXd gradient(n), smooth_gradient(n);
-  Eigen::MatrixXd hessian(n, n);
-  LineDerivative derivative;
-  derivative.s.resize(k);
-  derivative.c.resize(k);
-  derivative.w = p.weights;
-  std::vector<Eigen::Index> free;
-  free.reserve(n);
-  // The Newton step's storage, sized once: an iteration allocates nothing.
-  Eigen::MatrixXd h_free_storage(n, n);
-  Eigen::VectorXd g_free_storage(n), d_free_storage(n), direction(n);
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(n);
-  std::vector<double> breaks;
-  breaks.reserve(k + 2);
+  gradient_.resize(n);
+  smooth_gradient_.resize(n);
+  hessian_.resize(n, n);
+  slack_.resize(k);
+  slope_.resize(k);
+  LineDerivative derivative{0.0, 0.0, slack_, slope_, p.weights};
+  // The Newton step's storage, sized once: an iteration allocates only in the factorisation,
+  // when the number of free variables changes.
+  h_free_.resize(n, n);
+  g_free_.resize(n);
+  d_free_.resize(n);
+  direction_.resize(n);
+  h_direction_.resize(n);
+  free_.reserve(n);
+  breaks_.reserve(k + 2);
   // The penalty rows in the Hessian: it is rebuilt only when they change.
-  std::vector<char> in_hessian(k, 0), active(k, 0);
+  in_hessian_.assign(k, 0);
+  active_.assign(k, 0);
   bool hessian_built = false;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
-    result.iterations = iteration;
-    smooth_gradient = p.H * u - p.b;  // the quadratic's part, reused by the line search
-    gradient = smooth_gradient;
+    result_.iterations = iteration;
+    smooth_gradient_ = p.H * u - p.b;  // the quadratic's part, reused by the line search
+    gradient_ = smooth_gradient_;
     double term_scale = p.b.cwiseAbs().maxCoeff() + h_max * u.cwiseAbs().maxCoeff();
     for (Eigen::Index a = 0; a < k; ++a) {
       const double g_u = p.G.row(a).dot(u);
       const double s = p.r[a] - g_u;
-      derivative.s[a] = s;
-      active[a] = s > 0.0;
+      slack_[a] = s;
+      active_[a] = s > 0.0;
       if (s > 0.0) {
-        gradient -= p.weights[a] * s * p.G.row(a).transpose();
-        term_scale +=
-            p.weights[a] * p.G.row(a).cwiseAbs().maxCoeff() * (std::abs(p.r[a]) + std::abs(g_u));
+        gradient_ -= p.weights[a] * s * p.G.row(a).transpose();
+        term_scale += p.weights[a] * row_scale_[a] * (std::abs(p.r[a]) + std::abs(g_u));
       }
     }
-    if (!hessian_built || active != in_hessian) {
-      hessian = p.H;
+    if (!hessian_built || active_ != in_hessian_) {
+      hessian_ = p.H;
       for (Eigen::Index a = 0; a < k; ++a) {
-        if (active[a]) hessian += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
+        if (active_[a]) hessian_ += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
       }
-      in_hessian = active;
+      in_hessian_ = active_;
       hessian_built = true;
     }
     const double tolerance = relative * term_scale;
-    free.clear();
+    free_.clear();
     double free_gradient = 0.0;
     for (Eigen::Index j = 0; j < n; ++j) {
-      if (fixed[j] == 0) {
-        free.push_back(j);
-        free_gradient = std::max(free_gradient, std::abs(gradient[j]));
+      if (fixed_[j] == 0) {
+        free_.push_back(j);
+        free_gradient = std::max(free_gradient, std::abs(gradient_[j]));
       }
     }
     if (free_gradient <= tolerance) {
@@ -201,37 +233,38 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
       Eigen::Index release = -1;
       double worst = tolerance;
       for (Eigen::Index j = 0; j < n; ++j) {
-        if (fixed[j] == 0 || p.lo[j] == p.hi[j]) continue;
-        const double inward = fixed[j] < 0 ? -gradient[j] : gradient[j];
+        if (fixed_[j] == 0 || p.lo[j] == p.hi[j]) continue;
+        const double inward = fixed_[j] < 0 ? -gradient_[j] : gradient_[j];
         if (inward > worst) {
           worst = inward;
           release = j;
         }
       }
       if (release < 0) {
-        result.converged = true;
-        return result;
+        result_.converged = true;
+        return result_;
       }
-      fixed[release] = 0;
+      fixed_[release] = 0;
       continue;
     }
-    const Eigen::Index nf = static_cast<Eigen::Index>(free.size());
-    auto h_free = h_free_storage.topLeftCorner(nf, nf);
-    auto g_free = g_free_storage.head(nf);
-    auto d_free = d_free_storage.head(nf);
+    const Eigen::Index nf = static_cast<Eigen::Index>(free_.size());
+    auto h_free = h_free_.topLeftCorner(nf, nf);
+    auto g_free = g_free_.head(nf);
+    auto d_free = d_free_.head(nf);
     for (Eigen::Index i = 0; i < nf; ++i) {
-      g_free[i] = gradient[free[i]];
-      for (Eigen::Index j = 0; j < nf; ++j) h_free(i, j) = hessian(free[i], free[j]);
+      g_free[i] = gradient_[free_[i]];
+      for (Eigen::Index j = 0; j < nf; ++j) h_free(i, j) = hessian_(free_[i], free_[j]);
     }
+    Eigen::LDLT<Eigen::MatrixXd>& ldlt = factorisation(nf);
     ldlt.compute(h_free);
     d_free = ldlt.solve(g_free);
     d_free = -d_free;
-    direction.setZero();
+    direction_.setZero();
     double alpha_max = std::numeric_limits<double>::infinity();
     Eigen::Index blocking = -1;
     for (Eigen::Index i = 0; i < nf; ++i) {
-      const Eigen::Index j = free[i];
-      direction[j] = d_free[i];
+      const Eigen::Index j = free_[i];
+      direction_[j] = d_free[i];
       const double room = d_free[i] > 0.0   ? (p.hi[j] - u[j]) / d_free[i]
                           : d_free[i] < 0.0 ? (p.lo[j] - u[j]) / d_free[i]
                                             : std::numeric_limits<double>::infinity();
@@ -240,17 +273,18 @@ BoxQpResult solveBoxQp(const BoxQpProblem& p, const Eigen::VectorXd& start, int 
         blocking = j;
       }
     }
-    derivative.linear = direction.dot(smooth_gradient);
-    derivative.curvature = direction.dot(p.H * direction);
-    for (Eigen::Index a = 0; a < k; ++a) derivative.c[a] = p.G.row(a).dot(direction);
-    const double alpha = exactStep(derivative, alpha_max, &breaks);
-    u = clamp(u + alpha * direction, p);
+    derivative.linear = direction_.dot(smooth_gradient_);
+    h_direction_.noalias() = p.H * direction_;
+    derivative.curvature = direction_.dot(h_direction_);
+    for (Eigen::Index a = 0; a < k; ++a) slope_[a] = p.G.row(a).dot(direction_);
+    const double alpha = exactStep(derivative, alpha_max, &breaks_);
+    u = (u + alpha * direction_).cwiseMax(p.lo).cwiseMin(p.hi);
     if (blocking >= 0 && alpha >= alpha_max) {
-      fixed[blocking] = direction[blocking] > 0.0 ? 1 : -1;
-      u[blocking] = fixed[blocking] > 0 ? p.hi[blocking] : p.lo[blocking];
+      fixed_[blocking] = direction_[blocking] > 0.0 ? 1 : -1;
+      u[blocking] = fixed_[blocking] > 0 ? p.hi[blocking] : p.lo[blocking];
     }
   }
-  return result;
+  return result_;
 }
 
 }  // namespace continuum_navigation

@@ -37,8 +37,8 @@ Eigen::VectorXd QpCombination::command(const Eigen::VectorXd& estimated_state, d
     qp_.H = lambda2 * Eigen::MatrixXd::Identity(m, m);
     qp_.b = Eigen::VectorXd::Zero(m);
     qp_.weights = Eigen::VectorXd::Ones(rows);
-    const Eigen::VectorXd u_1 = solveBoxQp(qp_).u;
-    qp_.r = qp_.G * u_1;
+    repulsion_only_ = solver_.solve(qp_).u;
+    qp_.r.noalias() = qp_.G * repulsion_only_;
   }
   const Eigen::Matrix3Xd& j_e = terms.jacobians[0];
   qp_.H = j_e.transpose() * j_e + lambda2 * Eigen::MatrixXd::Identity(m, m);
@@ -50,7 +50,7 @@ Eigen::VectorXd QpCombination::command(const Eigen::VectorXd& estimated_state, d
   }
   qp_.weights = Eigen::VectorXd::Constant(rows, p.repulsion_weight);
   // Cold start: the minimiser is unique, and the step does not depend on the previous one.
-  const Eigen::VectorXd u = solveBoxQp(qp_).u;
+  const Eigen::VectorXd u = solver_.solve(qp_).u;
   for (Eigen::Index a = 0; a < rows; ++a) {
     // The part of u that moves PSP a along its gradient.
     const Eigen::VectorXd g = qp_.G.row(a).transpose();

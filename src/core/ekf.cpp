@@ -453,7 +453,8 @@ void Ekf::gate() {
   if (!(gate_threshold_ > 0.0)) return;
   const int n = numSegments();
   gate_streak_.resize(n, 0);
-  std::vector<int> kept;
+  std::vector<int>& kept = kept_rows_;
+  kept.clear();
   bool reacquired = false;
   for (const int i : rows_) {
     const Eigen::Vector3d nu = innovation_.segment<3>(3 * i);
@@ -480,7 +481,7 @@ void Ekf::gate() {
     kept.push_back(i);
   }
   const bool dropped = kept.size() != rows_.size();
-  rows_ = kept;
+  rows_.swap(kept);
   if (reacquired) {
     priorProducts();  // P has grown
     for (std::size_t r = 0; r < rows_.size(); ++r) {

@@ -25,7 +25,8 @@ void LookAhead::setObstacles(const std::vector<Obstacle>& obstacles, CollisionWo
   for (const Obstacle& obstacle : obstacles) {
     first_piece_.push_back(count);
     if (obstacle.moves()) {
-      for (const Obstacle& piece : obstacle.sweptVolume(horizon_)) put(piece);
+      obstacle.sweptVolume(horizon_, &pieces_);
+      for (const Obstacle& piece : pieces_) put(piece);
     } else {
       put(obstacle);  // a resting obstacle sweeps only itself
     }

@@ -137,6 +137,12 @@ Obstacle Obstacle::at(double t) const {
 }
 
 std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
+  std::vector<Obstacle> pieces;
+  sweptVolume(horizon, &pieces);
+  return pieces;
+}
+
+void Obstacle::sweptVolume(double horizon, std::vector<Obstacle>* pieces) const {
   if (!std::isfinite(horizon) || horizon < 0.0) {
     throw std::invalid_argument("swept volume horizon = " + validation::formatValue(horizon) +
                                 " is out of range: expected [0, inf)");
@@ -145,7 +151,11 @@ std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
   // A sphere looks the same at any rotation.
   const bool rotates = shape != ObstacleShape::SPHERE && horizon * angular_velocity.norm() > 0.0;
   const double length = travel.norm();
-  if (length == 0.0 && !rotates) return {*this};
+  if (length == 0.0 && !rotates) {
+    pieces->resize(1);
+    pieces->front() = *this;
+    return;
+  }
   const Eigen::Vector3d start = pose.translation();
   if (!rotates && (shape == ObstacleShape::SPHERE || shape == ObstacleShape::CAPSULE)) {
     const Eigen::Vector3d axis =
@@ -154,15 +164,18 @@ std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
         shape == ObstacleShape::SPHERE || travel.cross(axis).norm() <= 1e-12 * length;
     if (along_axis) {
       const double base_length = shape == ObstacleShape::SPHERE ? 0.0 : dimensions[1];
-      Obstacle swept = *this;
+      const double radius = dimensions[0];
+      pieces->resize(1);
+      Obstacle& swept = pieces->front();
+      swept = *this;
       swept.shape = ObstacleShape::CAPSULE;
-      swept.dimensions = {dimensions[0], base_length + length};
+      swept.dimensions.assign({radius, base_length + length});
       swept.pose = Eigen::Isometry3d::Identity();
       swept.pose.linear() =
           Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis).toRotationMatrix();
       swept.pose.translation() = start + 0.5 * travel;
       swept.angular_velocity.setZero();
-      return {swept};
+      return;
     }
   }
   // Copies at evenly spaced instants; a rotating shape moves its far points by about
@@ -172,13 +185,12 @@ std::vector<Obstacle> Obstacle::sweptVolume(double horizon) const {
   // Clamped before the conversion, which a fast obstacle's count would overflow (NaN: one).
   const double wanted = std::ceil(motion / std::max(bound, 1e-9));
   const int intervals = wanted >= 8.0 ? 8 : wanted >= 1.0 ? static_cast<int>(wanted) : 1;
-  std::vector<Obstacle> copies;
-  copies.reserve(intervals + 1);
+  pieces->resize(intervals + 1);
   for (int k = 0; k <= intervals; ++k) {
-    copies.push_back(at(reference_time + horizon * k / intervals));
-    if (!id.empty()) copies.back().id = id + "/" + std::to_string(k);
+    Obstacle& copy = (*pieces)[k];
+    copy = at(reference_time + horizon * k / intervals);
+    if (!id.empty()) copy.id = id + "/" + std::to_string(k);
   }
-  return copies;
 }
 
 double Obstacle::boundingRadius() const {

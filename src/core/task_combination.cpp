@@ -22,6 +22,7 @@ std::unique_ptr<TaskCombination> makeTaskCombination(const AvoidanceParameters& 
 
 std::vector<std::size_t> activeObstacles(AvoidanceDiagnostics* diag, Eigen::Index m) {
   std::vector<std::size_t> active;
+  active.reserve(diag->obstacles.size());
   for (std::size_t i = 0; i < diag->obstacles.size(); ++i) {
     diag->obstacles[i].tendon_velocity = Eigen::VectorXd::Zero(m);
     if (diag->obstacles[i].active) active.push_back(i);

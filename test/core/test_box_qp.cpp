@@ -58,6 +58,21 @@ Eigen::MatrixXd randomSpd(std::mt19937& rng, int n) {
   for (int i = 0; i < a.size(); ++i) a.data()[i] = normal(rng);
   return a * a.transpose() + 1e-2 * Eigen::MatrixXd::Identity(n, n);
 }
+
+// n variables in random boxes around 0, k penalty rows with weights over four decades.
+BoxQpProblem randomProblem(std::mt19937& rng, int n, int k) {
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  BoxQpProblem p;
+  p.H = randomSpd(rng, n);
+  p.b = Eigen::VectorXd::NullaryExpr(n, [&] { return 3.0 * normal(rng); });
+  p.G = Eigen::MatrixXd::NullaryExpr(k, n, [&] { return normal(rng); });
+  p.r = Eigen::VectorXd::NullaryExpr(k, [&] { return normal(rng); });
+  p.weights = Eigen::VectorXd::NullaryExpr(k, [&] { return std::pow(10.0, 4.0 * uni(rng)); });
+  p.lo = Eigen::VectorXd::NullaryExpr(n, [&] { return -uni(rng); });
+  p.hi = Eigen::VectorXd::NullaryExpr(n, [&] { return uni(rng); });
+  return p;
+}
 }  // namespace
 
 TEST(BoxQp, WideBoundsGiveTheUnconstrainedMinimiser) {
@@ -130,18 +145,10 @@ TEST(BoxQp, LargeWeightApproachesTheHardInequality) {
 TEST(BoxQp, RandomProblemsAreOptimal) {
   // KKT at the solution, and no random feasible point does better.
   std::mt19937 rng(7);
-  std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
     const int n = 9, k = trial % 4;
-    BoxQpProblem p;
-    p.H = randomSpd(rng, n);
-    p.b = Eigen::VectorXd::NullaryExpr(n, [&] { return 3.0 * normal(rng); });
-    p.G = Eigen::MatrixXd::NullaryExpr(k, n, [&] { return normal(rng); });
-    p.r = Eigen::VectorXd::NullaryExpr(k, [&] { return normal(rng); });
-    p.weights = Eigen::VectorXd::NullaryExpr(k, [&] { return std::pow(10.0, 4.0 * uni(rng)); });
-    p.lo = Eigen::VectorXd::NullaryExpr(n, [&] { return -uni(rng); });
-    p.hi = Eigen::VectorXd::NullaryExpr(n, [&] { return uni(rng); });
+    BoxQpProblem p = randomProblem(rng, n, k);
     p.hi[0] = p.lo[0];  // a fixed variable
     const BoxQpResult r = solveBoxQp(p);
     ASSERT_TRUE(r.converged) << "trial " << trial;
@@ -160,6 +167,34 @@ TEST(BoxQp, RandomProblemsAreOptimal) {
     EXPECT_TRUE(warm.converged) << "trial " << trial;
     EXPECT_LT((warm.u - r.u).norm(), 1e-7 * (1.0 + r.u.norm())) << "trial " << trial;
   }
+}
+
+TEST(BoxQp, AKeptSolverGivesAFreshSolversResultToTheBit) {
+  // One solver over problems of changing size and row count (its storage and factorisations
+  // reused, some of them sized for a larger problem): the result of solveBoxQp() exactly.
+  std::mt19937 rng(11);
+  BoxQpSolver solver;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 1 + trial % 9, k = (trial / 3) % 4;
+    const BoxQpProblem p = randomProblem(rng, n, k);
+    const BoxQpResult fresh = solveBoxQp(p);
+    const BoxQpResult& kept = solver.solve(p);
+    ASSERT_EQ(kept.u.size(), n);
+    for (int j = 0; j < n; ++j) EXPECT_EQ(kept.u[j], fresh.u[j]) << "trial " << trial;
+    EXPECT_EQ(kept.iterations, fresh.iterations) << "trial " << trial;
+    EXPECT_EQ(kept.converged, fresh.converged) << "trial " << trial;
+    // A warm start as well.
+    const BoxQpResult fresh_warm = solveBoxQp(p, p.hi);
+    const BoxQpResult& kept_warm = solver.solve(p, p.hi);
+    for (int j = 0; j < n; ++j) EXPECT_EQ(kept_warm.u[j], fresh_warm.u[j]) << "trial " << trial;
+  }
+  // An error leaves the solver usable.
+  BoxQpProblem bad = boxOnly(Eigen::MatrixXd::Identity(2, 2), Eigen::VectorXd::Ones(2), 1.0);
+  bad.lo[0] = 2.0;
+  EXPECT_THROW(solver.solve(bad), std::invalid_argument);
+  const BoxQpProblem good =
+      boxOnly(Eigen::MatrixXd::Identity(2, 2), Eigen::VectorXd::Constant(2, 0.5), 1.0);
+  EXPECT_TRUE(solver.solve(good).u.isApprox(Eigen::VectorXd::Constant(2, 0.5)));
 }
 
 TEST(BoxQp, RejectsBadProblems) {

@@ -75,6 +75,18 @@ TEST(Obstacle, BoundingRadius) {
   EXPECT_DOUBLE_EQ(o.boundingRadius(), 0.07);
 }
 
+namespace {
+// A 2 cm cube moving at 3 cm/s along x.
+Obstacle movingBox() {
+  Obstacle box;
+  box.id = "box";
+  box.shape = ObstacleShape::BOX;
+  box.dimensions = {0.02, 0.02, 0.02};
+  box.linear_velocity = {0.03, 0.0, 0.0};
+  return box;
+}
+}  // namespace
+
 TEST(Obstacle, SweptVolumeOfASphereIsTheCapsuleAlongItsPath) {
   const Obstacle o = Obstacle::sphere("s", 0.01, {0.1, 0.0, 0.2}, {0.0, -0.02, 0.0}, 1.0);
   const std::vector<Obstacle> swept = o.sweptVolume(1.5);
@@ -103,12 +115,33 @@ TEST(Obstacle, SweptVolumeOfASphereIsTheCapsuleAlongItsPath) {
   EXPECT_NEAR(rod_swept[0].dimensions[1], 0.06, 1e-12);
 }
 
+TEST(Obstacle, SweptVolumeIntoKeptStorageIsTheSame) {
+  // Pieces assigned into a vector that held other pieces (more, fewer, other shapes and ids)
+  // equal the returned ones.
+  Obstacle box = movingBox();
+  const Obstacle sphere = Obstacle::sphere("s", 0.01, {0.1, 0.0, 0.2}, {0.0, -0.02, 0.0}, 1.0);
+  const Obstacle resting = Obstacle::sphere("rest", 0.02, {0.0, 0.1, 0.0});
+  std::vector<Obstacle> kept(5, box);
+  const std::vector<const Obstacle*> sequence = {&sphere, &box, &resting, &sphere, &box};
+  for (const Obstacle* o : sequence) {
+    o->sweptVolume(1.0, &kept);
+    const std::vector<Obstacle> returned = o->sweptVolume(1.0);
+    ASSERT_EQ(kept.size(), returned.size()) << o->id;
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      EXPECT_EQ(kept[k].id, returned[k].id);
+      EXPECT_EQ(kept[k].shape, returned[k].shape);
+      EXPECT_EQ(kept[k].dimensions, returned[k].dimensions);
+      EXPECT_TRUE(kept[k].pose.isApprox(returned[k].pose, 0.0)) << o->id << " " << k;
+      EXPECT_EQ(kept[k].linear_velocity, returned[k].linear_velocity);
+      EXPECT_EQ(kept[k].angular_velocity, returned[k].angular_velocity);
+      EXPECT_EQ(kept[k].reference_time, returned[k].reference_time);
+    }
+  }
+  EXPECT_THROW(sphere.sweptVolume(-1.0, &kept), std::invalid_argument);
+}
+
 TEST(Obstacle, SweptVolumeOfOtherShapesIsCoveredByCopies) {
-  Obstacle box;
-  box.id = "box";
-  box.shape = ObstacleShape::BOX;
-  box.dimensions = {0.02, 0.02, 0.02};
-  box.linear_velocity = {0.03, 0.0, 0.0};
+  Obstacle box = movingBox();
   // 3 cm travel, bounding radius 1.73 cm: two intervals, three copies at 0, 1.5 and 3 cm.
   const std::vector<Obstacle> copies = box.sweptVolume(1.0);
   ASSERT_EQ(copies.size(), 3u);
