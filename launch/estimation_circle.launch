@@ -36,6 +36,7 @@
   <arg name="sensor_offset_y" default=""/>
   <arg name="sensor_offset_z" default=""/>
   <arg name="nodelet" default="false"/>
+  <arg name="nodelet_shared_thread" default="true"/>
   <arg name="cosserat_config" default="$(find continuum_navigation)/config/cosserat.yaml"/>
   <arg name="workspace" default="false"/>
   <include file="$(find continuum_navigation)/launch/include/simulation.launch" pass_all_args="true">

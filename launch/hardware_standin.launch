@@ -28,6 +28,8 @@
   <arg name="config_dir" default="$(find continuum_navigation)/config"/>
   <arg name="nodelet" default="false"
        doc="phase run: pose_estimator and avoidance_controller as nodelets of one manager (docs/ros.md#nodelets)"/>
+  <arg name="nodelet_shared_thread" default="true"
+       doc="with nodelet:=true, the two nodelets on one thread of their own (false: the manager's worker threads)"/>
   <arg name="calibrate" value="$(eval phase == 'calibrate')"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -85,7 +87,9 @@
   </node>
   <group unless="$(arg calibrate)">
     <node if="$(arg nodelet)" name="continuum_navigation_manager" pkg="nodelet" type="nodelet"
-          args="manager" output="$(arg output)"/>
+          args="manager" output="$(arg output)">
+      <param name="shared_thread" value="$(arg nodelet_shared_thread)"/>
+    </node>
     <node name="pose_estimator" pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
           type="$(eval 'nodelet' if nodelet else 'pose_estimator')"
           args="$(eval 'load continuum_navigation/PoseEstimator continuum_navigation_manager' if nodelet else '')"

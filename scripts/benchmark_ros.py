@@ -13,13 +13,15 @@ CPU and memory per node.
         two transports;
       * CPU: utime + stime of /proc/<pid>/stat of each node over the window / window length;
       * memory: VmRSS of /proc/<pid>/status sampled every 0.5 s (maximum) and VmHWM at the end.
-  scripts/benchmark_ros.py fast [--duration 120]
+  scripts/benchmark_ros.py fast [--duration 120] [--no-probe]
       Runs the same scenario in simulated time as fast as possible (sim_time:=true speed:=0) and
       checks end to end with this probe: the tracker frames' header seq has no gap and every
       frame's stamp comes back on a command (the estimator stamps its estimate, the controller
       its command, with the frame's stamp); the plant's own count of steps without a command is
       printed too. Speed-up = simulated time between the first and last command / wall time
-      between their receipt by this probe.
+      between their receipt by this probe. With --no-probe nothing subscribes: the speed-up and
+      the steps without a command are the plant's own (its closing line), without the probe's
+      cost (a Python subscriber to two messages per step).
 
 Options of both modes:
   --load N          N busy-loop processes (nice 0) compete for the cores during the run, to
@@ -29,7 +31,9 @@ Options of both modes:
                     node_prefix:="chrt -f P"; needs root or CAP_SYS_NICE) and run this probe at
                     the same priority, so that its receive timestamps are not delayed by the load;
   --nodelet         the three nodes as nodelets of one manager (nodelet:=true): CPU and memory
-                    are the manager process's, all three together.
+                    are the manager process's, all three together;
+  --worker-threads  with --nodelet, the nodelets on the manager's worker threads
+                    (nodelet_shared_thread:=false) instead of the one thread they share.
 
 Each run uses its own ROS master on a free port. Results are printed as JSON (one line, prefix
 RESULT) and a readable summary.
@@ -37,6 +41,7 @@ RESULT) and a readable summary.
 import argparse
 import json
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -69,6 +74,8 @@ def start_pipeline(options, args, log_path):
         args = args + ["node_prefix:=chrt -f %d" % options.realtime_priority]
     if options.nodelet:
         args = args + ["nodelet:=true"]
+        if options.worker_threads:
+            args = args + ["nodelet_shared_thread:=false"]
     port = free_port()
     os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
     os.environ["ROS_HOSTNAME"] = "localhost"
@@ -223,21 +230,55 @@ def realtime(options):
     return result
 
 
+def plant_summary(log_path):
+    """The plant simulator's closing line from the launch log, and its numbers."""
+    line = None
+    with open(log_path) as f:
+        for text in f:
+            if "steps without a command" in text:
+                line = text.strip().split("]: ", 1)[-1].replace("\x1b[0m", "")
+    if line is None:
+        return None, {}
+    found = re.search(r"finished after ([0-9.]+) s \((\d+) steps\) in ([0-9.]+) s wall .*"
+                      r", (\d+) steps without a command", line)
+    if not found:
+        return line, {}
+    simulated, steps, wall, missed = found.groups()
+    return line, {"simulated_s": float(simulated), "steps": int(steps), "wall_s": float(wall),
+                  "steps_without_command": int(missed)}
+
+
 def fast(options):
-    import rospy
     log = tempfile.NamedTemporaryFile(prefix="benchmark_fast_", suffix=".log", delete=False)
     launch = start_pipeline(
         options, ["sim_time:=true", "speed:=0", "duration:=%g" % options.duration], log.name)
+    probe = None
     try:
         wait_for_master()
-        probe_priority(options)
-        rospy.init_node("benchmark", anonymous=False, disable_signals=True)
-        probe = Probe()
+        if not options.no_probe:
+            import rospy
+            probe_priority(options)
+            rospy.init_node("benchmark", anonymous=False, disable_signals=True)
+            probe = Probe()
         launch.wait(timeout=600)
     finally:
         if launch.poll() is None:
             launch.send_signal(subprocess.signal.SIGINT)
             launch.wait(timeout=30)
+    plant, numbers = plant_summary(log.name)
+    if probe is None:
+        # The plant's own account: its wall time, and every step that waited out the lock-step
+        # timeout instead of receiving its command.
+        wall, simulated = numbers.get("wall_s", float("nan")), numbers.get("simulated_s", 0.0)
+        result = {"mode": "fast", "probe": False, "simulated_s": simulated, "wall_s": wall,
+                  "speedup": simulated / wall if wall > 0 else float("nan"),
+                  "steps_without_command": numbers.get("steps_without_command"),
+                  "plant_summary": plant, "log": log.name}
+        print("simulated %.1f s in %.2f s wall (the plant's clock): %.1fx real time; %s steps "
+              "without a command" % (simulated, wall, result["speedup"],
+                                     result["steps_without_command"]))
+        print("plant: %s" % plant)
+        return result
     wall = probe.last_command[0] - probe.first_command[0]
     simulated = probe.last_command[1] - probe.first_command[1]
     # End to end: every tracker frame this probe saw (seq without a gap) has its command (same
@@ -246,15 +287,13 @@ def fast(options):
     gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
     commands = set(probe.command_stamps)
     without = sum(1 for _, stamp in probe.tracker_seqs[:-1] if stamp not in commands)
-    plant = None
-    with open(log.name) as f:
-        for line in f:
-            if "steps without a command" in line:
-                plant = line.strip().split("]: ", 1)[-1].replace("\x1b[0m", "")
-    result = {"mode": "fast", "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
+    result = {"mode": "fast", "probe": True, "simulated_s": round(simulated, 3),
+              "wall_s": round(wall, 3),
               "speedup": simulated / wall if wall > 0 else float("nan"),
               "tracker_frames": len(seqs), "tracker_seq_gaps": gaps, "commands": probe.commands,
-              "frames_without_command": without, "plant_summary": plant, "log": log.name}
+              "frames_without_command": without,
+              "steps_without_command": numbers.get("steps_without_command"),
+              "plant_summary": plant, "log": log.name}
     print("simulated %.1f s in %.2f s wall: %.1fx real time; %d tracker frames (%d seq gaps), "
           "%d commands, %d frames without their command" % (
               simulated, wall, result["speedup"], len(seqs), gaps, probe.commands, without))
@@ -292,6 +331,9 @@ def main():
     rt.add_argument("--warmup", type=float, default=5.0, help="wait before measuring [s]")
     fa = sub.add_parser("fast")
     fa.add_argument("--duration", type=float, default=120.0, help="simulated duration [s]")
+    fa.add_argument("--no-probe", action="store_true",
+                    help="no probe subscribed: the speed-up and the steps without a command "
+                         "from the plant simulator's own closing line")
     for p in (rt, fa):
         p.add_argument("--load", type=int, default=0, help="busy-loop processes during the run")
         p.add_argument("--realtime-priority", type=int, default=0,
@@ -299,7 +341,11 @@ def main():
         p.add_argument("--nodelet", action="store_true",
                        help="the three nodes as nodelets of one manager (nodelet:=true); CPU "
                             "and memory are then the manager's, all three together")
+        p.add_argument("--worker-threads", action="store_true",
+                       help="with --nodelet: the manager's worker threads, not the shared thread")
     options = parser.parse_args()
+    if options.worker_threads and not options.nodelet:
+        parser.error("--worker-threads needs --nodelet")
     if options.realtime_priority:
         # Fails here, before anything starts, without the privilege; the probe takes the priority
         # only after roslaunch and the load have started (children inherit the policy).
@@ -314,6 +360,7 @@ def main():
     result["load_processes"] = options.load
     result["realtime_priority"] = options.realtime_priority
     result["nodelet"] = options.nodelet
+    result["worker_threads"] = options.worker_threads
     result["loadavg_before"] = load
     result["loadavg_after"] = os.getloadavg()
     result["command"] = " ".join(["scripts/benchmark_ros.py"] + sys.argv[1:])

@@ -59,6 +59,8 @@
        doc="run plant_simulator, pose_estimator and avoidance_controller as nodelets in one manager process (messages passed as shared pointers, docs/ros.md#nodelets)"/>
   <arg name="nodelet_manager" default="continuum_navigation_manager" doc="with nodelet:=true, the manager's name"/>
   <arg name="nodelet_threads" default="2" doc="with nodelet:=true, the manager's worker threads"/>
+  <arg name="nodelet_shared_thread" default="true"
+       doc="with nodelet:=true, run the three nodelets on one thread of their own, one step after the other without a thread switch (false: on the manager's worker threads; docs/ros.md#nodelets)"/>
   <arg name="node_prefix" default=""
        doc="launch-prefix of the three nodes, e.g. 'chrt -f 50' for real-time priority (root or CAP_SYS_NICE)"/>
   <arg name="workspace" default="false"
@@ -89,6 +91,7 @@
         args="manager" required="true" output="$(arg output)" machine="$(arg plant_machine)"
         launch-prefix="$(arg node_prefix)">
     <param name="num_worker_threads" value="$(arg nodelet_threads)"/>
+    <param name="shared_thread" value="$(arg nodelet_shared_thread)"/>
   </node>
 
   <node if="$(arg plant)" name="plant_simulator"

@@ -2,12 +2,47 @@
 
 #include <tf2_eigen/tf2_eigen.h>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <atomic>
 #include <cmath>
-
+#include <cstdint>
 #include <limits>
 
 namespace continuum_navigation {
 namespace ros_glue {
+
+namespace {
+/// The highest ROS time [ns] receiptTime() and fromAbandonedTimeLine() have seen in this process
+/// (one clock for every node of a nodelet manager).
+std::atomic<std::int64_t> highest_clock_ns{0};
+
+/// ros::Time::now(), noted in highest_clock_ns; *highest: the highest time seen [s].
+ros::Time noteClock(double* highest) {
+  const ros::Time now = ros::Time::now();
+  const std::int64_t ns = static_cast<std::int64_t>(now.toNSec());
+  std::int64_t seen = highest_clock_ns.load();
+  while (ns > seen && !highest_clock_ns.compare_exchange_weak(seen, ns)) {
+  }
+  *highest = 1e-9 * static_cast<double>(std::max(ns, seen));
+  return now;
+}
+}  // namespace
+
+ros::Time receiptTime(const ros::Time& stamp) {
+  if (!ros::Time::isSimTime()) return ros::Time::now();
+  double highest = 0.0;
+  const ros::Time now = noteClock(&highest);
+  const double t = stamp.toSec(), t_now = now.toSec();
+  return t > t_now && !leavesTimeLine(t, t_now, highest) ? stamp : now;
+}
+
+bool fromAbandonedTimeLine(const ros::Time& stamp) {
+  if (!ros::Time::isSimTime()) return false;
+  double highest = 0.0;
+  const ros::Time now = noteClock(&highest);
+  return leavesTimeLine(stamp.toSec(), now.toSec(), highest);
+}
+
 namespace {
 
 bool fail(std::string* reason, const std::string& text) {

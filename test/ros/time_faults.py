@@ -10,6 +10,10 @@ arm every 25 ms) and the clock (5 ms steps at real-time pace, as watchdog.py). `
   estimator restarts and re-converges at once instead of dropping 10 s of frames; the controller
   forgets the old time line (no command stamped in it after the jump) and commands again; both
   keep publishing diagnostics.
+- `clock_lag`: every frame is stamped 3 s ahead of the clock, which never jumps back (the nodes'
+  /clock falling behind a lock step that runs fast). The estimator answers every frame with its
+  stamp and the controller commands on them: a lead beyond the highest time the clock has shown
+  is a lagging clock, not a time line the clock has left.
 """
 import os
 import sys
@@ -27,6 +31,7 @@ from watchdog import (DT, LATENCY, STRAIGHT_TIPS, Recorder, WatchdogCase,  # noq
 
 PKG = "continuum_navigation"
 JUMP = 10.0  # [s]
+LAG = 3.0  # [s], more than the 2 s a clock may lag before the lead alone says "abandoned"
 
 
 class TimeRecorder(Recorder):
@@ -172,8 +177,29 @@ class Loop(TimeCase):
                           DiagnosticStatus.OK, "commanding")
 
 
+class ClockLag(TimeCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.start(1.0)
+        cls.phases["lagging clock"] = cls.recorder.run(3.0, cls.frames(LAG))
+        time.sleep(0.3)
+
+    def test_estimator_answers_frames_ahead_of_its_clock(self):
+        estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["lagging clock"])
+        self.assertGreater(len(estimates), 0.9 * 3.0 / DT)
+        # Stamped with their frames, LAG ahead of the clock (arrival lags it by a frame or two).
+        late = [(a, s) for a, s, _ in estimates if not -0.1 < s - LAG - a <= 1e-6]
+        self.assertEqual(late, [], "estimates not stamped LAG ahead of their arrival")
+        self.assertStatus("pose_estimator", "pose estimation", "lagging clock",
+                          DiagnosticStatus.OK, "segments estimated", within=3.0)
+
+    def test_controller_commands_on_them(self):
+        self.assertMovesOnArrival("lagging clock", after=1.0)
+
+
 if __name__ == "__main__":
     rospy.init_node("time_faults_test")
     case = rospy.get_param("~case")
-    rostest.rosrun(PKG, "time_faults_" + case, {"stamp_jump": StampJump, "loop": Loop}[case],
+    rostest.rosrun(PKG, "time_faults_" + case, {"stamp_jump": StampJump, "loop": Loop,
+                                                  "clock_lag": ClockLag}[case],
                    sys.argv)

@@ -34,30 +34,38 @@ inline double secondsBetween(const ros::Time& later, const ros::Time& earlier) {
 }
 
 /// How far [s] a node's simulated clock can lag the stamps of the messages it receives: roscpp
-/// takes /clock in its own thread, which under load falls behind by tens of steps.
+/// takes /clock in its own thread, which under load falls behind by tens of steps. A stamp
+/// further ahead is a lagging clock only if it also lies beyond the highest time the clock has
+/// shown (leavesTimeLine()).
 constexpr double kMaxClockLag = 2.0;
+
+/**
+ * @brief Whether a stamp [s] ahead of the local clock now [s] belongs to a time line the clock has
+ *        left: it leads by more than kMaxClockLag and lies within kMaxClockLag of the highest time
+ *        [s] the clock has shown, as a message sent before the clock jumped back does. A stamp
+ *        beyond both is the clock lagging, however far (a starved /clock thread while a lock
+ *        step runs at hundreds of steps per second).
+ */
+inline bool leavesTimeLine(double stamp, double now, double highest) {
+  return stamp - now > kMaxClockLag && stamp <= highest + kMaxClockLag;
+}
 
 /**
  * @brief The ROS time at which a message stamped `stamp` counts as received.
  *
- * In simulated time every stamp is on the one /clock, so a stamp ahead of the local clock by at
- * most kMaxClockLag says the local clock lags, and the stamp is used. In wall time, or for any
- * other stamp: ros::Time::now().
+ * In simulated time every stamp is on the one /clock, so a stamp ahead of the local clock (and
+ * not of a time line it has left, leavesTimeLine()) says the local clock lags, and the stamp is
+ * used. In wall time, or for any other stamp: ros::Time::now().
  */
-inline ros::Time receiptTime(const ros::Time& stamp) {
-  const ros::Time now = ros::Time::now();
-  const double lead = secondsBetween(stamp, now);
-  return ros::Time::isSimTime() && lead > 0.0 && lead <= kMaxClockLag ? stamp : now;
-}
+ros::Time receiptTime(const ros::Time& stamp);
 
 /**
- * @brief In simulated time, whether a stamp lies more than kMaxClockLag ahead of the local
- *        clock: a message of a time line the clock has left (it jumped back, e.g. a restarted
- *        simulation), which must not be answered (its answer would carry that future stamp).
+ * @brief In simulated time, whether a message stamped `stamp` belongs to a time line the local
+ *        clock has left (it jumped back, e.g. a restarted simulation; leavesTimeLine() against
+ *        the highest ROS time this process has seen here), which must not be answered (its
+ *        answer would carry that future stamp).
  */
-inline bool fromAbandonedTimeLine(const ros::Time& stamp) {
-  return ros::Time::isSimTime() && secondsBetween(stamp, ros::Time::now()) > kMaxClockLag;
-}
+bool fromAbandonedTimeLine(const ros::Time& stamp);
 
 geometry_msgs::Point toPoint(const Eigen::Vector3d& p);
 geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v);
