@@ -13,7 +13,9 @@ arm every 25 ms) and the clock (5 ms steps at real-time pace, as watchdog.py). `
 - `clock_lag`: every frame is stamped 3 s ahead of the clock, which never jumps back (the nodes'
   /clock falling behind a lock step that runs fast). The estimator answers every frame with its
   stamp and the controller commands on them: a lead beyond the highest time the clock has shown
-  is a lagging clock, not a time line the clock has left.
+  is a lagging clock, not a time line the clock has left. Then the frames carry wall-clock
+  stamps (a driver that ignores /use_sim_time): no lagging clock explains that lead, and neither
+  node answers them.
 """
 import os
 import sys
@@ -182,7 +184,15 @@ class ClockLag(TimeCase):
     def setUpClass(cls):
         cls.start(1.0)
         cls.phases["lagging clock"] = cls.recorder.run(3.0, cls.frames(LAG))
+        cls.phases["wall-clock stamps"] = cls.recorder.run(1.0, cls.wall_clock_frames())
         time.sleep(0.3)
+
+    @classmethod
+    def wall_clock_frames(cls):
+        def tick(_):
+            cls.tracker.publish(TipPositions(header=_header(time.time()),
+                                             positions=STRAIGHT_TIPS, valid=[True] * 3))
+        return tick
 
     def test_estimator_answers_frames_ahead_of_its_clock(self):
         estimates = self.recorder.arrived_in(self.recorder.estimates, self.phases["lagging clock"])
@@ -195,6 +205,13 @@ class ClockLag(TimeCase):
 
     def test_controller_commands_on_them(self):
         self.assertMovesOnArrival("lagging clock", after=1.0)
+
+    def test_wall_clock_stamps_are_not_answered(self):
+        begin, end = self.phases["wall-clock stamps"]
+        far = [e for e in self.recorder.estimates if e[1] > end + 100.0]
+        self.assertEqual(far, [], "estimates stamped with the wall clock: %s" % far[:3])
+        commands = [c for c in self.recorder.arrivals if c[1] > end + 100.0]
+        self.assertEqual(commands, [], "commands stamped with the wall clock: %s" % commands[:3])
 
 
 if __name__ == "__main__":

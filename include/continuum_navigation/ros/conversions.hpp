@@ -39,15 +39,22 @@ inline double secondsBetween(const ros::Time& later, const ros::Time& earlier) {
 /// shown (leavesTimeLine()).
 constexpr double kMaxClockLag = 2.0;
 
+/// The largest lead [s] of a stamp that a lagging simulated clock explains: a /clock thread
+/// starved for longer has stopped, and a stamp further ahead is of another clock (a driver
+/// stamping wall-clock time into a simulated-time system).
+constexpr double kMaxLaggingClockLead = 60.0;
+
 /**
- * @brief Whether a stamp [s] ahead of the local clock now [s] belongs to a time line the clock has
- *        left: it leads by more than kMaxClockLag and lies within kMaxClockLag of the highest time
- *        [s] the clock has shown, as a message sent before the clock jumped back does. A stamp
- *        beyond both is the clock lagging, however far (a starved /clock thread while a lock
- *        step runs at hundreds of steps per second).
+ * @brief Whether a stamp [s] ahead of the local clock now [s] is not of the clock's time line:
+ *        it leads by more than kMaxClockLag and lies within kMaxClockLag of the highest time [s]
+ *        the clock has shown, as a message sent before the clock jumped back does, or it leads by
+ *        more than kMaxLaggingClockLead. A stamp beyond the highest time and within that lead is
+ *        the clock lagging (a starved /clock thread while a lock step runs at a hundred steps per
+ *        second or more).
  */
 inline bool leavesTimeLine(double stamp, double now, double highest) {
-  return stamp - now > kMaxClockLag && stamp <= highest + kMaxClockLag;
+  const double lead = stamp - now;
+  return lead > kMaxClockLag && (stamp <= highest + kMaxClockLag || lead > kMaxLaggingClockLead);
 }
 
 /**
