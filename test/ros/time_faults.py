@@ -117,8 +117,10 @@ class StampJump(TimeCase):
         self.assertGreater(len(commands), 0.8 * 1.4 / DT)
         moving = [c for c in commands if c[2] != 0.0]
         self.assertEqual(moving, [], "commands from 10 s old estimates: %s" % moving[:3])
+        # 9.995 s where the diagnostics ran one clock step (5 ms) before the next estimate came.
         self.assertStatus("avoidance_controller", "avoidance controller", "old stamps",
-                          DiagnosticStatus.ERROR, "estimate stamped 10.000 s")
+                          DiagnosticStatus.ERROR,
+                          ("estimate stamped 10.000 s", "estimate stamped 9.995 s"))
         self.assertMovesOnArrival("stamps fixed", after=LATENCY)
         self.assertStatus("avoidance_controller", "avoidance controller", "stamps fixed",
                           DiagnosticStatus.OK, "commanding")
