@@ -89,11 +89,15 @@
     <node if="$(arg nodelet)" name="continuum_navigation_manager" pkg="nodelet" type="nodelet"
           args="manager" output="$(arg output)">
       <param name="shared_thread" value="$(arg nodelet_shared_thread)"/>
+      <!-- The loaders' /use_sim_time (simulation.launch says why). -->
+      <param name="loader_use_sim_time" value="false"/>
     </node>
     <node name="pose_estimator" pkg="$(eval 'nodelet' if nodelet else 'continuum_navigation')"
           type="$(eval 'nodelet' if nodelet else 'pose_estimator')"
           args="$(eval 'load continuum_navigation/PoseEstimator continuum_navigation_manager' if nodelet else '')"
           output="$(arg output)">
+      <remap if="$(arg nodelet)" from="/use_sim_time"
+             to="continuum_navigation_manager/loader_use_sim_time"/>
       <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
       <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
       <param name="input" value="measured_state"/>
@@ -104,6 +108,8 @@
           type="$(eval 'nodelet' if nodelet else 'avoidance_controller')"
           args="$(eval 'load continuum_navigation/AvoidanceController continuum_navigation_manager' if nodelet else '')"
           output="$(arg output)">
+      <remap if="$(arg nodelet)" from="/use_sim_time"
+             to="continuum_navigation_manager/loader_use_sim_time"/>
       <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
       <rosparam command="load" file="$(arg config_dir)/avoidance.yaml"/>
       <param name="queue_size" value="$(arg queue_size)"/>

@@ -19,9 +19,10 @@ CPU and memory per node.
       frame's stamp comes back on a command (the estimator stamps its estimate, the controller
       its command, with the frame's stamp); the plant's own count of steps without a command is
       printed too. Speed-up = simulated time between the first and last command / wall time
-      between their receipt by this probe. With --no-probe nothing subscribes: the speed-up and
-      the steps without a command are the plant's own (its closing line), without the probe's
-      cost (a Python subscriber to two messages per step).
+      between their receipt by this probe, which reads only the messages' headers and not
+      /clock (Probe raw). With --no-probe nothing subscribes: the speed-up and the steps
+      without a command are the plant's own (its closing line), without the probe's cost (a
+      Python subscriber to two messages per step).
 
 Options of both modes:
   --load N          N busy-loop processes (nice 0) compete for the cores during the run, to
@@ -43,6 +44,7 @@ import json
 import os
 import re
 import socket
+import struct
 import subprocess
 import sys
 import tempfile
@@ -133,12 +135,29 @@ def percentile(values, p):
     return ordered[k]
 
 
-class Probe(object):
-    """Wall-clock receipt times of tracker frames and commands, keyed by header stamp."""
+def header_of(raw):
+    """(seq, stamp [ns]) of a serialised message that begins with its std_msgs/Header."""
+    seq, secs, nsecs = struct.unpack_from("<III", raw._buff)
+    return seq, secs * 1000000000 + nsecs
 
-    def __init__(self, tracker=True):
+
+class Probe(object):
+    """Wall-clock receipt times of tracker frames and commands, keyed by header stamp.
+
+    raw: subscribe as rospy.AnyMsg and read only the headers (no deserialisation of the
+    messages' arrays in Python), and drop rospy's own /clock subscription (this probe reads wall
+    time only): in lock step that is two messages less of Python work per step on the cores the
+    pipeline runs on."""
+
+    def __init__(self, tracker=True, raw=False):
         import rospy
         from continuum_navigation.msg import TendonVelocity, TipPositions
+        if raw:
+            import rospy.impl.simtime
+            if rospy.impl.simtime._clock_sub is not None:
+                rospy.impl.simtime._clock_sub.unregister()
+            TendonVelocity = TipPositions = rospy.AnyMsg
+        self.raw = raw
         self.lock = threading.Lock()
         self.tracker = {}
         self.command = {}
@@ -155,24 +174,31 @@ class Probe(object):
                                                      self.on_tracker, queue_size=1000,
                                                      tcp_nodelay=True))
 
+    def header(self, msg):
+        if self.raw:
+            return header_of(msg)
+        return msg.header.seq, msg.header.stamp.to_nsec()
+
     def on_tracker(self, msg):
         now = time.perf_counter()
-        self.tracker_seqs.append((msg.header.seq, msg.header.stamp.to_nsec()))
+        seq, stamp = self.header(msg)
+        self.tracker_seqs.append((seq, stamp))
         if self.recording:
             with self.lock:
-                self.tracker[msg.header.stamp.to_nsec()] = now
+                self.tracker[stamp] = now
 
     def on_command(self, msg):
         now = time.perf_counter()
-        stamp = msg.header.stamp.to_sec()
+        _, stamp_ns = self.header(msg)
+        stamp = 1e-9 * stamp_ns
         with self.lock:
             if self.recording:
-                self.command[msg.header.stamp.to_nsec()] = now
+                self.command[stamp_ns] = now
             if self.first_command is None:
                 self.first_command = (now, stamp)
             self.last_command = (now, stamp)
             self.commands += 1
-            self.command_stamps.append(msg.header.stamp.to_nsec())
+            self.command_stamps.append(stamp_ns)
 
     def latencies_ms(self):
         with self.lock:
@@ -259,7 +285,7 @@ def fast(options):
             import rospy
             probe_priority(options)
             rospy.init_node("benchmark", anonymous=False, disable_signals=True)
-            probe = Probe()
+            probe = Probe(raw=True)
         launch.wait(timeout=600)
     finally:
         if launch.poll() is None:

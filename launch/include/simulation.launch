@@ -86,12 +86,16 @@
   <include if="$(eval machines != '')" file="$(arg machines)"/>
 
   <!-- nodelet:=true: the three nodes are nodelets of one manager (same names, parameters and
-       topics); the manager takes node_prefix, and the plant's machine. -->
+       topics); the manager takes node_prefix, and the plant's machine.
+       Each `nodelet load` process only holds its nodelet's bond (steady timers): it reads
+       its /use_sim_time from the manager's loader_use_sim_time (false), so that it does not
+       take the plant's /clock at every lock step (docs/ros.md#nodelets). -->
   <node if="$(arg nodelet)" name="$(arg nodelet_manager)" pkg="nodelet" type="nodelet"
         args="manager" required="true" output="$(arg output)" machine="$(arg plant_machine)"
         launch-prefix="$(arg node_prefix)">
     <param name="num_worker_threads" value="$(arg nodelet_threads)"/>
     <param name="shared_thread" value="$(arg nodelet_shared_thread)"/>
+    <param name="loader_use_sim_time" value="false"/>
   </node>
 
   <node if="$(arg plant)" name="plant_simulator"
@@ -100,6 +104,8 @@
         args="$(eval 'load continuum_navigation/PlantSimulator ' + nodelet_manager if nodelet else '')"
         required="true" output="$(arg output)" machine="$(arg plant_machine)"
         launch-prefix="$(eval '' if nodelet else node_prefix)">
+    <remap if="$(arg nodelet)" from="/use_sim_time"
+           to="$(arg nodelet_manager)/loader_use_sim_time"/>
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/tracker.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/scenarios/$(arg scenario).yaml"/>
@@ -138,6 +144,8 @@
         respawn="true" respawn_delay="1" output="$(arg output)"
         machine="$(eval plant_machine if nodelet else estimator_machine)"
         launch-prefix="$(eval '' if nodelet else node_prefix)">
+    <remap if="$(arg nodelet)" from="/use_sim_time"
+           to="$(arg nodelet_manager)/loader_use_sim_time"/>
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg config_dir)/estimator.yaml"/>
     <param if="$(eval activation != '')" name="estimator/activation" value="$(arg activation)"/>
@@ -165,6 +173,8 @@
         respawn="true" respawn_delay="1" output="$(arg output)"
         machine="$(eval plant_machine if nodelet else controller_machine)"
         launch-prefix="$(eval '' if nodelet else node_prefix)">
+    <remap if="$(arg nodelet)" from="/use_sim_time"
+           to="$(arg nodelet_manager)/loader_use_sim_time"/>
     <rosparam command="load" file="$(arg config_dir)/manipulator.yaml"/>
     <rosparam command="load" file="$(arg avoidance_config)"/>
     <!-- No scenario here: the target streams from plant_simulator on target_state. -->

@@ -27,7 +27,9 @@ Private parameters (each check runs only if its parameter is set):
                              command_reversals count
   ~expect_nodelets           {"manager": name, "nodelets": [names]}: the manager runs these
                              nodelets (asked before the run starts: the plant waits for this
-                             node's subscription, and its end shuts the manager down)
+                             node's subscription, and its end shuts the manager down); in
+                             simulated time the manager, and none of its `nodelet load`
+                             processes, subscribes to /clock
   ~wall_timeout [s]          give up after this much wall time
 """
 import math
@@ -89,7 +91,15 @@ class ScenarioTest(unittest.TestCase):
         from nodelet.srv import NodeletList
         service = "/%s/list" % expected["manager"]
         rospy.wait_for_service(service, timeout=30.0)
-        return rospy.ServiceProxy(service, NodeletList)().nodelets
+        nodelets = rospy.ServiceProxy(service, NodeletList)().nodelets
+        cls.clock_subscribers = cls.subscribers_of("/clock")
+        return nodelets
+
+    @staticmethod
+    def subscribers_of(topic):
+        import rosgraph
+        _, subscribers, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+        return next((nodes for name, nodes in subscribers if name == topic), [])
 
     @classmethod
     def resolve_frames(cls):
@@ -205,6 +215,13 @@ class ScenarioTest(unittest.TestCase):
         expected = rospy.get_param("~expect_nodelets")
         self.assertEqual(sorted(self.loaded_nodelets),
                          sorted("/" + name for name in expected["nodelets"]))
+        if rospy.get_param("/use_sim_time", False):
+            # The manager takes /clock for all its nodelets; the `nodelet load` processes (named
+            # after the nodelets) hold only a bond and must not take /clock at every step.
+            self.assertIn("/" + expected["manager"], self.clock_subscribers)
+            loaders = set("/" + name for name in expected["nodelets"])
+            self.assertFalse(loaders & set(self.clock_subscribers),
+                             "/clock subscribers: %s" % self.clock_subscribers)
 
     def test_frames(self):
         self.assertTrue(self.frames_ok, self.frames_error)
