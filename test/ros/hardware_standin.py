@@ -11,7 +11,7 @@ stand-in's field generator; the middle-segment scenario (Fig. 6b) through both b
 estimator on the measured tendons, meets the simulator pipeline's bounds (avoidance_middle.test,
 estimation_circle.test): true clearance > 0 at every step, no collision step, true tip within
 5 mm of the target at the end, every estimated tip within 3 mm of the true one over the last
-second.
+second; and the same run with the estimator and the controller as nodelets (nodelet:=true).
 """
 import json
 import os
@@ -54,10 +54,14 @@ class HardwareStandIn(unittest.TestCase):
         cls.summary_file = os.path.join(directory, "summary.json")
         cls.calibration = launch(["phase:=calibrate", "registration:=" + cls.registration_file],
                                  120)
-        cls.run_result = None
+        cls.nodelet_summary_file = os.path.join(directory, "summary_nodelet.json")
+        cls.run_result = cls.nodelet_result = None
         if os.path.exists(cls.registration_file):
             cls.run_result = launch(["phase:=run", "registration:=" + cls.registration_file,
                                      "monitor:=true", "summary_file:=" + cls.summary_file], 240)
+            cls.nodelet_result = launch(["phase:=run", "registration:=" + cls.registration_file,
+                                         "monitor:=true", "nodelet:=true",
+                                         "summary_file:=" + cls.nodelet_summary_file], 240)
 
     def test_1_calibration(self):
         self.assertTrue(os.path.exists(self.registration_file),
@@ -70,10 +74,15 @@ class HardwareStandIn(unittest.TestCase):
             self.assertLess(error, 2e-3, "a reading at %s lands %.2f mm off" % (point, 1e3 * error))
 
     def test_2_avoidance_through_both_bridges(self):
-        self.assertIsNotNone(self.run_result, "not run: no registration")
-        self.assertTrue(os.path.exists(self.summary_file),
-                        "no summary written; log %s" % self.run_result[1])
-        with open(self.summary_file) as f:
+        self.check_run(self.run_result, self.summary_file)
+
+    def test_3_avoidance_as_nodelets(self):
+        self.check_run(self.nodelet_result, self.nodelet_summary_file)
+
+    def check_run(self, result, summary_file):
+        self.assertIsNotNone(result, "not run: no registration")
+        self.assertTrue(os.path.exists(summary_file), "no summary written; log %s" % result[1])
+        with open(summary_file) as f:
             s = json.load(f)
         self.assertGreaterEqual(s["scenario_time_s"], 30.0 - 1e-6, s)
         self.assertEqual(s["active_segments"], 3)
