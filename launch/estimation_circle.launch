@@ -28,6 +28,7 @@
   <arg name="tendon_limits" default=""/>
   <arg name="common_mode" default=""/>
   <arg name="command_smoothing" default=""/>
+  <arg name="body_speed_max" default=""/>
   <arg name="uncertainty_margin" default=""/>
   <arg name="process_noise" default=""/>
   <arg name="process_noise_modes" default=""/>

@@ -251,11 +251,16 @@ class AvoidanceController {
   /// stalled attraction as an unreachable target and returns whether it is stalled.
   bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,
                     AvoidanceDiagnostics* diag);
+  /// AvoidanceParameters::body_speed_max: u scaled down as a whole so that no PSP of the
+  /// estimated body (chain_) moves faster.
+  Eigen::VectorXd limitBodySpeed(Eigen::VectorXd u, AvoidanceDiagnostics* diag);
 
   const Kinematics* kinematics_;
   AvoidanceParameters parameters_;
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
+  Eigen::Vector3d psp_position_;    // limitBodySpeed's, kept between steps
+  Eigen::Matrix3Xd psp_jacobian_;
   CollisionWorld world_;
   std::unique_ptr<TaskCombination> combination_;  // parameters_.combination
   LookAhead look_ahead_;

@@ -132,6 +132,12 @@ struct AvoidanceParameters {
   /// active the minimiser can jump between far-apart vertices of the bounds from one step to
   /// the next (full-speed reversals); the term makes such a jump cost what it costs a motor.
   double command_smoothing = 0.0;
+  /// Not in the paper: the largest speed |J_a u| of any PSP of the estimated body (the tips
+  /// among them) the command may give [m/s], >= 0; 0: off. The combination's or the escape's
+  /// command is scaled down as a whole (direction kept, so the bounds still hold) to keep it:
+  /// at the tendon velocity limit the tip of three segments moves up to about 2 m/s, and a
+  /// plant that is not the model departs from the estimate the more the faster it moves.
+  double body_speed_max = 0.0;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;

@@ -57,6 +57,9 @@ struct LimitReport {
   int saturated = 0;            ///< tendons held at a length limit (controller; with `qp`:
                                 ///< tendons whose bound from a length limit is active)
   int velocity_limited = 0;     ///< `qp` only: tendons at their velocity bound
+  /// Factor the controller applied to the whole command for
+  /// AvoidanceParameters::body_speed_max (<= 1; 1 when off).
+  double body_speed_scale = 1.0;
 };
 
 /**

@@ -75,6 +75,8 @@
        doc="avoidance_controller's avoidance/tendon_limits: estimate | actuators (the actuators' deviations; here the plant's measured_state, its true deviations, stands in for the motors' encoders); empty: avoidance_config's"/>
   <arg name="common_mode" default=""
        doc="avoidance_controller's avoidance/common_mode: free | held (the common part of each segment's tendon motion only holds the actuators' pretension, for a backbone that cannot extend; reads measured_state like tendon_limits:=actuators); empty: avoidance_config's"/>
+  <arg name="body_speed_max" default=""
+       doc="avoidance_controller's avoidance/body_speed_max [m/s]: the command scaled down so that no point of the estimated body moves faster (0: off); empty: avoidance_config's"/>
   <arg name="command_smoothing" default=""
        doc="avoidance_controller's avoidance/command_smoothing mu [-]: mu^2 |u - u_prev|^2 in the qp against full-speed reversals of the command (0: off); empty: avoidance_config's"/>
   <arg name="uncertainty_margin" default=""
@@ -187,6 +189,8 @@
            value="$(arg common_mode)"/>
     <param if="$(eval command_smoothing != '')" name="avoidance/command_smoothing" type="double"
            value="$(arg command_smoothing)"/>
+    <param if="$(eval body_speed_max != '')" name="avoidance/body_speed_max" type="double"
+           value="$(arg body_speed_max)"/>
     <param if="$(eval uncertainty_margin != '')" name="avoidance/uncertainty_margin"
            type="double" value="$(arg uncertainty_margin)"/>
     <param name="queue_size" value="$(arg queue_size)"/>

@@ -198,8 +198,28 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
   u = escape(estimated_state, limit_state, u, source, any_active, &diag);
   // A stalled attraction: the tip stays where the limits hold it (the combination's command
   // there only chatters between the limits or circles the closest point).
-  if (countBlocked(u, w, any_active, reachable, &diag)) u = holdCommand(limit_state, &diag);
+  if (countBlocked(u, w, any_active, reachable, &diag)) {
+    u = holdCommand(limit_state, &diag);
+  } else {
+    u = limitBodySpeed(std::move(u), &diag);
+  }
   return finish(std::move(u), &diag, diagnostics);
+}
+
+Eigen::VectorXd AvoidanceController::limitBodySpeed(Eigen::VectorXd u,
+                                                    AvoidanceDiagnostics* diag) {
+  if (parameters_.body_speed_max <= 0.0) return u;
+  double fastest = 0.0;
+  for (const BackbonePoint& p : psps_) {
+    chain_.positionAndJacobian(p, &psp_position_, &psp_jacobian_);
+    fastest = std::max(fastest, (psp_jacobian_ * u).norm());
+  }
+  if (fastest > parameters_.body_speed_max) {
+    // Scaling toward u = 0 keeps every bound, which all contain 0.
+    diag->limits.body_speed_scale = parameters_.body_speed_max / fastest;
+    u *= diag->limits.body_speed_scale;
+  }
+  return u;
 }
 
 const std::vector<Obstacle>& AvoidanceController::nearObstacles(const ObstacleScene& scene,

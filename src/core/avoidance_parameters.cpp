@@ -79,6 +79,7 @@ void AvoidanceParameters::validate() const {
   requireInRange("avoidance.uncertainty_margin", uncertainty_margin, 0.0, 10.0);
   requireInRange("avoidance.model_error_margin", model_error_margin, 0.0, 1.0);
   requireInRange("avoidance.command_smoothing", command_smoothing, 0.0, 100.0);
+  requireInRange("avoidance.body_speed_max", body_speed_max, 0.0, 100.0);
   requireInRange("avoidance.pretension", pretension, tendon_min, 0.0);
   requireInRange("avoidance.pretension_gain", pretension_gain, 1e-9, 1e3);
   combinationName(combination);  // throws on a value outside the enum
@@ -127,6 +128,7 @@ void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.field("uncertainty_margin", &uncertainty_margin);
   visitor.field("model_error_margin", &model_error_margin);
   visitor.field("command_smoothing", &command_smoothing);
+  visitor.field("body_speed_max", &body_speed_max);
   visitor.field("pretension", &pretension);
   visitor.field("pretension_gain", &pretension_gain);
   visitor.choice(

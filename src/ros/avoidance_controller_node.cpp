@@ -602,6 +602,7 @@ void AvoidanceControllerNode::diagnose(diagnostic_updater::DiagnosticStatusWrapp
   status.add("obstacles", obstacles_.size());
   status.add("repelling obstacles", repelling);
   status.add("velocity limit scale", diagnostics_.limits.velocity_scale);
+  status.add("body speed scale", diagnostics_.limits.body_speed_scale);
   status.add("tendons at a length limit", diagnostics_.limits.length_limited);
   status.add("unwinding", diagnostics_.unwinding);
   status.add("obstacle inside the body", diagnostics_.obstacle_inside);

@@ -838,6 +838,50 @@ TEST(AvoidanceController, CommandSmoothingRemembersTheLastCommandUntilResetModes
   EXPECT_NEAR((controller.step(q, 0.0, second, {}) - u_fresh).norm(), 0.0, 1e-12);
 }
 
+namespace {
+/// The largest speed |J_a u| of the PSPs of the body at q [m/s].
+double fastestPsp(const Kinematics& kinematics, const Eigen::VectorXd& q,
+                  const Eigen::VectorXd& u) {
+  ChainState chain(kinematics, q);
+  double fastest = 0.0;
+  for (const BackbonePoint& p : kinematics.psps()) {
+    fastest = std::max(fastest, (chain.jacobian(p) * u).norm());
+  }
+  return fastest;
+}
+}  // namespace
+
+TEST(AvoidanceController, BodySpeedMaxScalesTheCommandAsAWhole) {
+  // A far target: the attraction saturates the tendon velocity limit, and the fastest PSP
+  // moves at 0.34 m/s. With body_speed_max the command keeps its direction and no PSP moves
+  // faster.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  Eigen::VectorXd q(9);
+  q << 0.004, -0.002, -0.002, -0.003, 0.001, 0.002, 0.002, 0.001, -0.003;
+  const Eigen::Vector3d target(0.12, -0.05, 0.22);
+  AvoidanceParameters free_parameters;
+  AvoidanceController free_controller(kinematics, free_parameters);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u_free = free_controller.step(q, 0.0, target, {}, &diag);
+  EXPECT_EQ(diag.limits.body_speed_scale, 1.0);
+  const double free_speed = fastestPsp(kinematics, q, u_free);
+  ASSERT_GT(free_speed, 0.3);
+
+  AvoidanceParameters capped_parameters;
+  capped_parameters.body_speed_max = 0.1;
+  AvoidanceController capped_controller(kinematics, capped_parameters);
+  const Eigen::VectorXd u = capped_controller.step(q, 0.0, target, {}, &diag);
+  EXPECT_NEAR(fastestPsp(kinematics, q, u), 0.1, 1e-12);
+  EXPECT_NEAR(diag.limits.body_speed_scale, 0.1 / free_speed, 1e-12);
+  EXPECT_NEAR((u - diag.limits.body_speed_scale * u_free).norm(), 0.0, 1e-15);
+
+  // A cap above what the command gives changes nothing.
+  capped_parameters.body_speed_max = 2.0 * free_speed;
+  AvoidanceController loose(kinematics, capped_parameters);
+  EXPECT_EQ(loose.step(q, 0.0, target, {}, &diag), u_free);
+  EXPECT_EQ(diag.limits.body_speed_scale, 1.0);
+}
+
 TEST(AvoidanceController, EscapesAPinnedPose) {
   // PinnedCase: without the escape the command stays at ~0 and the second sphere hits.
   const Kinematics kinematics{ManipulatorParameters{}};

@@ -218,6 +218,8 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   expectRejected("pretension_gain", 0.0, "'avoidance.pretension_gain' = 0");
   expectRejected("command_smoothing", 101.0, "'avoidance.command_smoothing' = 101");
   expectRejected("command_smoothing", -0.1, "'avoidance.command_smoothing' = -0.1");
+  expectRejected("body_speed_max", -0.2, "'avoidance.body_speed_max' = -0.2");
+  expectRejected("body_speed_max", std::nan(""), "'avoidance.body_speed_max' = nan");
   AvoidanceParameters p;
   ParameterTable table;
   table.bindFields(&p);
@@ -226,8 +228,8 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.tendon_limits", "encoders"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.common_mode", "fixed"), std::invalid_argument);
-  // 23 numbers, the combination, the tendon limits and the common mode
-  EXPECT_EQ(table.keys().size(), 26u);
+  // 24 numbers, the combination, the tendon limits and the common mode
+  EXPECT_EQ(table.keys().size(), 27u);
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
