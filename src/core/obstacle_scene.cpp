@@ -39,9 +39,10 @@ void ObstacleScene::near(const std::vector<Eigen::AlignedBox3d>& boxes, double t
     const double reach =
         std::max(b.range_of_influence, rho0) + margin + b.radius + travel + body_radius;
     if (!(all.exteriorDistance(b.centre) < reach)) continue;
-    const bool within = std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& box) {
-      return box.exteriorDistance(b.centre) < reach;
-    });
+    const bool within =
+        std::any_of(boxes.begin(), boxes.end(), [&](const Eigen::AlignedBox3d& box) {
+          return box.exteriorDistance(b.centre) < reach;
+        });
     if (within) indices->push_back(i);
   }
 }

@@ -53,7 +53,8 @@ std::vector<Obstacle> loadWorkspace(const ParameterReader& reader) {
   }
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const Obstacle& o = obstacles[i];
-    ROS_INFO_STREAM("parameter " << base << "/obstacles[" << i << "] = static " << shapeName(o.shape)
+    ROS_INFO_STREAM("parameter " << base << "/obstacles[" << i << "] = static "
+                                 << shapeName(o.shape)
                                  << " '" << o.id << "' at [" << o.pose.translation().transpose()
                                  << "] m" << (o.touches_base ? ", touching the base" : "")
                                  << ", range of influence "

@@ -70,7 +70,8 @@ TEST(LiveTuning, LiveFieldsAreFieldsAndTheSharedQuantitiesAreNot) {
   for (const char* name : {"c", "eta", "rho0", "omega", "min_distance", "combination"}) {
     EXPECT_TRUE(live.count(name)) << name;
   }
-  for (const char* name : {"body_radius", "tendon_min", "tendon_max", "tendon_velocity_max", "dt"}) {
+  for (const char* name :
+       {"body_radius", "tendon_min", "tendon_max", "tendon_velocity_max", "dt"}) {
     EXPECT_FALSE(live.count(name)) << name;
   }
   const std::set<std::string> estimator_all = names(EstimatorParameters{}, false);

@@ -19,7 +19,8 @@ namespace {
 std::vector<Eigen::AlignedBox3d> straightArm() {
   std::vector<Eigen::AlignedBox3d> boxes;
   for (int s = 0; s < 3; ++s) {
-    boxes.emplace_back(Eigen::Vector3d(0.0, 0.0, 0.12 * s), Eigen::Vector3d(0.0, 0.0, 0.12 * (s + 1)));
+    boxes.emplace_back(Eigen::Vector3d(0.0, 0.0, 0.12 * s),
+                       Eigen::Vector3d(0.0, 0.0, 0.12 * (s + 1)));
   }
   return boxes;
 }
@@ -119,8 +120,10 @@ std::vector<Obstacle> crowdedScene(int far) {
   for (int i = 0; i < 4; ++i) {
     // Crossing its closest point at t = 1 + 0.5 i s, 5 + i cm from the z axis at z = 0.08 i.
     const double angle = 1.7 * i;
-    const Eigen::Vector3d side(std::cos(angle), std::sin(angle), 0.0), along(-side.y(), side.x(), 0.0);
-    const Eigen::Vector3d closest = (0.05 + 0.01 * i) * side + Eigen::Vector3d(0.0, 0.0, 0.08 * (i + 1));
+    const Eigen::Vector3d side(std::cos(angle), std::sin(angle), 0.0);
+    const Eigen::Vector3d along(-side.y(), side.x(), 0.0);
+    const Eigen::Vector3d closest =
+        (0.05 + 0.01 * i) * side + Eigen::Vector3d(0.0, 0.0, 0.08 * (i + 1));
     const double crossing = 1.0 + 0.5 * i, speed = 0.1;
     obstacles.push_back(Obstacle::sphere("passing" + std::to_string(i), 0.01,
                                          closest - crossing * speed * along, speed * along));

@@ -90,7 +90,8 @@ class ParameterTable {
 
 /**
  * @brief A parameter struct S (with visitFields, validate and kGroup) read from the `<kGroup>:`
- *        group of a YAML file, e.g. readParameterFile<AvoidanceParameters>("config/avoidance.yaml").
+ *        group of a YAML file, e.g.
+ *        readParameterFile<AvoidanceParameters>("config/avoidance.yaml").
  *        Missing fields keep their defaults; the file's other groups are not looked at.
  * @throws std::invalid_argument on an unreadable file, an unknown field or a bad value.
  */
