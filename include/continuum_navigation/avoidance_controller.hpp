@@ -259,8 +259,7 @@ class AvoidanceController {
   AvoidanceParameters parameters_;
   std::vector<BackbonePoint> psps_;
   ChainState chain_;
-  Eigen::Vector3d psp_position_;    // limitBodySpeed's, kept between steps
-  Eigen::Matrix3Xd psp_jacobian_;
+  Eigen::Matrix3Xd psp_jacobian_;  // limitBodySpeed's, kept between steps
   CollisionWorld world_;
   std::unique_ptr<TaskCombination> combination_;  // parameters_.combination
   LookAhead look_ahead_;

@@ -210,8 +210,9 @@ Eigen::VectorXd AvoidanceController::limitBodySpeed(Eigen::VectorXd u,
                                                     AvoidanceDiagnostics* diag) {
   if (parameters_.body_speed_max <= 0.0) return u;
   double fastest = 0.0;
+  Eigen::Vector3d position;
   for (const BackbonePoint& p : psps_) {
-    chain_.positionAndJacobian(p, &psp_position_, &psp_jacobian_);
+    chain_.positionAndJacobian(p, &position, &psp_jacobian_);
     fastest = std::max(fastest, (psp_jacobian_ * u).norm());
   }
   if (fastest > parameters_.body_speed_max) {
