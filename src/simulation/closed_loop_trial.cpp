@@ -154,7 +154,7 @@ class ClosedLoopTrial : public ScenarioTrial {
 
   std::vector<std::string> timeseriesColumns() const override {
     const char* xyz[] = {"x", "y", "z"};
-    std::vector<std::string> c = {"gate", "escape_searched", "escaping"};
+    std::vector<std::string> c = {"gate", "escape_searched", "escaping", "body_speed_scale"};
     for (const char* a : xyz) c.push_back(std::string("target_") + a);
     for (std::size_t k = 0; k < obstacle_min_clearance_.size(); ++k) {
       const std::string o = "obstacle_" + std::to_string(k) + "_";
@@ -173,7 +173,8 @@ class ClosedLoopTrial : public ScenarioTrial {
   }
 
   void timeseriesValues(const StepContext& ctx, std::vector<double>* row) const override {
-    *row = {diag_.gate, diag_.escape_searched ? 1.0 : 0.0, diag_.escaping ? 1.0 : 0.0};
+    *row = {diag_.gate, diag_.escape_searched ? 1.0 : 0.0, diag_.escaping ? 1.0 : 0.0,
+            diag_.limits.body_speed_scale};
     for (int a = 0; a < 3; ++a) row->push_back(target_[a]);
     for (std::size_t k = 0; k < obstacle_min_clearance_.size(); ++k) {
       for (int a = 0; a < 3; ++a) row->push_back(centres_[k][a]);

@@ -332,8 +332,11 @@ EvaluationResult runEvaluation(const Scenario& scenario, const EvaluationConfig&
   scenario.validate(config);
   validation::requireIntInRange("--trials", options.trials, 1, 10000000);
   validation::requireIntInRange("--threads", options.threads, 0, 4096);
-  validation::requireIntInRange("timeseries trial", options.timeseries_trial, -1,
-                                options.trials - 1);
+  validation::requireIntInRange("--first-trial", options.first_trial, 0, 10000000);
+  if (options.timeseries_trial != -1) {
+    validation::requireIntInRange("timeseries trial", options.timeseries_trial,
+                                  options.first_trial, options.first_trial + options.trials - 1);
+  }
   const Kinematics kinematics(config.manipulator);
   int threads =
       options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
@@ -352,15 +355,16 @@ EvaluationResult runEvaluation(const Scenario& scenario, const EvaluationConfig&
   std::mutex error_mutex;
   auto worker = [&] {
     while (!failed) {
-      const int i = next++;
-      if (i >= options.trials) return;
+      const int k = next++;
+      if (k >= options.trials) return;
+      const int i = options.first_trial + k;
       try {
         TrialInput input;
         input.index = i;
         input.seed = trialSeed(options.seed, i);
         input.kinematics = &kinematics;
         input.config = &config;
-        TrialResult& r = result.trials[i];
+        TrialResult& r = result.trials[k];
         r.index = i;
         r.seed = input.seed;
         try {

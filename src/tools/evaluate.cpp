@@ -27,6 +27,8 @@ const char* kUsage =
     "                       paper (Algorithm 1's single-sample test) | standard (all segments\n"
     "                       from the start)\n"
     "  --trials N           number of trials (default 100)\n"
+    "  --first-trial I      index of the first trial (default 0): trials I .. I+N-1 run, each\n"
+    "                       with the seed it has in a run from 0, e.g. to rerun one trial alone\n"
     "  --seed S             base seed (default 1); trial i uses trialSeed(S, i)\n"
     "  --duration T         simulated time per trial [s] (= --set scenario.duration=T)\n"
     "  --config FILE        YAML file of group: {field: value} (repeatable, later wins)\n"
@@ -34,7 +36,7 @@ const char* kUsage =
     "  --json FILE          summary as JSON\n"
     "  --csv FILE           one row per trial\n"
     "  --timeseries FILE    every step of one trial as CSV (see --timeseries-trial)\n"
-    "  --timeseries-trial I trial recorded by --timeseries (default 0)\n"
+    "  --timeseries-trial I trial recorded by --timeseries (default: the first)\n"
     "  --threads N          worker threads (default: all cores); results do not depend on it\n"
     "  --quiet              no progress bar\n"
     "  --list               list scenarios and exit\n"
@@ -93,7 +95,7 @@ int main(int argc, char** argv) {
   std::string scenario_file, workspace_file, estimator, json, csv, timeseries;
   std::vector<std::string> configs, sets;
   EvaluationOptions options;
-  options.timeseries_trial = 0;
+  bool have_timeseries_trial = false;
   bool quiet = false, list = false, list_parameters = false, have_duration = false;
   double duration = 0.0;
   for (int i = 1; i < argc; ++i) {
@@ -115,6 +117,8 @@ int main(int argc, char** argv) {
       estimator = value();
     } else if (arg == "--trials") {
       options.trials = static_cast<int>(parseLong(arg, value()));
+    } else if (arg == "--first-trial") {
+      options.first_trial = static_cast<int>(parseLong(arg, value()));
     } else if (arg == "--seed") {
       const std::string v = value();
       char* end = nullptr;
@@ -139,6 +143,7 @@ int main(int argc, char** argv) {
       timeseries = value();
     } else if (arg == "--timeseries-trial") {
       options.timeseries_trial = static_cast<int>(parseLong(arg, value()));
+      have_timeseries_trial = true;
     } else if (arg == "--threads") {
       options.threads = static_cast<int>(parseLong(arg, value()));
     } else if (arg == "--quiet") {
@@ -214,7 +219,11 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (timeseries.empty()) options.timeseries_trial = -1;
+    if (timeseries.empty()) {
+      options.timeseries_trial = -1;
+    } else if (!have_timeseries_trial) {
+      options.timeseries_trial = options.first_trial;
+    }
     options.scenario_name = scenario_name;
     if (!quiet) options.progress = progressBar;
     const EvaluationResult result = runEvaluation(*scenario, config, options);

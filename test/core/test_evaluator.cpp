@@ -61,6 +61,32 @@ TEST(Evaluator, ResultsDependOnlyOnTheSeedNotOnThreads) {
   EXPECT_NE(trialSeed(1, 0), trialSeed(2, 0));
 }
 
+TEST(Evaluator, ATrialRerunAloneFromItsIndexRepeatsItsResult) {
+  const EvaluationResult all = run("circle", ActivationCriterion::kFilteredResidual, 4, 2);
+  std::unique_ptr<Scenario> scenario = makeScenario("circle");
+  EvaluationConfig config;
+  ParameterTable table;
+  config.bind(&table);
+  scenario->bindParameters(&table);
+  config.estimator.activation = ActivationCriterion::kFilteredResidual;
+  EvaluationOptions options;
+  options.trials = 1;
+  options.first_trial = 2;
+  options.timeseries_trial = 2;
+  const EvaluationResult alone = runEvaluation(*scenario, config, options);
+  ASSERT_EQ(alone.trials.size(), 1u);
+  EXPECT_EQ(alone.trials[0].index, 2);
+  EXPECT_EQ(alone.trials[0].seed, all.trials[2].seed);
+  EXPECT_NE(alone.trials[0].seed, all.trials[0].seed);
+  for (const auto& [key, value] : all.trials[2].metrics.entries()) {
+    const double again = alone.trials[0].metrics.get(key);
+    EXPECT_TRUE(again == value || (std::isnan(again) && std::isnan(value))) << key;
+  }
+  EXPECT_FALSE(alone.timeseries.rows.empty());
+  options.timeseries_trial = 0;  // not among the trials run
+  EXPECT_THROW(runEvaluation(*scenario, config, options), std::invalid_argument);
+}
+
 TEST(Evaluator, StagedMeetsTheZeroInputGoals) {
   const EvaluationResult r = run("zero_input", ActivationCriterion::kFilteredResidual, 100);
   EXPECT_GE(r.summary.get("converged_fraction"), 0.99);

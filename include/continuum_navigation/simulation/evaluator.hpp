@@ -152,7 +152,7 @@ struct TrialSetup {
 
 /// Input of one trial.
 struct TrialInput {
-  int index = 0;           ///< trial index in [0, trials)
+  int index = 0;           ///< trial index in [first_trial, first_trial + trials)
   std::uint64_t seed = 0;  ///< trialSeed(evaluation seed, index): the only source of randomness
   const Kinematics* kinematics = nullptr;
   const EvaluationConfig* config = nullptr;
@@ -243,9 +243,12 @@ std::uint64_t trialSeed(std::uint64_t seed, int index);
 struct EvaluationOptions {
   std::string scenario_name;  ///< for the JSON key `scenario`
   int trials = 100;           ///< [1, 10^7]
+  /// Index of the first trial: trials first_trial .. first_trial + trials - 1 run, each with
+  /// trialSeed(seed, index), so one trial of a large run can be rerun alone. [0, 10^7]
+  int first_trial = 0;
   std::uint64_t seed = 1;
   int threads = 0;            ///< 0 = all hardware threads
-  int timeseries_trial = -1;  ///< trial whose time series is recorded; -1 = none
+  int timeseries_trial = -1;  ///< index of the trial whose time series is recorded; -1 = none
   /// Called from the calling thread about every 0.1 s and at the end: (done, total).
   std::function<void(int, int)> progress;
 };
