@@ -20,6 +20,7 @@ avoidance:
   model_error_margin: 0.0     # rho of Eq. 13 lowered by this much more, for model error the covariance does not hold (a real arm is not constant curvature) [m] (not in the paper; 0 = off)
   command_smoothing: 0.0      # mu of mu^2 |u - u_prev|^2 in the qp: a full-speed reversal of the command costs what it costs a motor [-] (not in the paper; 0 = off)
   body_speed_max: 0.0         # largest speed of any PSP of the estimated body the command may give: the command is scaled down as a whole [m/s] (not in the paper; 0 = off)
+  body_speed_scope: escape    # which commands body_speed_max limits: escape (the escape's moves, which whip the body; the combination's pushes keep their speed) | all
   common_mode: free           # the common part of a segment's three tendon motions (lengthens a constant-curvature segment): free (the paper) | held (for a backbone that cannot extend: tasks without it, each segment's mean deviation held at pretension, from the actuators' state; docs/avoidance.md)
   pretension: -0.002          # mean tendon deviation per segment that common_mode held keeps [m] (below 0: pulled taut)
   pretension_gain: 2.0        # rate at which common_mode held brings it there [1/s]

@@ -252,7 +252,7 @@ class AvoidanceController {
   bool countBlocked(const Eigen::VectorXd& u, double w, bool any_active, bool reachable,
                     AvoidanceDiagnostics* diag);
   /// AvoidanceParameters::body_speed_max: u scaled down as a whole so that no PSP of the
-  /// estimated body (chain_) moves faster.
+  /// estimated body (chain_) moves faster; only an escape's u with body_speed_scope `escape`.
   Eigen::VectorXd limitBodySpeed(Eigen::VectorXd u, AvoidanceDiagnostics* diag);
 
   const Kinematics* kinematics_;

@@ -133,11 +133,22 @@ struct AvoidanceParameters {
   /// the next (full-speed reversals); the term makes such a jump cost what it costs a motor.
   double command_smoothing = 0.0;
   /// Not in the paper: the largest speed |J_a u| of any PSP of the estimated body (the tips
-  /// among them) the command may give [m/s], >= 0; 0: off. The combination's or the escape's
-  /// command is scaled down as a whole (direction kept, so the bounds still hold) to keep it:
+  /// among them) the command may give [m/s], >= 0; 0: off. The escape's command (and with
+  /// body_speed_scope `all` the combination's) is scaled down as a whole (direction kept, so
+  /// the bounds still hold) to keep it:
   /// at the tendon velocity limit the tip of three segments moves up to about 2 m/s, and a
   /// plant that is not the model departs from the estimate the more the faster it moves.
   double body_speed_max = 0.0;
+  /// Which commands body_speed_max limits.
+  enum class BodySpeedScope {
+    /// The escape's moves only, which whip the body across the obstacles' paths; the
+    /// combination's command near an obstacle is a push that slowing would weaken.
+    Escape,
+    /// Every command, the combination's too.
+    All,
+  };
+  /// `avoidance.body_speed_scope`: `escape` or `all`.
+  BodySpeedScope body_speed_scope = BodySpeedScope::Escape;
 
   /// @throws std::invalid_argument naming `avoidance.<field>`, its value and the allowed range.
   void validate() const;
@@ -164,6 +175,10 @@ struct AvoidanceParameters {
   static std::string commonModeName(CommonMode mode);
   /// @throws std::invalid_argument naming `avoidance.common_mode` on an unknown name.
   static CommonMode parseCommonMode(const std::string& name);
+  /// Name of a BodySpeedScope value as written in YAML / `--set avoidance.body_speed_scope=...`.
+  static std::string bodySpeedScopeName(BodySpeedScope scope);
+  /// @throws std::invalid_argument naming `avoidance.body_speed_scope` on an unknown name.
+  static BodySpeedScope parseBodySpeedScope(const std::string& name);
 
 };
 

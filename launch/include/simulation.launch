@@ -76,7 +76,7 @@
   <arg name="common_mode" default=""
        doc="avoidance_controller's avoidance/common_mode: free | held (the common part of each segment's tendon motion only holds the actuators' pretension, for a backbone that cannot extend; reads measured_state like tendon_limits:=actuators); empty: avoidance_config's"/>
   <arg name="body_speed_max" default=""
-       doc="avoidance_controller's avoidance/body_speed_max [m/s]: the command scaled down so that no point of the estimated body moves faster (0: off); empty: avoidance_config's"/>
+       doc="avoidance_controller's avoidance/body_speed_max [m/s]: an escape's command (every command with avoidance_config's body_speed_scope: all) scaled down so that no point of the estimated body moves faster (0: off); empty: avoidance_config's"/>
   <arg name="command_smoothing" default=""
        doc="avoidance_controller's avoidance/command_smoothing mu [-]: mu^2 |u - u_prev|^2 in the qp against full-speed reversals of the command (0: off); empty: avoidance_config's"/>
   <arg name="uncertainty_margin" default=""

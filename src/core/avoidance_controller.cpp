@@ -209,6 +209,10 @@ Eigen::VectorXd AvoidanceController::run(const Eigen::VectorXd& estimated_state,
 Eigen::VectorXd AvoidanceController::limitBodySpeed(Eigen::VectorXd u,
                                                     AvoidanceDiagnostics* diag) {
   if (parameters_.body_speed_max <= 0.0) return u;
+  if (parameters_.body_speed_scope == AvoidanceParameters::BodySpeedScope::Escape &&
+      !diag->escaping) {
+    return u;
+  }
   double fastest = 0.0;
   Eigen::Vector3d position;
   for (const BackbonePoint& p : psps_) {

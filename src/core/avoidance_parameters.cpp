@@ -30,6 +30,11 @@ const std::pair<AvoidanceParameters::CommonMode, const char*> kCommonModes[] = {
     {AvoidanceParameters::CommonMode::Held, "held"},
 };
 
+const std::pair<AvoidanceParameters::BodySpeedScope, const char*> kBodySpeedScopes[] = {
+    {AvoidanceParameters::BodySpeedScope::Escape, "escape"},
+    {AvoidanceParameters::BodySpeedScope::All, "all"},
+};
+
 /// The name of `value` in a choice's table; `field` names the parameter in the error.
 template <typename Choice, std::size_t N>
 std::string choiceName(const std::pair<Choice, const char*> (&table)[N], Choice value,
@@ -85,6 +90,16 @@ void AvoidanceParameters::validate() const {
   combinationName(combination);  // throws on a value outside the enum
   tendonLimitsName(tendon_limits);
   commonModeName(common_mode);
+  bodySpeedScopeName(body_speed_scope);
+}
+
+std::string AvoidanceParameters::bodySpeedScopeName(BodySpeedScope scope) {
+  return choiceName(kBodySpeedScopes, scope, "body_speed_scope");
+}
+
+AvoidanceParameters::BodySpeedScope AvoidanceParameters::parseBodySpeedScope(
+    const std::string& name) {
+  return parseChoice(kBodySpeedScopes, name, "body_speed_scope");
 }
 
 std::string AvoidanceParameters::commonModeName(CommonMode mode) {
@@ -134,6 +149,9 @@ void AvoidanceParameters::visitLiveFields(FieldVisitor& visitor) {
   visitor.choice(
       "combination", [this] { return combinationName(combination); },
       [this](const std::string& name) { combination = parseCombination(name); });
+  visitor.choice(
+      "body_speed_scope", [this] { return bodySpeedScopeName(body_speed_scope); },
+      [this](const std::string& name) { body_speed_scope = parseBodySpeedScope(name); });
 }
 
 void AvoidanceParameters::visitFields(FieldVisitor& visitor) {

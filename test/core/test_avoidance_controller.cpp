@@ -869,6 +869,13 @@ TEST(AvoidanceController, BodySpeedMaxScalesTheCommandAsAWhole) {
 
   AvoidanceParameters capped_parameters;
   capped_parameters.body_speed_max = 0.1;
+  // The default scope limits only escapes: this command, the combination's, is left alone.
+  ASSERT_EQ(capped_parameters.body_speed_scope, AvoidanceParameters::BodySpeedScope::Escape);
+  AvoidanceController escapes_only(kinematics, capped_parameters);
+  EXPECT_EQ(escapes_only.step(q, 0.0, target, {}, &diag), u_free);
+  EXPECT_EQ(diag.limits.body_speed_scale, 1.0);
+
+  capped_parameters.body_speed_scope = AvoidanceParameters::BodySpeedScope::All;
   AvoidanceController capped_controller(kinematics, capped_parameters);
   const Eigen::VectorXd u = capped_controller.step(q, 0.0, target, {}, &diag);
   EXPECT_NEAR(fastestPsp(kinematics, q, u), 0.1, 1e-12);
@@ -916,6 +923,27 @@ TEST(AvoidanceController, EscapesAPinnedPose) {
   // Judged on a finer grid than the controller's 8 instants: it keeps more clearance ahead.
   EXPECT_GT(clearanceAhead(kinematics, on, q, u, obstacles, on.escape_horizon),
             clearanceAhead(kinematics, on, q, blocked, obstacles, on.escape_horizon) + 1e-3);
+}
+
+TEST(AvoidanceController, BodySpeedMaxSlowsAnEscapeInItsDirection) {
+  // PinnedCase's escape (one tendon at full speed), with the cap at half its fastest PSP.
+  const Kinematics kinematics{ManipulatorParameters{}};
+  const PinnedCase pinned_case;
+  AvoidanceParameters p;
+  AvoidanceController free_controller(kinematics, p);
+  AvoidanceDiagnostics diag;
+  const Eigen::VectorXd u_free = free_controller.step(pinned_case.q, 0.027, pinned_case.target,
+                                                      pinned_case.obstacles, &diag);
+  ASSERT_TRUE(diag.escaping);
+  const double free_speed = fastestPsp(kinematics, pinned_case.q, u_free);
+  p.body_speed_max = 0.5 * free_speed;
+  AvoidanceController capped(kinematics, p);
+  const Eigen::VectorXd u =
+      capped.step(pinned_case.q, 0.027, pinned_case.target, pinned_case.obstacles, &diag);
+  ASSERT_TRUE(diag.escaping);
+  EXPECT_NEAR(diag.limits.body_speed_scale, 0.5, 1e-12);
+  EXPECT_NEAR(fastestPsp(kinematics, pinned_case.q, u), p.body_speed_max, 1e-12);
+  EXPECT_NEAR((u - 0.5 * u_free).norm(), 0.0, 1e-15);
 }
 
 TEST(AvoidanceController, TheEscapeWaitsWhileAFixedObstacleIsInRange) {

@@ -228,8 +228,16 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_THROW(table.set("avoidance.combination", "sum"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.tendon_limits", "encoders"), std::invalid_argument);
   EXPECT_THROW(table.set("avoidance.common_mode", "fixed"), std::invalid_argument);
-  // 24 numbers, the combination, the tendon limits and the common mode
-  EXPECT_EQ(table.keys().size(), 27u);
+  try {
+    table.set("avoidance.body_speed_scope", "tip");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'avoidance.body_speed_scope' = 'tip'"),
+              std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("escape, all"), std::string::npos);
+  }
+  // 24 numbers, the combination, the tendon limits, the common mode and the speed scope
+  EXPECT_EQ(table.keys().size(), 28u);
   table.set("avoidance.rho0", "0.05");
   table.set("avoidance.combination", "paper_sum");
   EXPECT_EQ(p.rho0, 0.05);
@@ -241,6 +249,9 @@ TEST(AvoidanceParameters, RejectsBadValuesNamingTheField) {
   EXPECT_EQ(p.tendon_limits, AvoidanceParameters::TendonLimits::Actuators);
   table.set("avoidance.common_mode", "held");
   EXPECT_EQ(p.common_mode, AvoidanceParameters::CommonMode::Held);
+  EXPECT_EQ(table.get("avoidance.body_speed_scope"), "escape");
+  table.set("avoidance.body_speed_scope", "all");
+  EXPECT_EQ(p.body_speed_scope, AvoidanceParameters::BodySpeedScope::All);
   EXPECT_EQ(table.get("avoidance.common_mode"), "held");
 }
 
