@@ -154,8 +154,8 @@ struct AvoidanceParameters {
   void validate() const;
 
   /// Calls the visitor with every field by name (`avoidance.<field>` in YAML and `--set`,
-  /// `~avoidance/<field>` on the ROS parameter server); `combination` and `tendon_limits` are
-  /// choices.
+  /// `~avoidance/<field>` on the ROS parameter server); `combination`, `tendon_limits`,
+  /// `common_mode` and `body_speed_scope` are choices.
   void visitFields(FieldVisitor& visitor);
   /// The fields a running controller can change (live tuning, docs/live_tuning.md): all but the
   /// physical quantities shared with the plant (body_radius, the tendon limits, dt) and the
