@@ -11,6 +11,10 @@ CPU and memory per node.
         this probe's C-level receive path (rospy, TCP_NODELAY): it is the time from the tracker
         message reaching a subscriber to the command reaching one, so estimator + controller +
         two transports;
+      * loop latency: the plant simulator's own ~loop_latency, the wall time from its publication
+        of a tracker frame to its receipt of the command that answers it (estimator + controller
+        + both hops to and from the plant), measured inside the plant, so this probe's own
+        scheduling is not in it;
       * CPU: utime + stime of /proc/<pid>/stat of each node over the window / window length;
       * memory: VmRSS of /proc/<pid>/status sampled every 0.5 s (maximum) and VmHWM at the end.
   scripts/benchmark_ros.py fast [--duration 120] [--no-probe]
@@ -149,7 +153,7 @@ class Probe(object):
     time only): in lock step that is two messages less of Python work per step on the cores the
     pipeline runs on."""
 
-    def __init__(self, tracker=True, raw=False):
+    def __init__(self, tracker=True, raw=False, loop_latency=False, commands=True):
         import rospy
         from continuum_navigation.msg import TendonVelocity, TipPositions
         if raw:
@@ -167,12 +171,20 @@ class Probe(object):
         self.first_command = None  # (wall, stamp)
         self.last_command = None
         self.commands = 0
-        self.subscribers = [rospy.Subscriber("/tendon_velocity", TendonVelocity, self.on_command,
-                                             queue_size=100000, tcp_nodelay=True)]
+        self.loop_latencies = []  # [s], the plant's ~loop_latency while recording
+        self.subscribers = []
+        if commands:
+            self.subscribers.append(rospy.Subscriber("/tendon_velocity", TendonVelocity,
+                                                     self.on_command, queue_size=100000,
+                                                     tcp_nodelay=True))
         if tracker:
             self.subscribers.append(rospy.Subscriber("/tracker/tip_positions", TipPositions,
                                                      self.on_tracker, queue_size=1000,
                                                      tcp_nodelay=True))
+        if loop_latency:
+            from std_msgs.msg import Float64
+            self.subscribers.append(rospy.Subscriber("/plant_simulator/loop_latency", Float64,
+                                                     self.on_loop_latency, queue_size=1000))
 
     def header(self, msg):
         if self.raw:
@@ -200,6 +212,11 @@ class Probe(object):
             self.commands += 1
             self.command_stamps.append(stamp_ns)
 
+    def on_loop_latency(self, msg):
+        if self.recording:
+            with self.lock:
+                self.loop_latencies.append(msg.data)
+
     def latencies_ms(self):
         with self.lock:
             return [1e3 * (self.command[s] - self.tracker[s]) for s in self.tracker
@@ -217,7 +234,9 @@ def realtime(options):
         rospy.init_node("benchmark", anonymous=False, disable_signals=True)
         nodes = MANAGER if options.nodelet else NODES
         pids = {name: node_pid(name) for name in nodes}
-        probe = Probe()
+        # --no-probe: only the plant's loop latency, which arrives after the loop it measures.
+        probe = Probe(tracker=not options.no_probe, commands=not options.no_probe,
+                      loop_latency=True)
         time.sleep(options.warmup)
         cpu0 = {n: cpu_seconds(p) for n, p in pids.items()}
         wall0 = time.perf_counter()
@@ -232,6 +251,8 @@ def realtime(options):
         cpu = {n: 100.0 * (cpu_seconds(p) - cpu0[n]) / wall for n, p in pids.items()}
         hwm = {n: status_kib(p, "VmHWM") for n, p in pids.items()}
         latencies = probe.latencies_ms()
+        with probe.lock:
+            loop = [1e3 * v for v in probe.loop_latencies]
         tracker_rate = len(probe.tracker) / wall
     finally:
         launch.send_signal(subprocess.signal.SIGINT)
@@ -243,6 +264,11 @@ def realtime(options):
                        "p99": percentile(latencies, 99), "max": max(latencies or [float("nan")]),
                        "share_within_2ms": (sum(1 for v in latencies if v <= 2.0) /
                                             float(max(1, len(latencies))))},
+        "loop_latency_samples": len(loop),
+        "loop_latency_ms": {"p50": percentile(loop, 50), "p90": percentile(loop, 90),
+                            "p99": percentile(loop, 99), "max": max(loop or [float("nan")]),
+                            "share_within_2ms": (sum(1 for v in loop if v <= 2.0) /
+                                                 float(max(1, len(loop))))},
         "cpu_percent": cpu, "rss_max_mib": {n: v / 1024.0 for n, v in rss.items()},
         "hwm_mib": {n: v / 1024.0 for n, v in hwm.items()}, "log": log.name}
     print("tracker frames: %.2f Hz over %.1f s; latency tracker -> command [ms]: p50 %.3f  p90 "
@@ -250,6 +276,11 @@ def realtime(options):
               tracker_rate, wall, result["latency_ms"]["p50"], result["latency_ms"]["p90"],
               result["latency_ms"]["p99"], result["latency_ms"]["max"], len(latencies),
               100.0 * result["latency_ms"]["share_within_2ms"]))
+    print("loop latency, the plant's (frame published -> its command received) [ms]: p50 %.3f  "
+          "p90 %.3f  p99 %.3f  max %.3f (%d commands, %.1f %% within 2 ms)" % (
+              result["loop_latency_ms"]["p50"], result["loop_latency_ms"]["p90"],
+              result["loop_latency_ms"]["p99"], result["loop_latency_ms"]["max"], len(loop),
+              100.0 * result["loop_latency_ms"]["share_within_2ms"]))
     for n in nodes:
         print("%-22s CPU %5.2f %% of one core  RSS max %6.1f MiB  (VmHWM %6.1f MiB)" % (
             n, cpu[n], rss[n] / 1024.0, hwm[n] / 1024.0))
@@ -270,8 +301,13 @@ def plant_summary(log_path):
     if not found:
         return line, {}
     simulated, steps, wall, missed = found.groups()
-    return line, {"simulated_s": float(simulated), "steps": int(steps), "wall_s": float(wall),
-                  "steps_without_command": int(missed)}
+    numbers = {"simulated_s": float(simulated), "steps": int(steps), "wall_s": float(wall),
+               "steps_without_command": int(missed)}
+    loop = re.search(r"loop latency .* p50 ([0-9.]+) ms, p99 ([0-9.]+) ms, max ([0-9.]+) ms", line)
+    if loop:
+        numbers["loop_latency_ms"] = {"p50": float(loop.group(1)), "p99": float(loop.group(2)),
+                                      "max": float(loop.group(3))}
+    return line, numbers
 
 
 def fast(options):
@@ -299,6 +335,7 @@ def fast(options):
         result = {"mode": "fast", "probe": False, "simulated_s": simulated, "wall_s": wall,
                   "speedup": simulated / wall if wall > 0 else float("nan"),
                   "steps_without_command": numbers.get("steps_without_command"),
+                  "loop_latency_ms": numbers.get("loop_latency_ms"),
                   "plant_summary": plant, "log": log.name}
         print("simulated %.1f s in %.2f s wall (the plant's clock): %.1fx real time; %s steps "
               "without a command" % (simulated, wall, result["speedup"],
@@ -360,6 +397,10 @@ def main():
     fa.add_argument("--no-probe", action="store_true",
                     help="no probe subscribed: the speed-up and the steps without a command "
                          "from the plant simulator's own closing line")
+    rt.add_argument("--no-probe", action="store_true",
+                    help="the probe subscribes to the plant's loop latency only, not to the "
+                         "tracker frames and commands: its own wake-ups do not compete with "
+                         "the loop it measures")
     for p in (rt, fa):
         p.add_argument("--load", type=int, default=0, help="busy-loop processes during the run")
         p.add_argument("--realtime-priority", type=int, default=0,

@@ -14,6 +14,8 @@
 #include <visualization_msgs/InteractiveMarker.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
+
 namespace continuum_navigation {
 namespace ros_glue {
 namespace {
@@ -119,8 +121,14 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   updater_.setHardwareID("none");
   updater_.add("avoidance controller", this, &AvoidanceControllerNode::diagnose);
   // ROS time, so that it follows /clock: in lock step the clock stands still while the plant
-  // waits for a command, and a fresh estimate never looks stale there.
-  watchdog_timer_ = node_handle_.createTimer(ros::Duration(manipulator_parameters_.dt),
+  // waits for a command, and a fresh estimate never looks stale there. At the control rate
+  // while it holds (no estimate yet, or lost); while estimates arrive, twice per
+  // estimate_timeout: a lost estimate is held at most half a timeout late, and the node is not
+  // woken at the control rate for nothing (each wake-up of a ROS timer costs two thread
+  // switches).
+  watchdog_check_period_ = std::max(manipulator_parameters_.dt, 0.5 * estimate_timeout_);
+  watchdog_period_ = manipulator_parameters_.dt;
+  watchdog_timer_ = node_handle_.createTimer(ros::Duration(watchdog_period_),
                                              &AvoidanceControllerNode::onWatchdog, this);
   if (have_target_) {
     ROS_INFO("avoidance controller: mode %s, target [%g %g %g] m", mode.c_str(),
@@ -353,6 +361,12 @@ void AvoidanceControllerNode::onWatchdog(const ros::TimerEvent&) {
     publishHold(now);
   }
   updateDiagnostics(faults, time_went_back);
+  const double period =
+      faults.estimateLost() ? manipulator_parameters_.dt : watchdog_check_period_;
+  if (period != watchdog_period_) {
+    watchdog_period_ = period;
+    watchdog_timer_.setPeriod(ros::Duration(period));  // the next call one period from now
+  }
 }
 
 void AvoidanceControllerNode::restartAfterClockJump(const ros::Time& now) {

@@ -9,6 +9,9 @@
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Float64.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace continuum_navigation {
 namespace ros_glue {
 
@@ -115,6 +118,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
   target_publisher_ = node_handle_.advertise<TargetState>("target_state", queue_size, true);
   clearance_publisher_ =
       private_node_handle_.advertise<std_msgs::Float64>("clearance", queue_size);
+  loop_latency_publisher_ =
+      private_node_handle_.advertise<std_msgs::Float64>("loop_latency", queue_size);
   marker_publisher_ =
       private_node_handle_.advertise<visualization_msgs::MarkerArray>("markers", queue_size);
   command_subscriber_ =
@@ -145,6 +150,7 @@ void PlantSimulator::onCommand(const TendonVelocity::ConstPtr& msg) {
                       reason.c_str());
     return;
   }
+  noteLoopLatency(msg->header.stamp);
   command_ = u;
   command_stamp_ = msg->header.stamp;
   if (publish_clock_ && waiting_for_command_ && msg->header.stamp >= current_stamp_) {
@@ -224,6 +230,34 @@ void PlantSimulator::onLockstepTimeout(const ros::WallTimerEvent&) {
 }
 
 void PlantSimulator::advance(const Eigen::VectorXd& u) { plant_->step(u); }
+
+void PlantSimulator::noteLoopLatency(const ros::Time& command_stamp) {
+  // Only the first command that carries the last frame's stamp: the loop frame -> estimator ->
+  // controller -> actuators, as the arm's side sees it.
+  if (frame_answered_ || command_stamp != frame_stamp_) return;
+  frame_answered_ = true;
+  const double latency = (ros::WallTime::now() - frame_wall_).toSec();
+  const auto bin = static_cast<std::size_t>(std::max(0.0, latency) / kLatencyBin);
+  ++latency_histogram_[std::min(bin, kLatencyBins - 1)];
+  ++latency_count_;
+  latency_max_ = std::max(latency_max_, latency);
+  if (loop_latency_publisher_.getNumSubscribers() > 0) {
+    std_msgs::Float64 msg;
+    msg.data = latency;
+    loop_latency_publisher_.publish(msg);
+  }
+}
+
+double PlantSimulator::loopLatencyPercentile(double p) const {
+  if (latency_count_ == 0) return std::numeric_limits<double>::quiet_NaN();
+  const auto rank = static_cast<long>(std::ceil(p * static_cast<double>(latency_count_)));
+  long seen = 0;
+  for (std::size_t bin = 0; bin + 1 < kLatencyBins; ++bin) {
+    seen += latency_histogram_[bin];
+    if (seen >= std::max(1L, rank)) return static_cast<double>(bin + 1) * kLatencyBin;
+  }
+  return latency_max_;
+}
 
 void PlantSimulator::scheduleNextStep() {
   if (finished_) return;
@@ -319,8 +353,12 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   }
 
   // Last: the tracker frame drives the estimator and, through it, the controller.
-  tracker_publisher_.publish(boost::make_shared<TipPositions>(
-      toMsg(tracker_->measureAt(body_->sensorPositions()), header)));
+  const auto frame =
+      boost::make_shared<TipPositions>(toMsg(tracker_->measureAt(body_->sensorPositions()), header));
+  frame_stamp_ = stamp;
+  frame_answered_ = false;
+  frame_wall_ = ros::WallTime::now();
+  tracker_publisher_.publish(frame);
 
   if (publish_clock_) {
     waiting_for_command_ = true;
@@ -338,9 +376,12 @@ void PlantSimulator::stop() {
   const double wall = (ros::WallTime::now() - run_begin_).toSec();
   ROS_INFO(
       "plant simulator: scenario '%s' finished after %.3f s (%ld steps) in %.3f s wall (%.1f x "
-      "real time); minimum clearance %.4f m; %ld commands rejected, %ld steps without a command",
+      "real time); minimum clearance %.4f m; %ld commands rejected, %ld steps without a command; "
+      "loop latency (tracker frame published -> its command received, wall) p50 %.3f ms, p99 "
+      "%.3f ms, max %.3f ms over %ld commands",
       scenario_.name.c_str(), scenarioTime(), step_, wall, wall > 0.0 ? scenarioTime() / wall : 0.0,
-      min_clearance_, rejected_commands_, missed_commands_);
+      min_clearance_, rejected_commands_, missed_commands_, 1e3 * loopLatencyPercentile(0.5),
+      1e3 * loopLatencyPercentile(0.99), 1e3 * latency_max_, latency_count_);
   // Let the last messages leave before the node (required in the launch files) ends the run.
   stop_timer_ = node_handle_.createWallTimer(
       ros::WallDuration(1.0), [](const ros::WallTimerEvent&) { ros::shutdown(); }, true);

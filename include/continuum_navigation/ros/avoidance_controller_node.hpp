@@ -170,6 +170,8 @@ class AvoidanceControllerNode {
   std::unique_ptr<WorldFrame> world_;  // obstacles and targets in other frames move into it
   diagnostic_updater::Updater updater_;
   ros::Timer watchdog_timer_;
+  double watchdog_period_ = 0.025;        // [s] ROS time, the timer's current period
+  double watchdog_check_period_ = 0.05;   // [s] ROS time, the period while estimates arrive
 
   // The target: p_d at target_stamp_, moving on at target_velocity_ (0 for a static one).
   bool have_target_ = false;

@@ -27,6 +27,8 @@
 
 #include <ros/ros.h>
 
+#include <array>
+#include <cstdint>
 #include <limits>
 #include <memory>
 
@@ -53,6 +55,11 @@ class PlantSimulator {
   /// for the current step; stops the run when the scenario's duration is over.
   void publishStep(const ros::Time& stamp);
   double scenarioTime() const { return step_ * plant_parameters_.dt; }
+  /// The loop latency of a command that answers the last tracker frame: wall time from the
+  /// frame's publication to the command's receipt [s]; published on ~loop_latency, counted.
+  void noteLoopLatency(const ros::Time& command_stamp);
+  /// Percentile p in [0, 1] of the loop latencies so far, to the histogram's bin [s].
+  double loopLatencyPercentile(double p) const;
 
   ros::NodeHandle node_handle_;
   ros::NodeHandle private_node_handle_;
@@ -89,6 +96,7 @@ class PlantSimulator {
   ros::Publisher target_publisher_;
   bool target_published_ = false;  // a static target is sent once
   ros::Publisher clearance_publisher_;
+  ros::Publisher loop_latency_publisher_;
   ros::Publisher marker_publisher_;
   ros::Subscriber command_subscriber_;
   ros::Timer timer_;
@@ -111,6 +119,18 @@ class PlantSimulator {
   double min_clearance_ = std::numeric_limits<double>::infinity();
   long rejected_commands_ = 0;
   long missed_commands_ = 0;
+
+  // Loop latency: the last tracker frame (stamp, wall time of its publication) and a histogram
+  // of the latencies of the commands that answered frames, bins of kLatencyBin up to the last
+  // bin (which holds everything beyond): bounded memory however long the run.
+  static constexpr double kLatencyBin = 1e-5;  // [s]
+  static constexpr std::size_t kLatencyBins = 10000;
+  ros::Time frame_stamp_;
+  ros::WallTime frame_wall_;
+  bool frame_answered_ = true;
+  std::array<std::uint32_t, kLatencyBins> latency_histogram_{};
+  long latency_count_ = 0;
+  double latency_max_ = 0.0;  // [s]
 };
 
 }  // namespace ros_glue
