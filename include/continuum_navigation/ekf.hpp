@@ -157,12 +157,19 @@ class Ekf {
    *        S_j) and renormalised. state() and covariance() are the mixture's mean and covariance
    *        (spread of the modes included); the outlier gate and priorInnovation() use the
    *        mixture's prior. One scale (the default, {1}) is the plain EKF.
-   *        Every mode restarts from the current estimate with equal probability.
-   * @param scales M factors on Q [-], 1 <= M <= 8, each in (0, 1e6].
+   *        Every mode restarts from the current estimate with the chain's stationary
+   *        probabilities (equal ones when the nominal mode is left as often as the others).
+   * @param scales M factors on Q [-], 1 <= M <= 8, each in (0, 1e6]; scales[0] is the nominal
+   *        mode.
    * @param switch_probability [-], in (0, 0.5] (ignored for M = 1).
+   * @param nominal_switch probability per nominal period of leaving the nominal mode [-], in
+   *        (0, 0.5], or 0: switch_probability. Below switch_probability the chain believes the
+   *        nominal Q unless the data show the arm walks less: where they cannot tell (a walk too
+   *        small to see), the mixture keeps the nominal mode's covariance.
    * @throws std::invalid_argument otherwise (then nothing changes).
    */
-  void setProcessNoiseModes(const std::vector<double>& scales, double switch_probability);
+  void setProcessNoiseModes(const std::vector<double>& scales, double switch_probability,
+                            double nominal_switch = 0.0);
   int numModes() const { return static_cast<int>(mode_scales_.size()); }
   /// Probability of each process-noise mode after the last update (1 for a single mode) [-].
   const Eigen::VectorXd& modeProbabilities() const { return mode_probability_; }
@@ -195,7 +202,7 @@ class Ekf {
   void addActuationNoise(const Eigen::VectorXd& u, double dt, Eigen::MatrixXd* p) const;
   /// Mean and covariance (spread of the means included) of mode_x_, mode_p_ under weights.
   void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) const;
-  void resetModes();  // every mode = x_, p_, equal probabilities
+  void resetModes();  // every mode = x_, p_, the chain's stationary probabilities
 
   const Kinematics* kinematics_;
   double process_noise_;
@@ -228,6 +235,7 @@ class Ekf {
   // IMM over the process noise (setProcessNoiseModes); one mode = the plain EKF.
   std::vector<double> mode_scales_{1.0};
   double mode_switch_ = 0.0;
+  double nominal_switch_ = 0.0;  // leaving mode 0 (the nominal Q) per nominal period
   Eigen::VectorXd mode_probability_ = Eigen::VectorXd::Ones(1);
   std::vector<Eigen::VectorXd> mode_x_;
   std::vector<Eigen::MatrixXd> mode_p_;

@@ -120,6 +120,10 @@ struct EstimatorParameters {
   /// Probability per nominal period dt that the arm leaves its process-noise mode [-], in
   /// [1e-6, 0.5]: the filter expects a mode to last 1 / process_noise_mode_switch periods.
   double process_noise_mode_switch = 0.01;
+  /// Probability per dt that the arm leaves the nominal mode (Q itself) [-], in [1e-6, 0.5], or
+  /// 0 = process_noise_mode_switch. Smaller, the filter keeps believing Q where the data cannot
+  /// tell a walk from none (docs/estimation.md, "Process-noise modes").
+  double process_noise_mode_nominal_switch = 0.0;
   /// Where each EM sensor sits in the tip frame of its segment (z along the backbone), as
   /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
   /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for

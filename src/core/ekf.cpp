@@ -134,7 +134,8 @@ void Ekf::predict(const Eigen::VectorXd& u, double dt, double noise_scale) {
   combineModes();  // the mixture's prior: the gate and the innovations are judged on it
 }
 
-void Ekf::setProcessNoiseModes(const std::vector<double>& scales, double switch_probability) {
+void Ekf::setProcessNoiseModes(const std::vector<double>& scales, double switch_probability,
+                               double nominal_switch) {
   validation::requireIntInRange("estimator.process_noise_modes", static_cast<int>(scales.size()),
                                 1, 8);
   for (const double scale : scales) {
@@ -143,25 +144,40 @@ void Ekf::setProcessNoiseModes(const std::vector<double>& scales, double switch_
   if (scales.size() > 1) {
     validation::requireInRange("estimator.process_noise_mode_switch", switch_probability, 1e-9,
                                0.5);
+    if (nominal_switch != 0.0) {
+      validation::requireInRange("estimator.process_noise_mode_nominal_switch", nominal_switch,
+                                 1e-9, 0.5);
+    }
   }
   mode_scales_ = scales;
   mode_switch_ = switch_probability;
+  nominal_switch_ = nominal_switch != 0.0 ? nominal_switch : switch_probability;
   resetModes();
 }
 
 void Ekf::resetModes() {
   const int modes = numModes();
   mode_probability_ = Eigen::VectorXd::Constant(modes, 1.0 / modes);
+  if (modes > 1 && nominal_switch_ != mode_switch_) {
+    // Stationary: the flow out of the nominal mode, p_0 s_0, equals the flow back into it,
+    // (1 - p_0) s / (M - 1); the other modes share the rest equally.
+    const double total = mode_switch_ + (modes - 1) * nominal_switch_;
+    mode_probability_.setConstant(nominal_switch_ / total);
+    mode_probability_[0] = mode_switch_ / total;
+  }
   mode_x_.assign(modes, x_);
   mode_p_.assign(modes, p_);
 }
 
 void Ekf::mixModes(double periods) {
-  // Markov chain over the modes: stay with 1 - s, move to each other mode with s / (M - 1).
+  // Markov chain over the modes: stay with 1 - s, move to each other mode with s / (M - 1);
+  // s is nominal_switch_ for the nominal mode 0.
   const int modes = numModes();
   const double leave = std::min(0.5, mode_switch_ * periods);
+  const double leave_nominal = std::min(0.5, nominal_switch_ * periods);
   auto transition = [&](int from, int to) {
-    return from == to ? 1.0 - leave : leave / (modes - 1);
+    const double away = from == 0 ? leave_nominal : leave;
+    return from == to ? 1.0 - away : away / (modes - 1);
   };
   Eigen::VectorXd predicted = Eigen::VectorXd::Zero(modes);
   for (int j = 0; j < modes; ++j) {

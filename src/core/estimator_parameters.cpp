@@ -59,6 +59,7 @@ void EstimatorParameters::visitFields(FieldVisitor& visitor) {
   visitor.field("process_noise_modes", &process_noise_modes);
   visitor.field("process_noise_mode_ratio", &process_noise_mode_ratio);
   visitor.field("process_noise_mode_switch", &process_noise_mode_switch);
+  visitor.field("process_noise_mode_nominal_switch", &process_noise_mode_nominal_switch);
   visitor.field("sensor_offset_x", &sensor_offset_x);
   visitor.field("sensor_offset_y", &sensor_offset_y);
   visitor.field("sensor_offset_z", &sensor_offset_z);
@@ -92,6 +93,10 @@ void EstimatorParameters::validate() const {
   requireIntInRange("estimator.process_noise_modes", process_noise_modes, 1, 8);
   requireInRange("estimator.process_noise_mode_ratio", process_noise_mode_ratio, 1e-6, 0.9);
   requireInRange("estimator.process_noise_mode_switch", process_noise_mode_switch, 1e-6, 0.5);
+  if (process_noise_mode_nominal_switch != 0.0) {
+    requireInRange("estimator.process_noise_mode_nominal_switch",
+                   process_noise_mode_nominal_switch, 1e-6, 0.5);
+  }
   requireInRange("estimator.sensor_offset_x", sensor_offset_x, -0.1, 0.1);
   requireInRange("estimator.sensor_offset_y", sensor_offset_y, -0.1, 0.1);
   requireInRange("estimator.sensor_offset_z", sensor_offset_z, -0.1, 0.1);

@@ -38,7 +38,8 @@ void MultiStageEkf::configureEkf() {
     for (std::size_t j = 0; j < scales.size(); ++j) {
       scales[j] = std::pow(parameters_.process_noise_mode_ratio, static_cast<double>(j));
     }
-    ekf_.setProcessNoiseModes(scales, parameters_.process_noise_mode_switch);
+    ekf_.setProcessNoiseModes(scales, parameters_.process_noise_mode_switch,
+                              parameters_.process_noise_mode_nominal_switch);
   }
   ekf_.setUpdateIterations(parameters_.update_iterations, parameters_.iteration_tolerance);
   ekf_.setSensorOffset(parameters_.sensorOffset());

@@ -1,6 +1,7 @@
 // Interacting multiple model over the process noise (Ekf::setProcessNoiseModes): identical modes
-// are the plain EKF, a still arm is believed still, a walking arm keeps the large mode, and bad
-// mode settings are refused by name.
+// are the plain EKF, a still arm is believed still, a walking arm keeps the large mode, a chain
+// that rarely leaves the nominal mode believes it where the data cannot tell, and bad mode
+// settings are refused by name.
 #include "continuum_navigation/ekf.hpp"
 #include "continuum_navigation/multi_stage_ekf.hpp"
 #include "continuum_navigation/simulation/em_tracker.hpp"
@@ -27,10 +28,10 @@ struct StaticRun {
   double nominal_probability;
 };
 StaticRun trackStaticArm(int seed, double q, double truth_walk, const std::vector<double>& scales,
-                         int steps) {
+                         int steps, double nominal_switch = 0.0) {
   const Kinematics kin(segments(3));
   Ekf ekf(kin, q, 2.5e-5, 0.1);
-  ekf.setProcessNoiseModes(scales, 0.01);
+  ekf.setProcessNoiseModes(scales, 0.01, nominal_switch);
   std::mt19937_64 rng(static_cast<unsigned>(seed));
   Eigen::VectorXd truth = uniformState(9, 0.02, &rng);
   ekf.reset(truth + uniformState(9, 0.002, &rng), 4e-6 * Eigen::MatrixXd::Identity(9, 9));
@@ -109,6 +110,47 @@ TEST(ProcessNoiseModes, AWalkingArmKeepsTheLargeMode) {
   EXPECT_LT(modes_error, 1.2 * plain_error);
 }
 
+TEST(ProcessNoiseModes, AChainThatRarelyLeavesTheNominalModeStartsAtItsStationaryProbabilities) {
+  const Kinematics kin(segments(1));
+  Ekf ekf(kin, 1e-8, 2.5e-5, 0.1);
+  ekf.reset(Eigen::Vector3d::Zero(), 1e-4 * Eigen::Matrix3d::Identity());
+  ekf.setProcessNoiseModes({1.0, 0.01, 1e-4}, 0.01, 0.001);
+  // p_0 s_0 = (1 - p_0) s / (M - 1): p_0 = 0.01 / (0.01 + 2 x 0.001).
+  EXPECT_NEAR(ekf.modeProbabilities()[0], 0.01 / 0.012, 1e-15);
+  EXPECT_NEAR(ekf.modeProbabilities()[1], 0.001 / 0.012, 1e-15);
+  EXPECT_NEAR(ekf.modeProbabilities()[2], 0.001 / 0.012, 1e-15);
+  // Without readings the chain stays where it is.
+  for (int k = 0; k < 50; ++k) ekf.predict(Eigen::Vector3d::Zero(), 0.025);
+  EXPECT_NEAR(ekf.modeProbabilities()[0], 0.01 / 0.012, 1e-12);
+  ekf.setProcessNoiseModes({1.0, 0.01}, 0.01);  // 0: as often as the others
+  EXPECT_EQ(ekf.modeProbabilities()[0], 0.5);
+}
+
+TEST(ProcessNoiseModes, AWalkTooSmallToSeeKeepsTheNominalModeWhenItIsRarelyLeft) {
+  // Q = 1e-10 walks 10 um per sample, invisible under 5 mm noise in 10 s: the likelihoods cannot
+  // tell the modes apart, and the mixture follows the chain's prior. The symmetric chain gives
+  // the small mode half the weight (a covariance too small for the walk); one that leaves the
+  // nominal mode 30 times less often keeps it.
+  double symmetric = 0.0, rare = 0.0;
+  const int runs = 6;
+  for (int seed = 1; seed <= runs; ++seed) {
+    symmetric += trackStaticArm(seed, 1e-10, 1e-10, {1.0, 0.01}, 400).nominal_probability / runs;
+    rare += trackStaticArm(seed, 1e-10, 1e-10, {1.0, 0.01}, 400, 3e-4).nominal_probability / runs;
+  }
+  EXPECT_LT(symmetric, 0.7);
+  EXPECT_GT(rare, 0.9);
+}
+
+TEST(ProcessNoiseModes, AStillArmIsBelievedStillEvenWhenTheNominalModeIsRarelyLeft) {
+  // The data that show a still arm outweigh the prior: the small mode still wins at Q = 1e-8.
+  double nominal = 0.0;
+  const int runs = 6;
+  for (int seed = 1; seed <= runs; ++seed) {
+    nominal += trackStaticArm(seed, 1e-8, 0.0, {1.0, 0.01}, 800, 3e-4).nominal_probability / runs;
+  }
+  EXPECT_LT(nominal, 0.2);
+}
+
 TEST(ProcessNoiseModes, TheMixtureCovarianceStaysSymmetricPositiveDefinite) {
   const Kinematics kin(segments(3));
   Ekf ekf(kin, 1e-8, 2.5e-5, 0.1);
@@ -147,6 +189,13 @@ TEST(ProcessNoiseModes, BadModesAreRefusedByName) {
   EXPECT_NE(message({1.0, 0.0}, 0.01), "");
   EXPECT_NE(message({1.0, 0.01}, 0.0).find("estimator.process_noise_mode_switch"),
             std::string::npos);
+  try {
+    ekf.setProcessNoiseModes({1.0, 0.01}, 0.01, 0.7);
+    ADD_FAILURE() << "a nominal switch of 0.7 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.process_noise_mode_nominal_switch"),
+              std::string::npos);
+  }
   EXPECT_EQ(ekf.numModes(), 1);  // nothing changed
 
   EstimatorParameters p;
@@ -166,6 +215,9 @@ TEST(ProcessNoiseModes, BadModesAreRefusedByName) {
   p = EstimatorParameters();
   p.process_noise_mode_switch = 0.6;
   EXPECT_NE(invalid(p).find("estimator.process_noise_mode_switch"), std::string::npos);
+  p = EstimatorParameters();
+  p.process_noise_mode_nominal_switch = -1e-3;
+  EXPECT_NE(invalid(p).find("estimator.process_noise_mode_nominal_switch"), std::string::npos);
 }
 
 TEST(ProcessNoiseModes, StagedOnFourSegmentsWithALargeQ) {
