@@ -123,10 +123,11 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   // ROS time, so that it follows /clock: in lock step the clock stands still while the plant
   // waits for a command, and a fresh estimate never looks stale there. At the control rate
   // while it holds (no estimate yet, or lost); while estimates arrive, twice per
-  // estimate_timeout: a lost estimate is held at most half a timeout late, and the node is not
-  // woken at the control rate for nothing (each wake-up of a ROS timer costs two thread
-  // switches).
-  watchdog_check_period_ = std::max(manipulator_parameters_.dt, 0.5 * estimate_timeout_);
+  // estimate_timeout (at most 4 Hz, so that the diagnostics keep their period): a lost estimate
+  // is held at most half a timeout late, and the node is not woken at the control rate for
+  // nothing (each wake-up of a ROS timer costs two thread switches).
+  watchdog_check_period_ =
+      std::min(std::max(manipulator_parameters_.dt, 0.5 * estimate_timeout_), 0.25);
   watchdog_period_ = manipulator_parameters_.dt;
   watchdog_timer_ = node_handle_.createTimer(ros::Duration(watchdog_period_),
                                              &AvoidanceControllerNode::onWatchdog, this);
