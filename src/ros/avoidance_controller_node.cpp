@@ -14,8 +14,6 @@
 #include <visualization_msgs/InteractiveMarker.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include <algorithm>
-
 namespace continuum_navigation {
 namespace ros_glue {
 namespace {
@@ -122,12 +120,8 @@ AvoidanceControllerNode::AvoidanceControllerNode(ros::NodeHandle node_handle,
   updater_.add("avoidance controller", this, &AvoidanceControllerNode::diagnose);
   // ROS time, so that it follows /clock: in lock step the clock stands still while the plant
   // waits for a command, and a fresh estimate never looks stale there. At the control rate
-  // while it holds (no estimate yet, or lost); while estimates arrive, twice per
-  // estimate_timeout (at most 4 Hz, so that the diagnostics keep their period): a lost estimate
-  // is held at most half a timeout late, and the node is not woken at the control rate for
-  // nothing (each wake-up of a ROS timer costs two thread switches).
-  watchdog_check_period_ =
-      std::min(std::max(manipulator_parameters_.dt, 0.5 * estimate_timeout_), 0.25);
+  // while it holds (no estimate yet, or lost), else at the period that watches for a silence.
+  watchdog_check_period_ = silenceCheckPeriod(manipulator_parameters_.dt, estimate_timeout_);
   watchdog_period_ = manipulator_parameters_.dt;
   watchdog_timer_ = node_handle_.createTimer(ros::Duration(watchdog_period_),
                                              &AvoidanceControllerNode::onWatchdog, this);

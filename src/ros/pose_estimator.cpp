@@ -132,13 +132,10 @@ PoseEstimator::PoseEstimator(ros::NodeHandle node_handle, ros::NodeHandle privat
   output_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
       "estimated_state output", updater_, frequency,
       diagnostic_updater::TimeStampStatusParam(-1.0, 0.5));
-  // ROS time: follows /clock, so a lock-step run that waits is not a silent tracker. Twice per
-  // tracker_timeout (at most 4 Hz, so that the diagnostics keep their period): a silence is
-  // reported at most half a timeout late, and the node is not woken at the tracker's rate for
-  // it (each wake-up of a ROS timer costs two thread switches).
-  const double diagnostic_check = std::min(std::max(parameters.dt, 0.5 * tracker_timeout_), 0.25);
-  diagnostic_timer_ = node_handle_.createTimer(ros::Duration(diagnostic_check),
-                                               &PoseEstimator::onDiagnosticTimer, this);
+  // ROS time: follows /clock, so a lock-step run that waits is not a silent tracker.
+  diagnostic_timer_ = node_handle_.createTimer(
+      ros::Duration(silenceCheckPeriod(parameters.dt, tracker_timeout_)),
+      &PoseEstimator::onDiagnosticTimer, this);
   ROS_INFO("pose estimator: %s activation, %d segments", toString(parameters.activation).c_str(),
            manipulator.num_segments);
 }

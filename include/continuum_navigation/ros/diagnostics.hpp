@@ -7,8 +7,20 @@
 
 #include <diagnostic_updater/diagnostic_updater.h>
 
+#include <algorithm>
+
 namespace continuum_navigation {
 namespace ros_glue {
+
+/**
+ * @brief Period [s] of the timer that watches an input for silence: twice per `timeout` [s], so
+ *        a silence shows at most half a timeout late, never faster than the input's own period
+ *        `dt` [s] (each wake-up of a ROS timer costs two thread switches), and at least every
+ *        0.25 s, so that the diagnostics keep their period.
+ */
+inline double silenceCheckPeriod(double dt, double timeout) {
+  return std::min(std::max(dt, 0.5 * timeout), 0.25);
+}
 
 /**
  * @brief Publishes the updater's diagnostics now if `faults` differs from `*reported` (and
