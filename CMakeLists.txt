@@ -14,6 +14,9 @@ add_compile_options(-Wall -Wextra)
 if(CONTINUUM_NAVIGATION_WERROR)
   add_compile_options(-Werror)
 endif()
+# Calls between the functions of one of our shared libraries may be inlined and bound
+# directly instead of through the PLT (nobody interposes them); the results do not change.
+add_compile_options(-fno-semantic-interposition)
 
 set(ROS_COMPONENTS
   roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs visualization_msgs diagnostic_msgs

@@ -126,7 +126,7 @@ void BoxQpSolver::startAtPieceMinimiser(const BoxQpProblem& p) {
   piece_b_ = p.b;
   for (Eigen::Index a = 0; a < p.r.size(); ++a) {
     if (p.r[a] > 0.0) {
-      hessian_ += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
+      hessian_.noalias() += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
       piece_b_ += p.weights[a] * p.r[a] * p.G.row(a).transpose();
     }
   }
@@ -214,7 +214,7 @@ const BoxQpResult& BoxQpSolver::solve(const BoxQpProblem& p, const Eigen::Vector
     if (!hessian_built || active_ != in_hessian_) {
       hessian_ = p.H;
       for (Eigen::Index a = 0; a < k; ++a) {
-        if (active_[a]) hessian_ += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
+        if (active_[a]) hessian_.noalias() += p.weights[a] * p.G.row(a).transpose() * p.G.row(a);
       }
       in_hessian_ = active_;
       hessian_built = true;
