@@ -21,7 +21,7 @@ add_compile_options(-fno-semantic-interposition)
 set(ROS_COMPONENTS
   roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs visualization_msgs diagnostic_msgs
   diagnostic_updater dynamic_reconfigure
-  tf2 tf2_ros tf2_eigen interactive_markers nodelet pluginlib)
+  tf2 tf2_msgs tf2_ros tf2_eigen interactive_markers nodelet pluginlib)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)

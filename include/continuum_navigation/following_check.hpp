@@ -92,11 +92,12 @@ class FollowingCheck {
   };
   void update(Tip* tip) const;
   /// Per-axis median of `field` over entries [first, first + count) of a tip.
-  static Eigen::Vector3d medianOf(const Tip& tip, int first, int count,
-                                  Eigen::Vector3d Entry::*field);
+  Eigen::Vector3d medianOf(const Tip& tip, int first, int count,
+                           Eigen::Vector3d Entry::*field) const;
 
   FollowingCheckParameters parameters_;
   double threshold_;  // chi^2(3) quantile * sigma_D^2 [m^2]
+  mutable std::vector<double> scratch_;  // medianOf()'s values, kept from frame to frame
   std::vector<Tip> tips_;
 };
 

@@ -69,9 +69,10 @@ void FollowingCheck::add(const Eigen::VectorXd& commanded, const TrackerFrame& f
 }
 
 Eigen::Vector3d FollowingCheck::medianOf(const Tip& tip, int first, int count,
-                                          Eigen::Vector3d Entry::*field) {
+                                          Eigen::Vector3d Entry::*field) const {
   Eigen::Vector3d median;
-  std::vector<double> values(count);
+  std::vector<double>& values = scratch_;
+  values.resize(count);
   for (int axis = 0; axis < 3; ++axis) {
     for (int k = 0; k < count; ++k) values[k] = (tip.entries[first + k].*field)[axis];
     std::nth_element(values.begin(), values.begin() + count / 2, values.end());

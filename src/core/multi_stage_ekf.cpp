@@ -273,7 +273,10 @@ Eigen::Matrix3d MultiStageEkf::tipCovariance(int i) const {
 Eigen::Matrix3d MultiStageEkf::positionCovariance(const BackbonePoint& point) const {
   const Eigen::Matrix3Xd j = allSegments().jacobian(point);
   const Eigen::Index n3 = ekf_.state().size();
-  Eigen::Matrix3d cov = j.leftCols(n3) * ekf_.covariance() * j.leftCols(n3).transpose();
+  // Coefficient-wise products: with 3 rows a general matrix product's blocking costs more than
+  // its arithmetic (the pose estimator does this for every backbone sample at each frame).
+  const Eigen::Matrix3Xd jp = j.leftCols(n3).lazyProduct(ekf_.covariance());
+  Eigen::Matrix3d cov = jp.lazyProduct(j.leftCols(n3).transpose());
   if (j.cols() > n3) {
     const auto rest = j.rightCols(j.cols() - n3);
     cov += parameters_.initial_covariance * rest * rest.transpose();

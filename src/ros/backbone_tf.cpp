@@ -2,6 +2,7 @@
 
 #include <geometry_msgs/TransformStamped.h>
 #include <tf2_eigen/tf2_eigen.h>
+#include <tf2_msgs/TFMessage.h>
 
 #include <cstdio>
 
@@ -17,7 +18,10 @@ std::string sampleFrame(const std::string& prefix, int index, int sample_count) 
 
 BackboneTfPublisher::BackboneTfPublisher(const Kinematics& kinematics,
                                          const std::string& world_frame, const std::string& prefix)
-    : kinematics_(&kinematics), prefix_(prefix), base_frame_(prefix + "/base") {
+    : kinematics_(&kinematics),
+      prefix_(prefix),
+      base_frame_(prefix + "/base"),
+      publisher_(node_handle_.advertise<tf2_msgs::TFMessage>("/tf", 100)) {
   const int count = static_cast<int>(kinematics.backboneSamples().size());
   for (int i = 0; i < count; ++i) frame_names_.push_back(sampleFrame(prefix, i, count));
   geometry_msgs::TransformStamped base;
@@ -29,6 +33,7 @@ BackboneTfPublisher::BackboneTfPublisher(const Kinematics& kinematics,
 }
 
 void BackboneTfPublisher::publish(const ChainState& chain, const ros::Time& stamp) {
+  if (!wanted()) return;
   std::vector<Eigen::Isometry3d> poses;
   for (const BackbonePoint& p : kinematics_->backboneSamples(chain.numSegments())) {
     poses.push_back(chain.pose(p));
@@ -38,16 +43,17 @@ void BackboneTfPublisher::publish(const ChainState& chain, const ros::Time& stam
 
 void BackboneTfPublisher::publish(const std::vector<Eigen::Isometry3d>& sample_poses,
                                   const ros::Time& stamp) {
-  std::vector<geometry_msgs::TransformStamped> transforms;
-  transforms.reserve(sample_poses.size());
+  if (!wanted()) return;
+  tf2_msgs::TFMessage message;
+  message.transforms.reserve(sample_poses.size());
   for (size_t i = 0; i < sample_poses.size() && i < frame_names_.size(); ++i) {
     geometry_msgs::TransformStamped t = tf2::eigenToTransform(sample_poses[i]);
     t.header.stamp = stamp;
     t.header.frame_id = base_frame_;
     t.child_frame_id = frame_names_[i];
-    transforms.push_back(t);
+    message.transforms.push_back(t);
   }
-  broadcaster_.sendTransform(transforms);
+  publisher_.publish(message);
 }
 
 }  // namespace ros_glue

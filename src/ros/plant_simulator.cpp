@@ -130,6 +130,11 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
     startup_begin_ = ros::WallTime::now();
     startup_timer_ =
         node_handle_.createWallTimer(ros::WallDuration(0.05), &PlantSimulator::onStartupPoll, this);
+    // One periodic check rather than a timer per step: creating and stopping a ROS timer wakes
+    // roscpp's timer thread each time.
+    lockstep_timer_ = node_handle_.createWallTimer(
+        ros::WallDuration(lockstep_timeout_ / 4.0),
+        &PlantSimulator::onLockstepTimeout, this);
     ROS_INFO(
         "plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
         "possible), waiting for the estimator and the controller",
@@ -155,7 +160,6 @@ void PlantSimulator::onCommand(const TendonVelocity::ConstPtr& msg) {
   command_stamp_ = msg->header.stamp;
   if (publish_clock_ && waiting_for_command_ && msg->header.stamp >= current_stamp_) {
     waiting_for_command_ = false;
-    lockstep_timer_.stop();
     advance(u);
     scheduleNextStep();
   }
@@ -218,7 +222,11 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
 }
 
 void PlantSimulator::onLockstepTimeout(const ros::WallTimerEvent&) {
-  if (!waiting_for_command_) return;
+  // Checked every quarter of the timeout: the wait ends between 3/4 of it and all of it.
+  if (!waiting_for_command_ ||
+      (ros::WallTime::now() - frame_wall_).toSec() < 0.75 * lockstep_timeout_) {
+    return;
+  }
   waiting_for_command_ = false;
   ++missed_commands_;
   ROS_WARN_THROTTLE(1.0,
@@ -330,14 +338,16 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   const auto truth_msg = boost::make_shared<TendonState>(toMsg(truth, header));
   state_publisher_.publish(truth_msg);
   if (publish_measured_state_) encoder_publisher_.publish(truth_msg);  // ideal encoders
+  // Frames and markers only for someone who looks (rviz, a recorder): they cost every step.
+  const bool want_markers = marker_publisher_.getNumSubscribers() > 0;
   std::vector<Eigen::Isometry3d> sample_poses;
-  for (const BackbonePoint& p : kinematics_->backboneSamples()) {
-    sample_poses.push_back(body_->pose(p));
+  if (want_markers || tf_publisher_->wanted()) {
+    for (const BackbonePoint& p : kinematics_->backboneSamples()) {
+      sample_poses.push_back(body_->pose(p));
+    }
+    tf_publisher_->publish(sample_poses, stamp);
   }
-  tf_publisher_->publish(sample_poses, stamp);
-
-  // Markers only for someone who looks (rviz, a recorder): building them costs every step.
-  if (marker_publisher_.getNumSubscribers() > 0) {
+  if (want_markers) {
     visualization_msgs::MarkerArray markers;
     std::vector<Eigen::Vector3d> backbone, tips;
     for (const Eigen::Isometry3d& pose : sample_poses) backbone.push_back(pose.translation());
@@ -360,11 +370,7 @@ void PlantSimulator::publishStep(const ros::Time& stamp) {
   frame_wall_ = ros::WallTime::now();
   tracker_publisher_.publish(frame);
 
-  if (publish_clock_) {
-    waiting_for_command_ = true;
-    lockstep_timer_ = node_handle_.createWallTimer(ros::WallDuration(lockstep_timeout_),
-                                                   &PlantSimulator::onLockstepTimeout, this, true);
-  }
+  if (publish_clock_) waiting_for_command_ = true;
   if (scenario_.duration > 0.0 && tau >= scenario_.duration - 1e-9) stop();
 }
 

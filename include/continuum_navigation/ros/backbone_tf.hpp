@@ -19,9 +19,10 @@
 
 #include "continuum_navigation/kinematics.hpp"
 
+#include <ros/node_handle.h>
+#include <ros/publisher.h>
 #include <ros/time.h>
 #include <tf2_ros/static_transform_broadcaster.h>
-#include <tf2_ros/transform_broadcaster.h>
 
 #include <string>
 #include <vector>
@@ -38,11 +39,14 @@ class BackboneTfPublisher {
   BackboneTfPublisher(const Kinematics& kinematics, const std::string& world_frame,
                       const std::string& prefix);
 
-  /// Publishes <prefix>/base -> <prefix>/sample_XX for every sample of the chain's segments.
+  /// Publishes <prefix>/base -> <prefix>/sample_XX for every sample of the chain's segments,
+  /// if anything subscribes to /tf (wanted()); else it does nothing.
   void publish(const ChainState& chain, const ros::Time& stamp);
   /// The same frames from given poses of the backbone samples (Kinematics::backboneSamples(),
   /// base frame), e.g. of a body that is not the chain (simulation/true_body.hpp).
   void publish(const std::vector<Eigen::Isometry3d>& sample_poses, const ros::Time& stamp);
+  /// Whether /tf has a subscriber (a listener, rviz, a recorder): 31 frames cost every step.
+  bool wanted() const { return publisher_.getNumSubscribers() > 0; }
 
   const std::string& baseFrame() const { return base_frame_; }
 
@@ -51,7 +55,8 @@ class BackboneTfPublisher {
   std::string prefix_;
   std::string base_frame_;
   std::vector<std::string> frame_names_;  // all N segments' samples
-  tf2_ros::TransformBroadcaster broadcaster_;
+  ros::NodeHandle node_handle_;
+  ros::Publisher publisher_;  // /tf, as tf2_ros::TransformBroadcaster advertises it
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
 };
 

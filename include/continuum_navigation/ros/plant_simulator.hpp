@@ -9,7 +9,8 @@
  *   another /clock).
  * - `~publish_clock: true` (needs /use_sim_time): the node owns /clock and runs in lock step:
  *   it publishes frame k at t_k, waits until the command stamped t_k arrives (at most
- *   ~lockstep_timeout wall seconds, then it applies zero), steps, advances the clock by dt.
+ *   ~lockstep_timeout wall seconds, checked every quarter of it, so 3/4 to all of it; then it
+ *   applies zero), steps, advances the clock by dt.
  *   ~speed bounds the pace to speed x real time (0 = as fast as the pipeline answers), so a
  *   scenario runs faster than real time without dropping a message, deterministically.
  */
