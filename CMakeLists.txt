@@ -132,6 +132,15 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${PROJECT_NAME}_${test_name} continuum_navigation_simulation gtest_main)
   endforeach()
 
+  # ROS glue gtests: test/ros_glue/test_<name>.cpp, functions of the glue library, no master.
+  file(GLOB ROS_GLUE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros_glue/test_*.cpp)
+  foreach(test_source ${ROS_GLUE_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    catkin_add_gtest(${PROJECT_NAME}_${test_name} ${test_source}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${PROJECT_NAME}_${test_name} continuum_navigation_ros gtest_main)
+  endforeach()
+
   # rostests: test/ros/<name>.test.
   find_package(rostest REQUIRED)
   file(GLOB ROS_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/*.test)

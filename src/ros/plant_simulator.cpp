@@ -132,9 +132,8 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
         node_handle_.createWallTimer(ros::WallDuration(0.05), &PlantSimulator::onStartupPoll, this);
     // One periodic check rather than a timer per step: creating and stopping a ROS timer wakes
     // roscpp's timer thread each time.
-    lockstep_timer_ = node_handle_.createWallTimer(
-        ros::WallDuration(lockstep_timeout_ / 4.0),
-        &PlantSimulator::onLockstepTimeout, this);
+    lockstep_timer_ = node_handle_.createWallTimer(ros::WallDuration(lockstep_timeout_ / 4.0),
+                                                   &PlantSimulator::onLockstepTimeout, this);
     ROS_INFO(
         "plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
         "possible), waiting for the estimator and the controller",

@@ -46,15 +46,19 @@ constexpr double kMaxLaggingClockLead = 60.0;
 
 /**
  * @brief Whether a stamp [s] ahead of the local clock now [s] is not of the clock's time line:
- *        it leads by more than kMaxClockLag and lies within kMaxClockLag of the highest time [s]
- *        the clock has shown, as a message sent before the clock jumped back does, or it leads by
- *        more than kMaxLaggingClockLead. A stamp beyond the highest time and within that lead is
- *        the clock lagging (a starved /clock thread while a lock step runs at a hundred steps per
- *        second or more).
+ *        it leads by more than kMaxLaggingClockLead, or it leads by more than kMaxClockLag, the
+ *        clock has jumped back by more than kMaxClockLag from the highest time [s] it has shown,
+ *        and the stamp lies within kMaxClockLag of that highest time, as a message sent before
+ *        the jump does. Any other lead is the clock lagging (a starved /clock thread while a lock
+ *        step runs at a hundred steps per second or more), also a lead of exactly kMaxClockLag.
  */
 inline bool leavesTimeLine(double stamp, double now, double highest) {
   const double lead = stamp - now;
-  return lead > kMaxClockLag && (stamp <= highest + kMaxClockLag || lead > kMaxLaggingClockLead);
+  if (!(lead > kMaxClockLag)) return false;
+  if (lead > kMaxLaggingClockLead) return true;
+  // Without a jump back (highest == now) the stamp can lie within kMaxClockLag of the highest
+  // time only to rounding: the jump itself must exceed the lag a clock may have.
+  return highest - now > kMaxClockLag && stamp - highest <= kMaxClockLag;
 }
 
 /**
