@@ -123,23 +123,18 @@ endif()
 
 # --- Tests.
 if(CATKIN_ENABLE_TESTING)
-  # Core and simulation gtests: test/core/test_<name>.cpp, no ROS master needed.
-  file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/test_*.cpp)
-  foreach(test_source ${CORE_TESTS})
-    get_filename_component(test_name ${test_source} NAME_WE)
-    catkin_add_gtest(${PROJECT_NAME}_${test_name} ${test_source}
-      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${PROJECT_NAME}_${test_name} continuum_navigation_simulation gtest_main)
-  endforeach()
-
-  # ROS glue gtests: test/ros_glue/test_<name>.cpp, functions of the glue library, no master.
-  file(GLOB ROS_GLUE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros_glue/test_*.cpp)
-  foreach(test_source ${ROS_GLUE_TESTS})
-    get_filename_component(test_name ${test_source} NAME_WE)
-    catkin_add_gtest(${PROJECT_NAME}_${test_name} ${test_source}
-      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${PROJECT_NAME}_${test_name} continuum_navigation_ros gtest_main)
-  endforeach()
+  # gtests, no ROS master needed: test/<directory>/test_<name>.cpp linked with `library`.
+  function(continuum_navigation_gtests directory library)
+    file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/${directory}/test_*.cpp)
+    foreach(test_source ${sources})
+      get_filename_component(test_name ${test_source} NAME_WE)
+      catkin_add_gtest(${PROJECT_NAME}_${test_name} ${test_source}
+        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      target_link_libraries(${PROJECT_NAME}_${test_name} ${library} gtest_main)
+    endforeach()
+  endfunction()
+  continuum_navigation_gtests(core continuum_navigation_simulation)  # core and simulation
+  continuum_navigation_gtests(ros_glue continuum_navigation_ros)  # the ROS glue's functions
 
   # rostests: test/ros/<name>.test.
   find_package(rostest REQUIRED)
