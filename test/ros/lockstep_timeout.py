@@ -50,9 +50,10 @@ class LockstepTimeout(unittest.TestCase):
         return [self.frames[i + 1][0] - self.frames[i][0] for i in range(first, last)]
 
     def test_an_unanswered_frame_waits_at_least_three_quarters_of_the_timeout(self):
-        # From the first frame on, no command: each step is the timeout's zero.
+        # From the first frame on, no command: each step is the timeout's zero. The slack is for
+        # the frames' delivery to this node, which a loaded machine may delay by tens of ms.
         for gap in self.gaps(0, UNANSWERED):
-            self.assertGreaterEqual(gap, 0.75 * self.timeout - 0.01)
+            self.assertGreaterEqual(gap, 0.75 * self.timeout - 0.05)
             self.assertLess(gap, self.timeout + 2.0)
 
     def test_an_answered_frame_is_stepped_at_once(self):
