@@ -132,7 +132,7 @@ PlantSimulator::PlantSimulator(ros::NodeHandle node_handle, ros::NodeHandle priv
         node_handle_.createWallTimer(ros::WallDuration(0.05), &PlantSimulator::onStartupPoll, this);
     // One periodic check rather than a timer per step: creating and stopping a ROS timer wakes
     // roscpp's timer thread each time.
-    lockstep_timer_ = node_handle_.createWallTimer(ros::WallDuration(lockstep_timeout_ / 4.0),
+    lockstep_timer_ = node_handle_.createWallTimer(ros::WallDuration(lockstepCheckPeriod()),
                                                    &PlantSimulator::onLockstepTimeout, this);
     ROS_INFO(
         "plant simulator: lock step on its own /clock at %g x real time (0 = as fast as "
@@ -221,9 +221,9 @@ void PlantSimulator::onStartupPoll(const ros::WallTimerEvent&) {
 }
 
 void PlantSimulator::onLockstepTimeout(const ros::WallTimerEvent&) {
-  // Checked every quarter of the timeout: the wait ends between 3/4 of it and all of it.
+  // Checked every lockstepCheckPeriod(): the wait ends within one period before the timeout.
   if (!waiting_for_command_ ||
-      (ros::WallTime::now() - frame_wall_).toSec() < 0.75 * lockstep_timeout_) {
+      (ros::WallTime::now() - frame_wall_).toSec() < lockstep_timeout_ - lockstepCheckPeriod()) {
     return;
   }
   waiting_for_command_ = false;

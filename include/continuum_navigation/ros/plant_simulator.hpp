@@ -56,6 +56,8 @@ class PlantSimulator {
   /// for the current step; stops the run when the scenario's duration is over.
   void publishStep(const ros::Time& stamp);
   double scenarioTime() const { return step_ * plant_parameters_.dt; }
+  /// Period [s, wall] of the lock step's check for a missing command: a quarter of the timeout.
+  double lockstepCheckPeriod() const { return 0.25 * lockstep_timeout_; }
   /// The loop latency of a command that answers the last tracker frame: wall time from the
   /// frame's publication to the command's receipt [s]; published on ~loop_latency, counted.
   void noteLoopLatency(const ros::Time& command_stamp);
