@@ -7,7 +7,7 @@
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
  * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
  * solves with S = C P C^T + R by an LDL^T factorisation (no explicit inverse; unrolled for the
- * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
+ * fixed sizes 3, 6, 9, plain loops otherwise) and updates P in Joseph form,
  * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
  * long runs. Sensors are per segment tip; a frame can carry any subset of them.
  *
@@ -180,18 +180,19 @@ class Ekf {
                               Eigen::Matrix3Xd* jacobian) const;
   void clampState();
   void innovationProducts();  // cp_ = C P and s_ = C P C^T + R from c_, p_
-  void gain();                // k_ from cp_, s_
+  double gain(bool log_likelihood);  // k_ from cp_, s_ [and log N(nu_; 0, s_) + const]
   /// y_i - g_i(prior_), storing tip i's prior Jacobian in prior_jacobians_[i].
   Eigen::Vector3d tipInnovation(const Eigen::VectorXd& y, int i);
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
   void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
   /// c_ from the prior Jacobians of rows_, then innovationProducts().
-  void priorProducts();
+  void priorProducts();     // c_ of rows_ at the prior, then innovationProducts()
+  void priorCovariances();  // innovation_covariance_ of rows_ (and s_ with one mode)
   void gate();  // drops the outliers from rows_ (setOutlierGate)
   void joseph();  // p_ from k_, c_, cp_
   /// Gain, (iterated) correction of x_ and Joseph update of p_ from the prior in x_, p_, prior_
   /// and the products of rows_ (c_, cp_, s_), nu_ holding the stacked prior innovations.
-  void correct(const Eigen::VectorXd& y);
+  double correct(const Eigen::VectorXd& y);  // IMM: the prior innovation's log-likelihood
   /// IMM: every mode's update with rows_, the modes' probabilities, then x_, p_ as the mixture.
   void updateModes(const Eigen::VectorXd& y);
   /// IMM: mixed initial conditions of every mode (Markov chain over `periods` nominal periods).
@@ -201,7 +202,7 @@ class Ekf {
   /// P += diag((actuation_noise dt u)^2).
   void addActuationNoise(const Eigen::VectorXd& u, double dt, Eigen::MatrixXd* p) const;
   /// Mean and covariance (spread of the means included) of mode_x_, mode_p_ under weights.
-  void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) const;
+  void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p);
   void resetModes();  // every mode = x_, p_, the chain's stationary probabilities
 
   const Kinematics* kinematics_;
@@ -249,6 +250,7 @@ class Ekf {
   Eigen::VectorXd nu_;
   Eigen::VectorXd x_pred_;
   Eigen::VectorXd x_prev_;
+  Eigen::VectorXd spread_;  // momentMatch(): a mode's offset from the mixture
 };
 
 }  // namespace continuum_navigation

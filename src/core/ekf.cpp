@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace continuum_navigation {
 
@@ -201,23 +202,25 @@ void Ekf::combineModes() {
   clampState();
 }
 
-void Ekf::momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x,
-                      Eigen::MatrixXd* p) const {
+void Ekf::momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) {
   x->setZero(x_.size());
   for (int i = 0; i < numModes(); ++i) *x += weights[i] * mode_x_[i];
   p->setZero(x_.size(), x_.size());
+  Eigen::VectorXd& d = spread_;
   for (int i = 0; i < numModes(); ++i) {
-    const Eigen::VectorXd d = mode_x_[i] - *x;
-    *p += weights[i] * (mode_p_[i] + d * d.transpose());
+    d = mode_x_[i] - *x;
+    *p += weights[i] * mode_p_[i];
+    p->noalias() += (weights[i] * d).lazyProduct(d.transpose());  // rank one, no temporary
   }
 }
 
 namespace {
 /// Small fixed sizes: coefficient-based (unrolled) products; Eigen would otherwise take its
-/// blocked GEMM path for 9 x 9 operands, which dominates the step time.
-template <int N, typename A, typename B>
+/// blocked GEMM path for 9 x 9 operands, which dominates the step time. Beyond them (dynamic
+/// sizes) GEMM is the faster one.
+template <typename A, typename B>
 auto product(const A& a, const B& b) {
-  if constexpr (N == Eigen::Dynamic) {
+  if constexpr (A::RowsAtCompileTime == Eigen::Dynamic || B::ColsAtCompileTime == Eigen::Dynamic) {
     return a * b;
   } else {
     return a.lazyProduct(b);
@@ -225,37 +228,59 @@ auto product(const A& a, const B& b) {
 }
 
 /**
- * X = S^-1 B for a symmetric positive definite M x M matrix S, by S = L D L^T (unit lower L,
- * diagonal D; no pivoting is needed for S = C P C^T + R with R > 0) and two triangular solves
- * over all N columns at once. Fixed sizes, so the loops unroll (Eigen's LDLT solves small
- * fixed-size systems through its generic triangular-solve kernels, several times slower here).
+ * S = L D L^T of a symmetric positive definite M x M matrix S, M fixed (unit lower L, diagonal
+ * D; no pivoting is needed for S = C P C^T + R with R > 0). The loops unroll; Eigen's LDLT
+ * solves small fixed-size systems through its generic triangular-solve kernels, several times
+ * slower here.
  */
-template <int M, int N>
-Eigen::Matrix<double, M, N> ldltSolve(const Eigen::Matrix<double, M, M>& s,
-                                      const Eigen::Matrix<double, M, N>& b) {
-  Eigen::Matrix<double, M, M> l = Eigen::Matrix<double, M, M>::Identity();
-  Eigen::Matrix<double, M, 1> d;
-  for (int j = 0; j < M; ++j) {
-    double dj = s(j, j);
-    for (int q = 0; q < j; ++q) dj -= l(j, q) * l(j, q) * d[q];
-    if (!(dj > 0.0)) throw std::runtime_error("EKF innovation covariance is not positive definite");
-    d[j] = dj;
-    for (int i = j + 1; i < M; ++i) {
-      double v = s(i, j);
-      for (int q = 0; q < j; ++q) v -= l(i, q) * l(j, q) * d[q];
-      l(i, j) = v / dj;
+template <int M>
+class LdltFactor {
+ public:
+  explicit LdltFactor(const Eigen::Matrix<double, M, M>& s)
+      : l_(Eigen::Matrix<double, M, M>::Identity()) {
+    for (int j = 0; j < M; ++j) {
+      double dj = s(j, j);
+      for (int q = 0; q < j; ++q) dj -= l_(j, q) * l_(j, q) * d_[q];
+      if (!(dj > 0.0)) {
+        throw std::runtime_error("EKF innovation covariance is not positive definite");
+      }
+      d_[j] = dj;
+      for (int i = j + 1; i < M; ++i) {
+        double v = s(i, j);
+        for (int q = 0; q < j; ++q) v -= l_(i, q) * l_(j, q) * d_[q];
+        l_(i, j) = v / dj;
+      }
     }
   }
-  Eigen::Matrix<double, M, N> x = b;
-  for (int i = 1; i < M; ++i) {  // L z = b
-    for (int q = 0; q < i; ++q) x.row(i) -= l(i, q) * x.row(q);
+
+  /// (S^-1 B)^T = B^T S^-1 by two triangular solves over all rows of B at once, on the columns
+  /// of B^T (contiguous in memory).
+  template <int N>
+  Eigen::Matrix<double, N, M> solveTransposed(const Eigen::Matrix<double, M, N>& b) const {
+    Eigen::Matrix<double, N, M> x = b.transpose();
+    for (int i = 1; i < M; ++i) {  // L z = b
+      for (int q = 0; q < i; ++q) x.col(i) -= l_(i, q) * x.col(q);
+    }
+    for (int i = 0; i < M; ++i) x.col(i) /= d_[i];  // D w = z
+    for (int i = M - 2; i >= 0; --i) {              // L^T x = w
+      for (int q = i + 1; q < M; ++q) x.col(i) -= l_(q, i) * x.col(q);
+    }
+    return x;
   }
-  for (int i = 0; i < M; ++i) x.row(i) /= d[i];  // D w = z
-  for (int i = M - 2; i >= 0; --i) {             // L^T x = w
-    for (int q = i + 1; q < M; ++q) x.row(i) -= l(q, i) * x.row(q);
+
+  /// log N(nu; 0, S) + (M / 2) log(2 pi) = -(nu^T S^-1 nu + log det S) / 2, by L z = nu.
+  double logLikelihood(const Eigen::Matrix<double, M, 1>& nu) const {
+    Eigen::Matrix<double, M, 1> z = nu;
+    for (int i = 1; i < M; ++i) {
+      for (int q = 0; q < i; ++q) z[i] -= l_(i, q) * z[q];
+    }
+    return -0.5 * ((z.array().square() / d_.array()).sum() + d_.array().log().sum());
   }
-  return x;
-}
+
+ private:
+  Eigen::Matrix<double, M, M> l_;
+  Eigen::Matrix<double, M, 1> d_;
+};
 
 /**
  * C P and S = C P C^T + r I; with M = 3m rows and N = 3n states known at compile time for the
@@ -266,26 +291,35 @@ void computeInnovationProducts(const Eigen::MatrixXd& c, const Eigen::MatrixXd& 
                                Eigen::MatrixXd* cp, Eigen::MatrixXd* s) {
   const Eigen::Matrix<double, M, N> cf = c;
   const Eigen::Matrix<double, N, N> pf = p;
-  const Eigen::Matrix<double, M, N> cpf = product<N>(cf, pf);
-  Eigen::Matrix<double, M, M> sf = product<N>(cpf, cf.transpose());
+  const Eigen::Matrix<double, M, N> cpf = product(cf, pf);
+  Eigen::Matrix<double, M, M> sf = product(cpf, cf.transpose());
   sf.diagonal().array() += r;
   *cp = cpf;
   *s = sf;
 }
 
-/// Gain K = P C^T S^-1 by LDLT of S (K^T = S^-1 (C P)).
+/**
+ * Gain K = P C^T S^-1 by LDLT of S (K^T = S^-1 (C P)); with an innovation nu, returns its
+ * log-likelihood under N(0, S), up to its constant, from the same factorisation (the IMM's
+ * mode weights), else 0.
+ */
 template <int M, int N>
-void kalmanGain(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, Eigen::MatrixXd* k) {
+double kalmanGain(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, const Eigen::VectorXd* nu,
+                  Eigen::MatrixXd* k) {
   if constexpr (M == Eigen::Dynamic) {
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(s);
-    if (ldlt.info() != Eigen::Success) {
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
       throw std::runtime_error("EKF innovation covariance is not positive definite");
     }
     *k = ldlt.solve(cp).transpose();
+    if (nu == nullptr) return 0.0;
+    return -0.5 * (nu->dot(ldlt.solve(*nu)) + ldlt.vectorD().array().log().sum());
   } else {
     const Eigen::Matrix<double, M, M> sf = s;
     const Eigen::Matrix<double, M, N> cpf = cp;
-    *k = ldltSolve<M, N>(sf, cpf).transpose();
+    const LdltFactor<M> ldlt(sf);
+    *k = ldlt.solveTransposed(cpf);
+    return nu != nullptr ? ldlt.logLikelihood(*nu) : 0.0;
   }
 }
 
@@ -300,40 +334,56 @@ void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, const Eige
   const Eigen::Matrix<double, M, N> cf = c;
   const Eigen::Matrix<double, M, N> cpf = cp;
   Eigen::Matrix<double, N, N> ap = *p;
-  ap.noalias() -= product<M>(kf, cpf);
+  ap.noalias() -= product(kf, cpf);
   Eigen::Matrix<double, N, M> correction = r * kf;
-  correction.noalias() -= product<N>(ap, cf.transpose());
+  correction.noalias() -= product(ap, cf.transpose());
   Eigen::Matrix<double, N, N> pn = ap;
-  pn.noalias() += product<M>(correction, kf.transpose());
+  pn.noalias() += product(correction, kf.transpose());
   *p = 0.5 * (pn + pn.transpose());
 }
 
 }  // namespace
 
+namespace {
+template <int V>
+using Size = std::integral_constant<int, V>;
+
+/**
+ * f(Size<M>{}, Size<N>{}) with M x N, the size of C, known at compile time in the common case
+ * of a short arm (every tip of n <= 3 active segments in use: M = N = 3n), else Dynamic.
+ */
+template <typename F>
+decltype(auto) withSizes(Eigen::Index m, Eigen::Index n, F&& f) {
+  if (m == n) {
+    switch (m) {
+      case 3: return f(Size<3>{}, Size<3>{});
+      case 6: return f(Size<6>{}, Size<6>{});
+      case 9: return f(Size<9>{}, Size<9>{});
+      default: break;
+    }
+  }
+  return f(Size<Eigen::Dynamic>{}, Size<Eigen::Dynamic>{});
+}
+}  // namespace
+
 void Ekf::innovationProducts() {
-  const Eigen::Index m = c_.rows(), n = c_.cols();
-  const double r = measurement_noise_;
-  if (m == 9 && n == 9) return computeInnovationProducts<9, 9>(c_, p_, r, &cp_, &s_);
-  if (m == 6 && n == 6) return computeInnovationProducts<6, 6>(c_, p_, r, &cp_, &s_);
-  if (m == 3 && n == 3) return computeInnovationProducts<3, 3>(c_, p_, r, &cp_, &s_);
-  computeInnovationProducts<Eigen::Dynamic, Eigen::Dynamic>(c_, p_, r, &cp_, &s_);
+  withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+    computeInnovationProducts<decltype(m)::value, decltype(n)::value>(c_, p_, measurement_noise_,
+                                                                      &cp_, &s_);
+  });
 }
 
-void Ekf::gain() {
-  const Eigen::Index m = c_.rows(), n = c_.cols();
-  if (m == 9 && n == 9) return kalmanGain<9, 9>(cp_, s_, &k_);
-  if (m == 6 && n == 6) return kalmanGain<6, 6>(cp_, s_, &k_);
-  if (m == 3 && n == 3) return kalmanGain<3, 3>(cp_, s_, &k_);
-  kalmanGain<Eigen::Dynamic, Eigen::Dynamic>(cp_, s_, &k_);
+double Ekf::gain(bool log_likelihood) {
+  const Eigen::VectorXd* nu = log_likelihood ? &nu_ : nullptr;
+  return withSizes(c_.rows(), c_.cols(), [&](auto m, auto n) {
+    return kalmanGain<decltype(m)::value, decltype(n)::value>(cp_, s_, nu, &k_);
+  });
 }
 
 void Ekf::joseph() {
-  const Eigen::Index m = c_.rows(), n = c_.cols();
-  const double r = measurement_noise_;
-  if (m == 9 && n == 9) return josephUpdate<9, 9>(k_, c_, cp_, r, &p_);
-  if (m == 6 && n == 6) return josephUpdate<6, 6>(k_, c_, cp_, r, &p_);
-  if (m == 3 && n == 3) return josephUpdate<3, 3>(k_, c_, cp_, r, &p_);
-  josephUpdate<Eigen::Dynamic, Eigen::Dynamic>(k_, c_, cp_, r, &p_);
+  withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+    josephUpdate<decltype(m)::value, decltype(n)::value>(k_, c_, cp_, measurement_noise_, &p_);
+  });
 }
 
 void Ekf::priorProducts() {
@@ -370,7 +420,7 @@ int Ekf::update(const Eigen::VectorXd& y, const std::vector<bool>& use) {
   return m;
 }
 
-void Ekf::correct(const Eigen::VectorXd& y) {
+double Ekf::correct(const Eigen::VectorXd& y) {
   const int m = static_cast<int>(rows_.size());
   Eigen::Vector3d tip;
   Eigen::Matrix3Xd jac;
@@ -380,6 +430,7 @@ void Ekf::correct(const Eigen::VectorXd& y) {
   // (iterated EKF, Gauss-Newton on the same prior) re-linearise g at the latest iterate x_i:
   // x_{i+1} = x_pred + K_i (y - g(x_i) - C_i (x_pred - x_i)).
   x_pred_ = x_;
+  double prior_log_likelihood = 0.0;
   for (int it = 0; it < iterations_; ++it) {
     if (it > 0) {
       for (int r = 0; r < m; ++r) {
@@ -391,7 +442,8 @@ void Ekf::correct(const Eigen::VectorXd& y) {
       nu_.noalias() -= c_ * (x_pred_ - x_);
       innovationProducts();
     }
-    gain();
+    const double log_likelihood = gain(it == 0 && numModes() > 1);
+    if (it == 0) prior_log_likelihood = log_likelihood;
     x_prev_ = x_;
     x_ = x_pred_;
     x_.noalias() += k_ * nu_;
@@ -402,11 +454,12 @@ void Ekf::correct(const Eigen::VectorXd& y) {
     posterior_.update(x_);
   }
   joseph();
+  return prior_log_likelihood;
 }
 
 void Ekf::updateModes(const Eigen::VectorXd& y) {
   // Each mode's own update with the tips the gate kept (judged on the mixture's prior), and the
-  // log-likelihood of its innovations, -(nu^T S^-1 nu + log det S) / 2 (the constant cancels).
+  // log-likelihood of its prior innovations (the constant cancels between the modes).
   const int m = static_cast<int>(rows_.size());
   Eigen::VectorXd log_likelihood(numModes());
   for (int j = 0; j < numModes(); ++j) {
@@ -415,16 +468,13 @@ void Ekf::updateModes(const Eigen::VectorXd& y) {
     for (const int i : reacquired_now_) {
       p_.block<3, 3>(3 * i, 3 * i).diagonal().array() += reacquire_covariance_;
     }
+    // Each mode linearised at its own prior: at the mixture's instead (nu - C (x_j - x)) the
+    // step is a fifth faster, but right after an activation it moves the estimate of long arms.
     prior_.update(x_);
     nu_.resize(3 * m);
     for (int r = 0; r < m; ++r) nu_.segment<3>(3 * r) = tipInnovation(y, rows_[r]);
     priorProducts();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(s_);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
-      throw std::runtime_error("EKF innovation covariance is not positive definite");
-    }
-    log_likelihood[j] = -0.5 * (nu_.dot(ldlt.solve(nu_)) + ldlt.vectorD().array().log().sum());
-    correct(y);
+    log_likelihood[j] = correct(y);
     mode_x_[j] = x_;
     mode_p_[j] = p_;
   }
@@ -457,10 +507,25 @@ void Ekf::priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& us
     innovation_.segment<3>(3 * i) = tipInnovation(y, i);
     rows_.push_back(i);
   }
-  // S of all the tips in use; its diagonal blocks are each tip's S_i (the gate, the tests).
-  priorProducts();
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
+  priorCovariances();
+}
+
+void Ekf::priorCovariances() {
+  if (numModes() == 1) {
+    // S of all the tips in use, for the update; its diagonal blocks are each tip's S_i.
+    priorProducts();
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
+    }
+    return;
+  }
+  // The modes update with S of their own: the mixture's prior needs only each tip's block.
+  for (const int i : rows_) {
+    const Eigen::Matrix3Xd& c = prior_jacobians_[i];
+    const Eigen::Matrix3Xd cp = c.lazyProduct(p_);
+    Eigen::Matrix3d s = cp.lazyProduct(c.transpose());
+    s.diagonal().array() += measurement_noise_;
+    innovation_covariance_[i] = s;
   }
 }
 
@@ -499,12 +564,9 @@ void Ekf::gate() {
   const bool dropped = kept.size() != rows_.size();
   rows_.swap(kept);
   if (reacquired) {
-    priorProducts();  // P has grown
-    for (std::size_t r = 0; r < rows_.size(); ++r) {
-      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
-    }
-  } else if (dropped) {
-    priorProducts();
+    priorCovariances();  // P has grown
+  } else if (dropped && numModes() == 1) {
+    priorProducts();  // the update's S without the dropped tips
   }
 }
 
