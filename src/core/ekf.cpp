@@ -237,7 +237,7 @@ template <int M>
 class LdltFactor {
  public:
   explicit LdltFactor(const Eigen::Matrix<double, M, M>& s)
-      : l_(Eigen::Matrix<double, M, M>::Identity()) {
+      : l_(Eigen::Matrix<double, M, M>::Identity()), d_(Eigen::Matrix<double, M, 1>::Zero()) {
     for (int j = 0; j < M; ++j) {
       double dj = s(j, j);
       for (int q = 0; q < j; ++q) dj -= l_(j, q) * l_(j, q) * d_[q];
@@ -342,9 +342,6 @@ void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, const Eige
   *p = 0.5 * (pn + pn.transpose());
 }
 
-}  // namespace
-
-namespace {
 template <int V>
 using Size = std::integral_constant<int, V>;
 
