@@ -7,7 +7,7 @@
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
  * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
  * solves with S = C P C^T + R by an LDL^T factorisation (no explicit inverse; unrolled for the
- * fixed sizes 3, 6, 9, plain loops otherwise) and updates P in Joseph form,
+ * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
  * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
  * long runs. Sensors are per segment tip; a frame can carry any subset of them.
  *
@@ -186,8 +186,9 @@ class Ekf {
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
   void priorInnovations(const Eigen::VectorXd& y, const std::vector<bool>& use);
   /// c_ from the prior Jacobians of rows_, then innovationProducts().
-  void priorProducts();     // c_ of rows_ at the prior, then innovationProducts()
-  void priorCovariances();  // innovation_covariance_ of rows_ (and s_ with one mode)
+  void priorProducts();
+  /// innovation_covariance_ of rows_ at the prior (with one mode from the update's full s_).
+  void priorCovariances();
   void gate();  // drops the outliers from rows_ (setOutlierGate)
   void joseph();  // p_ from k_, c_, cp_
   /// Gain, (iterated) correction of x_ and Joseph update of p_ from the prior in x_, p_, prior_
