@@ -18,10 +18,10 @@ estimator:
   update_iterations: 5           # 1 = plain EKF (Eq. 8); > 1 = iterated EKF
   iteration_tolerance: 1.0e-4    # stop re-linearising once no tendon moved this much [m]
   state_bound_fraction: 0.9      # estimate kept in |l_ij| <= fraction * L
-  process_noise_modes: 1         # 1 = one EKF with Q; M > 1 = interacting multiple model, mode j with Q ratio^j (docs/estimation.md)
+  process_noise_modes: 2         # 1 = one EKF with Q; M > 1 = interacting multiple model, mode j with Q ratio^j (docs/estimation.md)
   process_noise_mode_ratio: 0.01 # factor between consecutive process-noise modes [-]
   process_noise_mode_switch: 0.01  # probability per dt of leaving a mode [-]
-  process_noise_mode_nominal_switch: 0.0  # ... of leaving the nominal mode (Q itself); 0 = process_noise_mode_switch
+  process_noise_mode_nominal_switch: 3.0e-4  # ... of leaving the nominal mode (Q itself); 0 = process_noise_mode_switch
   sensor_offset_x: 0.0           # each EM sensor in its segment's tip frame [m] (0: at the tip, Eq. 7)
   sensor_offset_y: 0.0
   sensor_offset_z: 0.0

@@ -6,10 +6,12 @@
  * Model: x_{k+1} = x_k + dt u_k (Eq. 6, so A = I, Eq. 9) and y_k = g(x_k), the stacked tip
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
  * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
- * solves with S = C P C^T + R by an LDL^T factorisation (no explicit inverse; unrolled for the
- * fixed sizes 3, 6, 9, Eigen::LDLT otherwise) and updates P in Joseph form,
- * (I - K C) P (I - K C)^T + K R K^T, symmetrised, so that P stays symmetric positive definite over
- * long runs. Sensors are per segment tip; a frame can carry any subset of them.
+ * factors S = C P C^T + R as L L^T (Cholesky; no explicit inverse or gain matrix, unrolled for the
+ * fixed sizes 3, 6, 9, Eigen::LLT otherwise), moves the state by K nu = (C P)^T L^-T L^-1 nu and
+ * updates P - (C P)^T S^-1 (C P) as the symmetric rank update P - W^T W with W = L^-1 C P, on
+ * the lower triangle and mirrored, so that P stays exactly symmetric. C is block lower
+ * triangular (tip i moves with the first i + 1 segments): its zero blocks are skipped. Sensors
+ * are per segment tip; a frame can carry any subset of them.
  *
  * With setProcessNoiseModes() it is an interacting multiple model (IMM) filter: M EKFs that
  * differ only in Q, mixed before every prediction and weighted after every update by the
@@ -175,12 +177,14 @@ class Ekf {
   const Eigen::VectorXd& modeProbabilities() const { return mode_probability_; }
 
  private:
+  using ModeVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>;  // per mode, no heap
+
   /// g_i(x) and C_i on `chain`: the tip, or the sensor attached to it.
   void measurementAndJacobian(const ChainState& chain, int i, Eigen::Vector3d* position,
                               Eigen::Matrix3Xd* jacobian) const;
   void clampState();
-  void innovationProducts();  // cp_ = C P and s_ = C P C^T + R from c_, p_
-  double gain(bool log_likelihood);  // k_ from cp_, s_ [and log N(nu_; 0, s_) + const]
+  void innovationProducts();  // cp_ = C P and s_ = C P C^T + R (lower triangle) from c_, p_
+  double gain();  // l_, k_nu_ = K nu_ from cp_, s_; returns log N(nu_; 0, s_) + const
   /// y_i - g_i(prior_), storing tip i's prior Jacobian in prior_jacobians_[i].
   Eigen::Vector3d tipInnovation(const Eigen::VectorXd& y, int i);
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
@@ -190,8 +194,8 @@ class Ekf {
   /// innovation_covariance_ of rows_ at the prior (with one mode from the update's full s_).
   void priorCovariances();
   void gate();  // drops the outliers from rows_ (setOutlierGate)
-  void joseph();  // p_ from k_, c_, cp_
-  /// Gain, (iterated) correction of x_ and Joseph update of p_ from the prior in x_, p_, prior_
+  void posteriorCovariance();  // p_ -= (C P)^T S^-1 C P from l_, cp_
+  /// Gain, (iterated) correction of x_ and update of p_ from the prior in x_, p_, prior_
   /// and the products of rows_ (c_, cp_, s_), nu_ holding the stacked prior innovations.
   double correct(const Eigen::VectorXd& y);  // IMM: the prior innovation's log-likelihood
   /// IMM: every mode's update with rows_, the modes' probabilities, then x_, p_ as the mixture.
@@ -203,7 +207,8 @@ class Ekf {
   /// P += diag((actuation_noise dt u)^2).
   void addActuationNoise(const Eigen::VectorXd& u, double dt, Eigen::MatrixXd* p) const;
   /// Mean and covariance (spread of the means included) of mode_x_, mode_p_ under weights.
-  void momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p);
+  void momentMatch(const Eigen::Ref<const Eigen::VectorXd>& weights, Eigen::VectorXd* x,
+                   Eigen::MatrixXd* p);
   void resetModes();  // every mode = x_, p_, the chain's stationary probabilities
 
   const Kinematics* kinematics_;
@@ -246,12 +251,17 @@ class Ekf {
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
   Eigen::MatrixXd c_;   // C of the tips in use
   Eigen::MatrixXd cp_;  // C P
-  Eigen::MatrixXd s_;   // S = C P C^T + R
-  Eigen::MatrixXd k_;
+  Eigen::MatrixXd s_;   // S = C P C^T + R (its lower triangle)
+  Eigen::MatrixXd l_;   // S = L L^T
+  Eigen::MatrixXd w_;   // L^-1 C P
+  Eigen::VectorXd k_nu_;  // K nu = P C^T S^-1 nu
   Eigen::VectorXd nu_;
   Eigen::VectorXd x_pred_;
   Eigen::VectorXd x_prev_;
-  Eigen::VectorXd spread_;  // momentMatch(): a mode's offset from the mixture
+  Eigen::MatrixXd spread_;  // momentMatch(): the modes' offsets from the mixture
+  Eigen::VectorXd mixture_x_;   // updateModes(): the mixture's prior,
+  Eigen::MatrixXd mixture_c_;   // its C and
+  Eigen::VectorXd mixture_nu_;  // innovations, of rows_
 };
 
 }  // namespace continuum_navigation

@@ -114,7 +114,7 @@ struct EstimatorParameters {
   /// mixed each step and weighted by the likelihood of their innovations (Ekf::
   /// setProcessNoiseModes), so process_noise is the largest walk the filter allows and the tracker
   /// data decide how much of it the arm shows (docs/estimation.md).
-  int process_noise_modes = 1;
+  int process_noise_modes = 2;
   /// Factor between consecutive process-noise modes [-], in [1e-6, 0.9].
   double process_noise_mode_ratio = 0.01;
   /// Probability per nominal period dt that the arm leaves its process-noise mode [-], in
@@ -123,7 +123,7 @@ struct EstimatorParameters {
   /// Probability per dt that the arm leaves the nominal mode (Q itself) [-], in [1e-6, 0.5], or
   /// 0 = process_noise_mode_switch. Smaller, the filter keeps believing Q where the data cannot
   /// tell a walk from none (docs/estimation.md, "Process-noise modes").
-  double process_noise_mode_nominal_switch = 0.0;
+  double process_noise_mode_nominal_switch = 3e-4;
   /// Where each EM sensor sits in the tip frame of its segment (z along the backbone), as
   /// mounted on the end disk [m], each in [-0.1, 0.1]. 0 is Eq. 7 (the sensor at the tip); with
   /// an offset the filter measures g_i(x) = p_tip_i + R_tip_i offset (Ekf::setSensorOffset), for

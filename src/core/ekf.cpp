@@ -6,11 +6,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
 
 namespace continuum_navigation {
+
+namespace {
+/// The strictly upper triangle of a square matrix from its lower one.
+template <typename Derived>
+void mirrorLower(Eigen::MatrixBase<Derived>& a) {
+  for (Eigen::Index j = 1; j < a.cols(); ++j) {
+    for (Eigen::Index i = 0; i < j; ++i) a(i, j) = a(j, i);
+  }
+}
+
+}  // namespace
 
 Ekf::Ekf(const Kinematics& kinematics, double process_noise, double measurement_noise,
          double state_bound)
@@ -180,13 +192,13 @@ void Ekf::mixModes(double periods) {
     const double away = from == 0 ? leave_nominal : leave;
     return from == to ? 1.0 - away : away / (modes - 1);
   };
-  Eigen::VectorXd predicted = Eigen::VectorXd::Zero(modes);
+  ModeVector predicted = ModeVector::Zero(modes);
   for (int j = 0; j < modes; ++j) {
     for (int i = 0; i < modes; ++i) predicted[j] += transition(i, j) * mode_probability_[i];
   }
   mixed_x_.resize(modes);
   mixed_p_.resize(modes);
-  Eigen::VectorXd weights(modes);
+  ModeVector weights(modes);
   for (int j = 0; j < modes; ++j) {
     for (int i = 0; i < modes; ++i) {
       weights[i] = transition(i, j) * mode_probability_[i] / predicted[j];
@@ -198,20 +210,30 @@ void Ekf::mixModes(double periods) {
 
 void Ekf::combineModes() {
   momentMatch(mode_probability_, &x_, &p_);
-  p_ = 0.5 * (p_ + p_.transpose());
   clampState();
 }
 
-void Ekf::momentMatch(const Eigen::VectorXd& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) {
-  x->setZero(x_.size());
-  for (int i = 0; i < numModes(); ++i) *x += weights[i] * mode_x_[i];
-  p->setZero(x_.size(), x_.size());
-  Eigen::VectorXd& d = spread_;
-  for (int i = 0; i < numModes(); ++i) {
-    d = mode_x_[i] - *x;
-    *p += weights[i] * mode_p_[i];
-    p->noalias() += (weights[i] * d).lazyProduct(d.transpose());  // rank one, no temporary
+void Ekf::momentMatch(const Eigen::Ref<const Eigen::VectorXd>& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) {
+  const int modes = numModes();
+  const Eigen::Index n = x_.size();
+  x->setZero(n);
+  for (int i = 0; i < modes; ++i) *x += weights[i] * mode_x_[i];
+  spread_.resize(n, modes);  // column i: the mode's offset from the mean
+  for (int i = 0; i < modes; ++i) spread_.col(i) = mode_x_[i] - *x;
+  // One pass over the lower triangle of P, mirrored: sum_i w_i (P_i + d_i d_i^T).
+  p->resize(n, n);
+  double* out = p->data();
+  for (Eigen::Index col = 0; col < n; ++col) {
+    for (Eigen::Index row = col; row < n; ++row) out[col * n + row] = 0.0;
+    for (int i = 0; i < modes; ++i) {
+      const double* pi = mode_p_[i].data() + col * n;
+      const double* d = spread_.data() + i * n;
+      const double wd = weights[i] * d[col];
+      const double w = weights[i];
+      for (Eigen::Index row = col; row < n; ++row) out[col * n + row] += w * pi[row] + wd * d[row];
+    }
   }
+  mirrorLower(*p);
 }
 
 namespace {
@@ -228,118 +250,180 @@ auto product(const A& a, const B& b) {
 }
 
 /**
- * S = L D L^T of a symmetric positive definite M x M matrix S, M fixed (unit lower L, diagonal
- * D; no pivoting is needed for S = C P C^T + R with R > 0). The loops unroll; Eigen's LDLT
+ * The Cholesky factor L (S = L L^T) of a symmetric positive definite M x M matrix S, M fixed,
+ * from S's lower triangle, and the triangular solves the update needs. The loops unroll; Eigen
  * solves small fixed-size systems through its generic triangular-solve kernels, several times
  * slower here.
  */
 template <int M>
-class LdltFactor {
+class CholeskyFactor {
  public:
-  explicit LdltFactor(const Eigen::Matrix<double, M, M>& s)
-      : l_(Eigen::Matrix<double, M, M>::Identity()), d_(Eigen::Matrix<double, M, 1>::Zero()) {
+  explicit CholeskyFactor(const Eigen::Matrix<double, M, M>& s)
+      : l_(Eigen::Matrix<double, M, M>::Zero()) {
     for (int j = 0; j < M; ++j) {
-      double dj = s(j, j);
-      for (int q = 0; q < j; ++q) dj -= l_(j, q) * l_(j, q) * d_[q];
-      if (!(dj > 0.0)) {
+      double d = s(j, j);
+      for (int q = 0; q < j; ++q) d -= l_(j, q) * l_(j, q);
+      if (!(d > 0.0)) {
         throw std::runtime_error("EKF innovation covariance is not positive definite");
       }
-      d_[j] = dj;
+      l_(j, j) = std::sqrt(d);
+      inverse_diagonal_[j] = 1.0 / l_(j, j);
       for (int i = j + 1; i < M; ++i) {
         double v = s(i, j);
-        for (int q = 0; q < j; ++q) v -= l_(i, q) * l_(j, q) * d_[q];
-        l_(i, j) = v / dj;
+        for (int q = 0; q < j; ++q) v -= l_(i, q) * l_(j, q);
+        l_(i, j) = v * inverse_diagonal_[j];
       }
     }
   }
 
-  /// (S^-1 B)^T = B^T S^-1 by two triangular solves over all rows of B at once, on the columns
-  /// of B^T (contiguous in memory).
-  template <int N>
-  Eigen::Matrix<double, N, M> solveTransposed(const Eigen::Matrix<double, M, N>& b) const {
-    Eigen::Matrix<double, N, M> x = b.transpose();
-    for (int i = 1; i < M; ++i) {  // L z = b
-      for (int q = 0; q < i; ++q) x.col(i) -= l_(i, q) * x.col(q);
+  const Eigen::Matrix<double, M, M>& matrixL() const { return l_; }
+
+  /// L^-1 v.
+  Eigen::Matrix<double, M, 1> solveLower(const Eigen::Matrix<double, M, 1>& v) const {
+    Eigen::Matrix<double, M, 1> z = v;
+    for (int i = 0; i < M; ++i) {
+      for (int q = 0; q < i; ++q) z[i] -= l_(i, q) * z[q];
+      z[i] *= inverse_diagonal_[i];
     }
-    for (int i = 0; i < M; ++i) x.col(i) /= d_[i];  // D w = z
-    for (int i = M - 2; i >= 0; --i) {              // L^T x = w
-      for (int q = i + 1; q < M; ++q) x.col(i) -= l_(q, i) * x.col(q);
-    }
-    return x;
+    return z;
   }
 
-  /// log N(nu; 0, S) + (M / 2) log(2 pi) = -(nu^T S^-1 nu + log det S) / 2, by L z = nu.
-  double logLikelihood(const Eigen::Matrix<double, M, 1>& nu) const {
-    Eigen::Matrix<double, M, 1> z = nu;
-    for (int i = 1; i < M; ++i) {
-      for (int q = 0; q < i; ++q) z[i] -= l_(i, q) * z[q];
+  /// L^-T z.
+  Eigen::Matrix<double, M, 1> solveUpper(const Eigen::Matrix<double, M, 1>& z) const {
+    Eigen::Matrix<double, M, 1> g = z;
+    for (int i = M - 1; i >= 0; --i) {
+      for (int q = i + 1; q < M; ++q) g[i] -= l_(q, i) * g[q];
+      g[i] *= inverse_diagonal_[i];
     }
-    return -0.5 * ((z.array().square() / d_.array()).sum() + d_.array().log().sum());
+    return g;
   }
 
  private:
   Eigen::Matrix<double, M, M> l_;
-  Eigen::Matrix<double, M, 1> d_;
+  Eigen::Matrix<double, M, 1> inverse_diagonal_;
 };
 
-/**
- * C P and S = C P C^T + r I; with M = 3m rows and N = 3n states known at compile time for the
- * common sizes (no heap, unrolled), else Dynamic.
- */
-template <int M, int N>
-void computeInnovationProducts(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r,
-                               Eigen::MatrixXd* cp, Eigen::MatrixXd* s) {
-  const Eigen::Matrix<double, M, N> cf = c;
-  const Eigen::Matrix<double, N, N> pf = p;
-  const Eigen::Matrix<double, M, N> cpf = product(cf, pf);
-  Eigen::Matrix<double, M, M> sf = product(cpf, cf.transpose());
-  sf.diagonal().array() += r;
-  *cp = cpf;
-  *s = sf;
+/// -(z^T z) / 2 - log det L = log N(nu; 0, S) + (M / 2) log(2 pi), with z = L^-1 nu.
+template <typename Z, typename L>
+double logLikelihood(const Z& z, const L& l) {
+  return -0.5 * z.squaredNorm() - l.diagonal().array().log().sum();
 }
 
+/// Blocks (B, D <= B) of C P C^T from block row B of C P.
+template <int M, int N, int B, int D = 0>
+void blockTriangularRow(const Eigen::Matrix<double, M, N>& c, const Eigen::Matrix<double, M, N>& cp,
+                        Eigen::Matrix<double, M, M>* s) {
+  if constexpr (D <= B) {
+    constexpr int K = 3 * (D + 1);
+    s->template block<3, 3>(3 * B, 3 * D) = cp.template block<3, K>(3 * B, 0).lazyProduct(
+        c.template block<3, K>(3 * D, 0).transpose());
+    blockTriangularRow<M, N, B, D + 1>(c, cp, s);
+  }
+}
+
+
 /**
- * Gain K = P C^T S^-1 by LDLT of S (K^T = S^-1 (C P)); with an innovation nu, returns its
- * log-likelihood under N(0, S), up to its constant, from the same factorisation (the IMM's
- * mode weights), else 0.
+ * Fixed sizes, every tip in use (block b of rows is tip b): C P and the lower triangle of
+ * C P C^T, skipping the zero blocks of C (block row b has 3 (b + 1) nonzero columns).
  */
-template <int M, int N>
-double kalmanGain(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, const Eigen::VectorXd* nu,
-                  Eigen::MatrixXd* k) {
-  if constexpr (M == Eigen::Dynamic) {
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(s);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
-      throw std::runtime_error("EKF innovation covariance is not positive definite");
-    }
-    *k = ldlt.solve(cp).transpose();
-    if (nu == nullptr) return 0.0;
-    return -0.5 * (nu->dot(ldlt.solve(*nu)) + ldlt.vectorD().array().log().sum());
-  } else {
-    const Eigen::Matrix<double, M, M> sf = s;
-    const Eigen::Matrix<double, M, N> cpf = cp;
-    const LdltFactor<M> ldlt(sf);
-    *k = ldlt.solveTransposed(cpf);
-    return nu != nullptr ? ldlt.logLikelihood(*nu) : 0.0;
+template <int M, int N, int B = 0>
+void blockTriangularProducts(const Eigen::Matrix<double, M, N>& c,
+                             const Eigen::Matrix<double, N, N>& p, Eigen::Matrix<double, M, N>* cp,
+                             Eigen::Matrix<double, M, M>* s) {
+  if constexpr (3 * B < M) {
+    constexpr int K = 3 * (B + 1);
+    cp->template middleRows<3>(3 * B) =
+        c.template block<3, K>(3 * B, 0).lazyProduct(p.template topRows<K>());
+    blockTriangularRow<M, N, B>(c, *cp, s);
+    blockTriangularProducts<M, N, B + 1>(c, p, cp, s);
   }
 }
 
 /**
- * Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised, from C P of the gain: with
- * A P = P - K (C P) it is A P + (r K - A P C^T) K^T, three products instead of four.
+ * C P and the lower triangle of S = C P C^T + r I; with M = 3m rows and N = 3n states known at
+ * compile time for the common sizes (no heap, unrolled), else Dynamic. Tip i moves with the
+ * first i + 1 segments only: C is block lower triangular, and its zero blocks are skipped.
  */
 template <int M, int N>
-void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, const Eigen::MatrixXd& cp,
-                  double r, Eigen::MatrixXd* p) {
-  const Eigen::Matrix<double, N, M> kf = k;
-  const Eigen::Matrix<double, M, N> cf = c;
-  const Eigen::Matrix<double, M, N> cpf = cp;
-  Eigen::Matrix<double, N, N> ap = *p;
-  ap.noalias() -= product(kf, cpf);
-  Eigen::Matrix<double, N, M> correction = r * kf;
-  correction.noalias() -= product(ap, cf.transpose());
-  Eigen::Matrix<double, N, N> pn = ap;
-  pn.noalias() += product(correction, kf.transpose());
-  *p = 0.5 * (pn + pn.transpose());
+void computeInnovationProducts(const Eigen::MatrixXd& c, const std::vector<int>& rows,
+                               const Eigen::MatrixXd& p, double r, Eigen::MatrixXd* cp,
+                               Eigen::MatrixXd* s) {
+  if constexpr (M == Eigen::Dynamic) {
+    cp->resize(c.rows(), c.cols());
+    for (std::size_t b = 0; b < rows.size(); ++b) {
+      const Eigen::Index k = 3 * (rows[b] + 1);
+      cp->middleRows<3>(3 * b).noalias() = c.block(3 * b, 0, 3, k) * p.topRows(k);
+    }
+    s->resize(c.rows(), c.rows());
+    s->triangularView<Eigen::Lower>() = *cp * c.transpose();  // half the products of C P C^T
+    s->diagonal().array() += r;
+  } else {
+    static_assert(M == N, "the fixed sizes have every tip in use");
+    const Eigen::Matrix<double, M, N> cf = c;
+    const Eigen::Matrix<double, N, N> pf = p;
+    Eigen::Matrix<double, M, N> cpf;
+    Eigen::Matrix<double, M, M> sf = Eigen::Matrix<double, M, M>::Zero();
+    blockTriangularProducts(cf, pf, &cpf, &sf);
+    sf.diagonal().array() += r;
+    *cp = cpf;
+    *s = sf;
+  }
+}
+
+/**
+ * The Cholesky factor L of S into l, and K nu = P C^T S^-1 nu = (C P)^T L^-T L^-1 nu into
+ * k_nu; returns the log-likelihood of nu under N(0, S), up to its constant, from the same
+ * factor (the IMM's mode weights).
+ */
+template <int M, int N>
+double gainStep(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, const Eigen::VectorXd& nu,
+                Eigen::MatrixXd* l, Eigen::VectorXd* k_nu) {
+  if constexpr (M == Eigen::Dynamic) {
+    *l = s;
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(*l);  // in place, from the lower triangle
+    if (llt.info() != Eigen::Success) {
+      throw std::runtime_error("EKF innovation covariance is not positive definite");
+    }
+    const Eigen::VectorXd z = l->triangularView<Eigen::Lower>().solve(nu);
+    k_nu->noalias() = cp.transpose() * l->transpose().triangularView<Eigen::Upper>().solve(z);
+    return logLikelihood(z, *l);
+  } else {
+    const Eigen::Matrix<double, M, M> sf = s;
+    const Eigen::Matrix<double, M, 1> nuf = nu;
+    const CholeskyFactor<M> factor(sf);
+    const Eigen::Matrix<double, M, 1> z = factor.solveLower(nuf);
+    const Eigen::Matrix<double, M, N> cpf = cp;
+    *k_nu = product(cpf.transpose(), factor.solveUpper(z));
+    *l = factor.matrixL();
+    return logLikelihood(z, factor.matrixL());
+  }
+}
+
+/**
+ * P <- P - (C P)^T S^-1 (C P) = P - W^T W with W = L^-1 C P: one symmetric rank-M update of the
+ * lower triangle, mirrored, so P stays exactly symmetric.
+ */
+template <int M, int N>
+void covarianceUpdate(const Eigen::MatrixXd& l, const Eigen::MatrixXd& cp, Eigen::MatrixXd* w,
+                      Eigen::MatrixXd* p) {
+  if constexpr (M == Eigen::Dynamic) {
+    *w = cp;
+    l.triangularView<Eigen::Lower>().solveInPlace(*w);
+    p->selfadjointView<Eigen::Lower>().rankUpdate(w->transpose(), -1.0);
+    mirrorLower(*p);
+  } else {
+    const Eigen::Matrix<double, M, M> lf = l;
+    const Eigen::Matrix<double, M, N> cpf = cp;
+    Eigen::Matrix<double, N, M> wt = cpf.transpose();  // W^T by forward substitution
+    for (int i = 0; i < M; ++i) {
+      for (int q = 0; q < i; ++q) wt.col(i) -= lf(i, q) * wt.col(q);
+      wt.col(i) /= lf(i, i);
+    }
+    Eigen::Matrix<double, N, N> pf = *p;
+    pf.noalias() -= product(wt, wt.transpose());
+    mirrorLower(pf);
+    *p = pf;
+  }
 }
 
 template <int V>
@@ -365,21 +449,29 @@ decltype(auto) withSizes(Eigen::Index m, Eigen::Index n, F&& f) {
 
 void Ekf::innovationProducts() {
   withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
-    computeInnovationProducts<decltype(m)::value, decltype(n)::value>(c_, p_, measurement_noise_,
-                                                                      &cp_, &s_);
+    computeInnovationProducts<decltype(m)::value, decltype(n)::value>(c_, rows_, p_,
+                                                                      measurement_noise_, &cp_, &s_);
   });
 }
 
-double Ekf::gain(bool log_likelihood) {
-  const Eigen::VectorXd* nu = log_likelihood ? &nu_ : nullptr;
-  return withSizes(c_.rows(), c_.cols(), [&](auto m, auto n) {
-    return kalmanGain<decltype(m)::value, decltype(n)::value>(cp_, s_, nu, &k_);
+double Ekf::gain() {
+  // A reading absurdly far from every arm would overflow S^-1 nu where K nu is finite: such
+  // innovations are solved for as nu / |nu|_max and scaled back.
+  const double scale = nu_.cwiseAbs().maxCoeff();
+  const bool absurd = scale > 1e100;
+  if (absurd) nu_ /= scale;
+  const double log_likelihood = withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+    return gainStep<decltype(m)::value, decltype(n)::value>(cp_, s_, nu_, &l_, &k_nu_);
   });
+  if (!absurd) return log_likelihood;
+  nu_ *= scale;
+  k_nu_ *= scale;
+  return -std::numeric_limits<double>::infinity();
 }
 
-void Ekf::joseph() {
+void Ekf::posteriorCovariance() {
   withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
-    josephUpdate<decltype(m)::value, decltype(n)::value>(k_, c_, cp_, measurement_noise_, &p_);
+    covarianceUpdate<decltype(m)::value, decltype(n)::value>(l_, cp_, &w_, &p_);
   });
 }
 
@@ -439,18 +531,17 @@ double Ekf::correct(const Eigen::VectorXd& y) {
       nu_.noalias() -= c_ * (x_pred_ - x_);
       innovationProducts();
     }
-    const double log_likelihood = gain(it == 0 && numModes() > 1);
+    const double log_likelihood = gain();
     if (it == 0) prior_log_likelihood = log_likelihood;
     x_prev_ = x_;
-    x_ = x_pred_;
-    x_.noalias() += k_ * nu_;
+    x_ = x_pred_ + k_nu_;
     clampState();
     if (it + 1 == iterations_) break;
     // A small step leaves a linearisation error of second order in it: stop iterating.
     if ((x_ - x_prev_).cwiseAbs().maxCoeff() < iteration_tolerance_) break;
     posterior_.update(x_);
   }
-  joseph();
+  posteriorCovariance();
   return prior_log_likelihood;
 }
 
@@ -458,28 +549,44 @@ void Ekf::updateModes(const Eigen::VectorXd& y) {
   // Each mode's own update with the tips the gate kept (judged on the mixture's prior), and the
   // log-likelihood of its prior innovations (the constant cancels between the modes).
   const int m = static_cast<int>(rows_.size());
-  Eigen::VectorXd log_likelihood(numModes());
+  mixture_x_ = x_;
+  mixture_c_.resize(3 * m, x_.size());
+  mixture_nu_.resize(3 * m);
+  for (int r = 0; r < m; ++r) {
+    mixture_c_.middleRows<3>(3 * r) = prior_jacobians_[rows_[r]];
+    mixture_nu_.segment<3>(3 * r) = innovation_.segment<3>(3 * rows_[r]);
+  }
+  ModeVector log_likelihood(numModes());
   for (int j = 0; j < numModes(); ++j) {
     x_ = mode_x_[j];
     p_ = mode_p_[j];
     for (const int i : reacquired_now_) {
       p_.block<3, 3>(3 * i, 3 * i).diagonal().array() += reacquire_covariance_;
     }
-    // Each mode linearised at its own prior: at the mixture's instead (nu - C (x_j - x)) the
-    // step is a fifth faster, but right after an activation it moves the estimate of long arms.
-    prior_.update(x_);
-    nu_.resize(3 * m);
-    for (int r = 0; r < m; ++r) nu_.segment<3>(3 * r) = tipInnovation(y, rows_[r]);
-    priorProducts();
+    // A mode whose prior is within the iteration tolerance of the mixture's is linearised at
+    // the mixture's (nu - C (x_j - x)): the error is of the order the iterations leave. Others
+    // (right after an activation the modes part) at their own: the mixture's would move the
+    // estimate of long arms.
+    if ((x_ - mixture_x_).cwiseAbs().maxCoeff() < iteration_tolerance_) {
+      c_ = mixture_c_;
+      nu_ = mixture_nu_;
+      nu_.noalias() -= mixture_c_ * (x_ - mixture_x_);
+      innovationProducts();
+    } else {
+      prior_.update(x_);
+      nu_.resize(3 * m);
+      for (int r = 0; r < m; ++r) nu_.segment<3>(3 * r) = tipInnovation(y, rows_[r]);
+      priorProducts();
+    }
     log_likelihood[j] = correct(y);
     mode_x_[j] = x_;
     mode_p_[j] = p_;
   }
   // Bayes' rule on the predicted mode probabilities, relative to the likeliest mode so that a
   // reading far from every mode does not underflow them all.
-  const Eigen::VectorXd likelihood =
+  const ModeVector likelihood =
       (log_likelihood.array() - log_likelihood.maxCoeff()).exp().matrix();
-  const Eigen::VectorXd weights = mode_probability_.cwiseProduct(likelihood);
+  const ModeVector weights = mode_probability_.cwiseProduct(likelihood);
   if (weights.sum() > 0.0 && std::isfinite(weights.sum())) {
     mode_probability_ = weights / weights.sum();
   }
@@ -512,15 +619,15 @@ void Ekf::priorCovariances() {
     // S of all the tips in use, for the update; its diagonal blocks are each tip's S_i.
     priorProducts();
     for (std::size_t r = 0; r < rows_.size(); ++r) {
-      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
+      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r).selfadjointView<Eigen::Lower>();
     }
     return;
   }
   // The modes update with S of their own: the mixture's prior needs only each tip's block.
   for (const int i : rows_) {
-    const Eigen::Matrix3Xd& c = prior_jacobians_[i];
-    const Eigen::Matrix3Xd cp = c.lazyProduct(p_);
-    Eigen::Matrix3d s = cp.lazyProduct(c.transpose());
+    const Eigen::Index k = 3 * (i + 1);  // tip i moves with the first i + 1 segments only
+    const auto c = prior_jacobians_[i].leftCols(k);
+    Eigen::Matrix3d s = (c * p_.topLeftCorner(k, k)).lazyProduct(c.transpose());
     s.diagonal().array() += measurement_noise_;
     innovation_covariance_[i] = s;
   }

@@ -152,27 +152,29 @@ TEST(InnovationTest, EkfReportsTheInnovationCovarianceOfEachTip) {
 
 namespace {
 EvaluationResult zeroInput(int segments, double process_noise, double range, double duration,
-                           ActivationCriterion criterion, int trials) {
+                           ActivationCriterion criterion, int trials, int modes = 0) {
   return test::zeroInputBatch(trials, [&](EvaluationConfig* config, ParameterTable* table) {
     table->set("manipulator.num_segments", std::to_string(segments));
     table->set("scenario.initial_state_range", std::to_string(range));
     table->set("scenario.initial_estimate_range", std::to_string(range));
     config->estimator.process_noise = process_noise;
     config->estimator.activation = criterion;
+    if (modes > 0) config->estimator.process_noise_modes = modes;
     config->duration = duration;
   });
 }
 }  // namespace
 
 TEST(InnovationTest, ActivatesEverySegmentWhereAnAbsoluteThresholdStalls) {
-  // Q 100 x Table I, and a long nearly straight arm: the 1 mm tip-stddev threshold of
-  // filtered_residual never lets the later segments in; the relative test does.
+  // Q 100 x Table I, and a long nearly straight arm: with one process-noise mode (the posterior
+  // Q keeps up) the 1 mm tip-stddev threshold of filtered_residual never lets the later
+  // segments in; the relative test does.
   const auto normalised = ActivationCriterion::kNormalisedInnovation;
   const EvaluationResult noisy = zeroInput(3, 1e-8, 0.02, 10.0, normalised, 40);
   EXPECT_EQ(noisy.summary.get("fully_active_fraction"), 1.0);
   EXPECT_GE(noisy.summary.get("converged_fraction"), 0.9);
   const EvaluationResult stalled =
-      zeroInput(3, 1e-8, 0.02, 10.0, ActivationCriterion::kFilteredResidual, 10);
+      zeroInput(3, 1e-8, 0.02, 10.0, ActivationCriterion::kFilteredResidual, 10, 1);
   EXPECT_EQ(stalled.summary.get("fully_active_fraction"), 0.0);
   for (const int n : {1, 4, 6}) {
     const EvaluationResult r = zeroInput(n, 1e-10, 0.005, 5.0 * n, normalised, 20);
@@ -182,10 +184,12 @@ TEST(InnovationTest, ActivatesEverySegmentWhereAnAbsoluteThresholdStalls) {
 }
 
 TEST(InnovationTest, ASettledCovarianceLetsTheNextSegmentIn) {
-  // sigma = 2 mm (R matched) and Q = 1e-8: the last tip's posterior stays above 0.25 R, so the
-  // ratio alone never adds the next segment; once the covariance has settled, it does.
+  // sigma = 2 mm (R matched) and Q = 1e-8 with one process-noise mode: the last tip's
+  // posterior stays above 0.25 R, so the ratio alone never adds the next segment; once the
+  // covariance has settled, it does.
   const auto run = [](double settled) {
     return test::zeroInputBatch(20, [&](EvaluationConfig* config, ParameterTable*) {
+      config->estimator.process_noise_modes = 1;
       config->tracker.noise_stddev = 0.002;
       config->estimator.measurement_noise = 0.002 * 0.002;
       config->estimator.process_noise = 1e-8;

@@ -42,17 +42,25 @@ std::string refusal(F f) {
 }
 
 /// An estimator with every segment active on a fixed pose (fixed seed).
+/// One process-noise mode: the plain EKF, whose prediction grows P by exactly Q (Eq. 9).
+EstimatorParameters plainFilter() {
+  EstimatorParameters p;
+  p.process_noise_modes = 1;
+  return p;
+}
+
 struct RunningEstimator {
+  explicit RunningEstimator(const EstimatorParameters& parameters = EstimatorParameters{})
+      : estimator(kinematics, parameters) {
+    for (int k = 0; k < 600 && !estimator.fullyActive(); ++k) step();
+    for (int k = 0; k < 40; ++k) step();
+  }
   Kinematics kinematics{ManipulatorParameters{}};
-  MultiStageEkf estimator{kinematics, EstimatorParameters{}};
+  MultiStageEkf estimator;
   EmTracker tracker{kinematics, TrackerParameters{}};
   Eigen::VectorXd truth = (Eigen::VectorXd(9) << 0.004, -0.006, 0.002, -0.005, 0.008, -0.003,
                            0.006, -0.002, -0.004).finished();
 
-  RunningEstimator() {
-    for (int k = 0; k < 600 && !estimator.fullyActive(); ++k) step();
-    for (int k = 0; k < 40; ++k) step();
-  }
   void step() { estimator.step(Eigen::VectorXd::Zero(9), tracker.measure(truth)); }
   /// A step without readings: only the prediction P + Q (Eq. 9).
   void predictOnly() {
@@ -99,10 +107,10 @@ TEST(LiveTuning, StartupFieldChangesAreRefusedByName) {
 }
 
 TEST(LiveTuning, RetunedProcessNoiseIsThePredictionsNewQ) {
-  RunningEstimator run;
+  RunningEstimator run(plainFilter());
   const Eigen::VectorXd state = run.estimator.state();
   const Eigen::MatrixXd p = run.estimator.covariance();
-  EstimatorParameters tuned;
+  EstimatorParameters tuned = plainFilter();
   tuned.process_noise = 1e-7;
   run.estimator.retune(tuned);
   EXPECT_EQ(run.estimator.state(), state);  // kept as it was
@@ -115,13 +123,13 @@ TEST(LiveTuning, RetunedProcessNoiseIsThePredictionsNewQ) {
 }
 
 TEST(LiveTuning, RefusedRetuneChangesNothing) {
-  RunningEstimator run;
+  RunningEstimator run(plainFilter());
   const Eigen::MatrixXd p = run.estimator.covariance();
-  EstimatorParameters bad;
+  EstimatorParameters bad = plainFilter();
   bad.process_noise = -1.0;
   EXPECT_NE(refusal([&] { run.estimator.retune(bad); }).find("estimator.process_noise"),
             std::string::npos);
-  EstimatorParameters startup;
+  EstimatorParameters startup = plainFilter();
   startup.process_noise = 1e-7;  // would be fine alone: the request goes as a whole
   startup.activation_window = 5;
   EXPECT_NE(refusal([&] { run.estimator.retune(startup); }).find("estimator.activation_window"),

@@ -167,16 +167,16 @@ TEST(MultiStageEkf, NonFiniteMeasurementIsRejectedWithoutTouchingTheState) {
     a.step(u, f);
     b.step(u, f);
   }
-  const Eigen::VectorXd x_before = a.state();
-  const Eigen::MatrixXd p_before = a.covariance();
   const double eps_before = a.estimationError();
 
-  // Every sensor flagged valid but not finite: nothing but the prediction (u = 0: P + Q) happens.
+  // Every sensor flagged valid but not finite: nothing but the prediction happens, as in a step
+  // with every reading flagged missing.
   Eigen::VectorXd bad = Eigen::VectorXd::Constant(9, std::nan(""));
   bad[4] = std::numeric_limits<double>::infinity();
   a.step(u, bad, {true, true, true});
-  EXPECT_EQ(a.state(), x_before);
-  EXPECT_LT((a.covariance() - p_before - 1e-10 * Eigen::MatrixXd::Identity(9, 9)).norm(), 1e-20);
+  b.step(u, bad, {false, false, false});
+  EXPECT_EQ(a.state(), b.state());
+  EXPECT_EQ(a.covariance(), b.covariance());
   EXPECT_EQ(a.estimationError(), eps_before);
   EXPECT_EQ(a.rejectedMeasurements(), 3u);
   EXPECT_TRUE(a.tipPositions().allFinite());
@@ -186,7 +186,6 @@ TEST(MultiStageEkf, NonFiniteMeasurementIsRejectedWithoutTouchingTheState) {
   TrackerFrame g = f;
   f.positions[7] = std::nan("");
   g.valid[2] = false;
-  b.step(u, bad, {false, false, false});
   a.step(u, f);
   b.step(u, g);
   EXPECT_EQ(a.state(), b.state());
@@ -315,6 +314,7 @@ TEST(MultiStageEkf, PredictsOverTheIntervalBetweenFrames) {
   EstimatorParameters p;
   p.activation = ActivationCriterion::kAllSegments;
   p.process_noise = 1e-8;
+  p.process_noise_modes = 1;  // the plain filter: P grows by exactly Q per nominal period
   MultiStageEkf nominal(kin, p), fast(kin, p), slow(kin, p);
   TrackerFrame dark;  // no reading: the step is the prediction alone
   dark.positions = Eigen::VectorXd::Constant(9, std::nan(""));
