@@ -61,8 +61,8 @@ static void BM_StagedStepThreeActive(benchmark::State& state) {
 BENCHMARK(BM_StagedStepThreeActive)->Arg(1)->Arg(5)->Unit(benchmark::kMicrosecond);
 
 /// As BM_StagedStepThreeActive/5 with the scale-free activation criterion and the outlier gate
-/// (estimator.activation: normalised_innovation, outlier_gate_confidence 0.9999), all N
-/// segments active. Arg: N (3, 8).
+/// stated (estimator.activation: normalised_innovation, outlier_gate_confidence 0.9999, the
+/// defaults), all N segments active. Arg: N (3, 8).
 static void BM_StagedStepGated(benchmark::State& state) {
   EstimatorParameters p;
   p.activation = ActivationCriterion::kNormalisedInnovation;
@@ -71,15 +71,24 @@ static void BM_StagedStepGated(benchmark::State& state) {
 }
 BENCHMARK(BM_StagedStepGated)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
 
-/// As BM_StagedStepGated with an interacting multiple model of two process-noise modes
-/// (estimator.process_noise_modes = 2: two EKF updates, mixing and mode weights per step).
-/// Arg: N (3, 8).
+/// As BM_StagedStepGated with the interacting multiple model of two process-noise modes stated
+/// (estimator.process_noise_modes = 2, the default: two EKF updates, mixing and mode weights
+/// per step). Arg: N (3, 8).
 static void BM_StagedStepTwoModes(benchmark::State& state) {
   EstimatorParameters p;
   p.process_noise_modes = 2;
   timeFullyActiveSteps(state, p, static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_StagedStepTwoModes)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
+
+/// As BM_StagedStepGated with one process-noise mode (estimator.process_noise_modes = 1: the
+/// plain EKF of Eqs. 8-11, one update per step). Arg: N (3, 8).
+static void BM_StagedStepOneMode(benchmark::State& state) {
+  EstimatorParameters p;
+  p.process_noise_modes = 1;
+  timeFullyActiveSteps(state, p, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_StagedStepOneMode)->Arg(3)->Arg(8)->Unit(benchmark::kMicrosecond);
 
 /// Worst case of the iterated EKF: every update re-linearises update_iterations times
 /// (iteration_tolerance = 0), as right after a segment is activated.
