@@ -34,7 +34,9 @@ def joined(runs, key, fmt):
 
 def main():
     directory = sys.argv[1] if len(sys.argv) > 1 else "output/avoidance"
-    print("Produced by `scripts/avoidance_table` (35-55 min on 2 cores, depending on the load): each cell is `evaluate "
+    seeds = [k for k in range(1, 51) if load(directory, SCENARIOS[0][0], "default", k) is not None]
+    run = "scripts/avoidance_table" if len(seeds) == 50 else "DEFAULT_SEEDS=%d scripts/avoidance_table" % len(seeds)
+    print("Produced by `" + run + "`: each cell is `evaluate "
           "--scenario S --trials 1000 --seed K --json F [--set ...]`, the rows' `--set` options are "
           "in the script and in docs/avoidance.md; the JSON summaries go to output/avoidance/.")
     print()
