@@ -213,7 +213,8 @@ void Ekf::combineModes() {
   clampState();
 }
 
-void Ekf::momentMatch(const Eigen::Ref<const Eigen::VectorXd>& weights, Eigen::VectorXd* x, Eigen::MatrixXd* p) {
+void Ekf::momentMatch(const Eigen::Ref<const Eigen::VectorXd>& weights, Eigen::VectorXd* x,
+                      Eigen::MatrixXd* p) {
   const int modes = numModes();
   const Eigen::Index n = x_.size();
   x->setZero(n);
@@ -230,7 +231,9 @@ void Ekf::momentMatch(const Eigen::Ref<const Eigen::VectorXd>& weights, Eigen::V
       const double* d = spread_.data() + i * n;
       const double wd = weights[i] * d[col];
       const double w = weights[i];
-      for (Eigen::Index row = col; row < n; ++row) out[col * n + row] += w * pi[row] + wd * d[row];
+      for (Eigen::Index row = col; row < n; ++row) {
+        out[col * n + row] += w * pi[row] + wd * d[row];
+      }
     }
   }
   mirrorLower(*p);
@@ -449,8 +452,8 @@ decltype(auto) withSizes(Eigen::Index m, Eigen::Index n, F&& f) {
 
 void Ekf::innovationProducts() {
   withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
-    computeInnovationProducts<decltype(m)::value, decltype(n)::value>(c_, rows_, p_,
-                                                                      measurement_noise_, &cp_, &s_);
+    computeInnovationProducts<decltype(m)::value, decltype(n)::value>(
+        c_, rows_, p_, measurement_noise_, &cp_, &s_);
   });
 }
 
@@ -619,7 +622,8 @@ void Ekf::priorCovariances() {
     // S of all the tips in use, for the update; its diagonal blocks are each tip's S_i.
     priorProducts();
     for (std::size_t r = 0; r < rows_.size(); ++r) {
-      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r).selfadjointView<Eigen::Lower>();
+      innovation_covariance_[rows_[r]] =
+          s_.block<3, 3>(3 * r, 3 * r).selfadjointView<Eigen::Lower>();
     }
     return;
   }
