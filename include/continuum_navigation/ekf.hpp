@@ -5,13 +5,15 @@
  *
  * Model: x_{k+1} = x_k + dt u_k (Eq. 6, so A = I, Eq. 9) and y_k = g(x_k), the stacked tip
  * positions (Eq. 7) with C = dg/dx the stacked tip Jacobians (Eq. 10, ChainState::tipJacobian()).
- * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()),
- * factors S = C P C^T + R as L L^T (Cholesky; no explicit inverse or gain matrix, unrolled for the
- * fixed sizes 3, 6, 9, Eigen::LLT otherwise), moves the state by K nu = (C P)^T L^-T L^-1 nu and
- * updates P - (C P)^T S^-1 (C P) as the symmetric rank update P - W^T W with W = L^-1 C P, on
- * the lower triangle and mirrored, so that P stays exactly symmetric. C is block lower
- * triangular (tip i moves with the first i + 1 segments): its zero blocks are skipped. Sensors
- * are per segment tip; a frame can carry any subset of them.
+ * The update linearises g at the predicted state (optionally iterated, see setUpdateIterations()).
+ * With one process-noise mode (the paper's filter) it solves with S = C P C^T + R by an LDL^T
+ * factorisation (unrolled for the fixed sizes 3, 6, 9, Eigen::LDLT otherwise) for the gain K and
+ * updates P in Joseph form, (I - K C) P (I - K C)^T + K R K^T, symmetrised. Each mode of the
+ * interacting multiple model needs only K nu and its likelihood: it factors S as L L^T
+ * (Cholesky, no gain matrix), moves the state by (C P)^T L^-T L^-1 nu and updates P as the
+ * symmetric rank update P - W^T W with W = L^-1 C P on the lower triangle, mirrored, skipping
+ * the zero blocks of C (block lower triangular: tip i moves with the first i + 1 segments).
+ * Sensors are per segment tip; a frame can carry any subset of them.
  *
  * With setProcessNoiseModes() it is an interacting multiple model (IMM) filter: M EKFs that
  * differ only in Q, mixed before every prediction and weighted after every update by the
@@ -184,7 +186,8 @@ class Ekf {
                               Eigen::Matrix3Xd* jacobian) const;
   void clampState();
   void innovationProducts();  // cp_ = C P and s_ = C P C^T + R (lower triangle) from c_, p_
-  double gain();  // l_, k_nu_ = K nu_ from cp_, s_; returns log N(nu_; 0, s_) + const
+  double gain();  // modes: l_, k_nu_ = K nu_ from cp_, s_; returns log N(nu_; 0, s_) + const
+  void gainMatrix();  // one mode: k_ from cp_, s_
   /// y_i - g_i(prior_), storing tip i's prior Jacobian in prior_jacobians_[i].
   Eigen::Vector3d tipInnovation(const Eigen::VectorXd& y, int i);
   /// Innovations, their covariances and the prior Jacobians of the tips in use; rows_.
@@ -194,7 +197,7 @@ class Ekf {
   /// innovation_covariance_ of rows_ at the prior (with one mode from the update's full s_).
   void priorCovariances();
   void gate();  // drops the outliers from rows_ (setOutlierGate)
-  void posteriorCovariance();  // p_ -= (C P)^T S^-1 C P from l_, cp_
+  void posteriorCovariance();  // p_ -= (C P)^T S^-1 C P: modes from l_, cp_; one mode Joseph
   /// Gain, (iterated) correction of x_ and update of p_ from the prior in x_, p_, prior_
   /// and the products of rows_ (c_, cp_, s_), nu_ holding the stacked prior innovations.
   double correct(const Eigen::VectorXd& y);  // IMM: the prior innovation's log-likelihood
@@ -252,7 +255,8 @@ class Ekf {
   Eigen::MatrixXd c_;   // C of the tips in use
   Eigen::MatrixXd cp_;  // C P
   Eigen::MatrixXd s_;   // S = C P C^T + R (its lower triangle)
-  Eigen::MatrixXd l_;   // S = L L^T
+  Eigen::MatrixXd k_;   // one mode: the gain
+  Eigen::MatrixXd l_;   // modes: S = L L^T
   Eigen::MatrixXd w_;   // L^-1 C P
   Eigen::VectorXd k_nu_;  // K nu = P C^T S^-1 nu
   Eigen::VectorXd nu_;

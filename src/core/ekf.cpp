@@ -429,6 +429,107 @@ void covarianceUpdate(const Eigen::MatrixXd& l, const Eigen::MatrixXd& cp, Eigen
   }
 }
 
+// One process-noise mode, the paper's single EKF: the gain K by LDL^T solves and the Joseph
+// form of the covariance update.
+
+/**
+ * S = L D L^T of a symmetric positive definite M x M matrix S, M fixed (unit lower L, diagonal
+ * D; no pivoting is needed for S = C P C^T + R with R > 0). The loops unroll; Eigen's LDLT
+ * solves small fixed-size systems through its generic triangular-solve kernels, several times
+ * slower here.
+ */
+template <int M>
+class LdltFactor {
+ public:
+  explicit LdltFactor(const Eigen::Matrix<double, M, M>& s)
+      : l_(Eigen::Matrix<double, M, M>::Identity()), d_(Eigen::Matrix<double, M, 1>::Zero()) {
+    for (int j = 0; j < M; ++j) {
+      double dj = s(j, j);
+      for (int q = 0; q < j; ++q) dj -= l_(j, q) * l_(j, q) * d_[q];
+      if (!(dj > 0.0)) {
+        throw std::runtime_error("EKF innovation covariance is not positive definite");
+      }
+      d_[j] = dj;
+      for (int i = j + 1; i < M; ++i) {
+        double v = s(i, j);
+        for (int q = 0; q < j; ++q) v -= l_(i, q) * l_(j, q) * d_[q];
+        l_(i, j) = v / dj;
+      }
+    }
+  }
+
+  /// (S^-1 B)^T = B^T S^-1 by two triangular solves over all rows of B at once, on the columns
+  /// of B^T (contiguous in memory).
+  template <int N>
+  Eigen::Matrix<double, N, M> solveTransposed(const Eigen::Matrix<double, M, N>& b) const {
+    Eigen::Matrix<double, N, M> x = b.transpose();
+    for (int i = 1; i < M; ++i) {  // L z = b
+      for (int q = 0; q < i; ++q) x.col(i) -= l_(i, q) * x.col(q);
+    }
+    for (int i = 0; i < M; ++i) x.col(i) /= d_[i];  // D w = z
+    for (int i = M - 2; i >= 0; --i) {              // L^T x = w
+      for (int q = i + 1; q < M; ++q) x.col(i) -= l_(q, i) * x.col(q);
+    }
+    return x;
+  }
+
+ private:
+  Eigen::Matrix<double, M, M> l_;
+  Eigen::Matrix<double, M, 1> d_;
+};
+
+/**
+ * One mode: C P and the full S = C P C^T + r I; with M = 3m rows and N = 3n states known at
+ * compile time for the common sizes (no heap, unrolled), else Dynamic.
+ */
+template <int M, int N>
+void computeFullInnovationProducts(const Eigen::MatrixXd& c, const Eigen::MatrixXd& p, double r,
+                                   Eigen::MatrixXd* cp, Eigen::MatrixXd* s) {
+  const Eigen::Matrix<double, M, N> cf = c;
+  const Eigen::Matrix<double, N, N> pf = p;
+  const Eigen::Matrix<double, M, N> cpf = product(cf, pf);
+  Eigen::Matrix<double, M, M> sf = product(cpf, cf.transpose());
+  sf.diagonal().array() += r;
+  *cp = cpf;
+  *s = sf;
+}
+
+/// Gain K = P C^T S^-1 by LDLT of S (K^T = S^-1 (C P)).
+template <int M, int N>
+void kalmanGain(const Eigen::MatrixXd& cp, const Eigen::MatrixXd& s, Eigen::MatrixXd* k) {
+  if constexpr (M == Eigen::Dynamic) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(s);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
+      throw std::runtime_error("EKF innovation covariance is not positive definite");
+    }
+    *k = ldlt.solve(cp).transpose();
+  } else {
+    const Eigen::Matrix<double, M, M> sf = s;
+    const Eigen::Matrix<double, M, N> cpf = cp;
+    const LdltFactor<M> ldlt(sf);
+    *k = ldlt.solveTransposed(cpf);
+  }
+}
+
+/**
+ * Joseph form P <- (I - K C) P (I - K C)^T + r K K^T, symmetrised, from C P of the gain: with
+ * A P = P - K (C P) it is A P + (r K - A P C^T) K^T, three products instead of four.
+ */
+template <int M, int N>
+void josephUpdate(const Eigen::MatrixXd& k, const Eigen::MatrixXd& c, const Eigen::MatrixXd& cp,
+                  double r, Eigen::MatrixXd* p) {
+  const Eigen::Matrix<double, N, M> kf = k;
+  const Eigen::Matrix<double, M, N> cf = c;
+  const Eigen::Matrix<double, M, N> cpf = cp;
+  Eigen::Matrix<double, N, N> ap = *p;
+  ap.noalias() -= product(kf, cpf);
+  Eigen::Matrix<double, N, M> correction = r * kf;
+  correction.noalias() -= product(ap, cf.transpose());
+  Eigen::Matrix<double, N, N> pn = ap;
+  pn.noalias() += product(correction, kf.transpose());
+  *p = 0.5 * (pn + pn.transpose());
+}
+
 template <int V>
 using Size = std::integral_constant<int, V>;
 
@@ -451,9 +552,22 @@ decltype(auto) withSizes(Eigen::Index m, Eigen::Index n, F&& f) {
 }  // namespace
 
 void Ekf::innovationProducts() {
+  if (numModes() == 1) {
+    withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+      computeFullInnovationProducts<decltype(m)::value, decltype(n)::value>(
+          c_, p_, measurement_noise_, &cp_, &s_);
+    });
+    return;
+  }
   withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
     computeInnovationProducts<decltype(m)::value, decltype(n)::value>(
         c_, rows_, p_, measurement_noise_, &cp_, &s_);
+  });
+}
+
+void Ekf::gainMatrix() {
+  withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+    kalmanGain<decltype(m)::value, decltype(n)::value>(cp_, s_, &k_);
   });
 }
 
@@ -473,6 +587,12 @@ double Ekf::gain() {
 }
 
 void Ekf::posteriorCovariance() {
+  if (numModes() == 1) {
+    withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
+      josephUpdate<decltype(m)::value, decltype(n)::value>(k_, c_, cp_, measurement_noise_, &p_);
+    });
+    return;
+  }
   withSizes(c_.rows(), c_.cols(), [this](auto m, auto n) {
     covarianceUpdate<decltype(m)::value, decltype(n)::value>(l_, cp_, &w_, &p_);
   });
@@ -534,10 +654,16 @@ double Ekf::correct(const Eigen::VectorXd& y) {
       nu_.noalias() -= c_ * (x_pred_ - x_);
       innovationProducts();
     }
-    const double log_likelihood = gain();
-    if (it == 0) prior_log_likelihood = log_likelihood;
     x_prev_ = x_;
-    x_ = x_pred_ + k_nu_;
+    if (numModes() == 1) {
+      gainMatrix();
+      x_ = x_pred_;
+      x_.noalias() += k_ * nu_;
+    } else {
+      const double log_likelihood = gain();
+      if (it == 0) prior_log_likelihood = log_likelihood;
+      x_ = x_pred_ + k_nu_;
+    }
     clampState();
     if (it + 1 == iterations_) break;
     // A small step leaves a linearisation error of second order in it: stop iterating.
@@ -622,8 +748,7 @@ void Ekf::priorCovariances() {
     // S of all the tips in use, for the update; its diagonal blocks are each tip's S_i.
     priorProducts();
     for (std::size_t r = 0; r < rows_.size(); ++r) {
-      innovation_covariance_[rows_[r]] =
-          s_.block<3, 3>(3 * r, 3 * r).selfadjointView<Eigen::Lower>();
+      innovation_covariance_[rows_[r]] = s_.block<3, 3>(3 * r, 3 * r);
     }
     return;
   }
