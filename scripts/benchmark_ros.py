@@ -78,6 +78,7 @@ def start_pipeline(options, args, log_path):
     """roslaunch of the scenario on a fresh master; returns the Popen."""
     if options.realtime_priority:
         args = args + ["node_prefix:=chrt -f %d" % options.realtime_priority]
+    args = args + list(options.launch_arg)
     if options.nodelet:
         args = args + ["nodelet:=true"]
         if options.worker_threads:
@@ -410,6 +411,9 @@ def main():
                             "and memory are then the manager's, all three together")
         p.add_argument("--worker-threads", action="store_true",
                        help="with --nodelet: the manager's worker threads, not the shared thread")
+        p.add_argument("--launch-arg", action="append", default=[], metavar="NAME:=VALUE",
+                       help="an argument of avoidance_middle.launch (repeatable), e.g. "
+                            "process_noise_modes:=1")
     options = parser.parse_args()
     if options.worker_threads and not options.nodelet:
         parser.error("--worker-threads needs --nodelet")
