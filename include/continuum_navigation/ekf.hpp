@@ -185,7 +185,7 @@ class Ekf {
   void measurementAndJacobian(const ChainState& chain, int i, Eigen::Vector3d* position,
                               Eigen::Matrix3Xd* jacobian) const;
   void clampState();
-  void innovationProducts();  // cp_ = C P and s_ = C P C^T + R (lower triangle) from c_, p_
+  void innovationProducts();  // cp_ = C P and s_ = C P C^T + R (modes: lower triangle) from c_, p_
   double gain();  // modes: l_, k_nu_ = K nu_ from cp_, s_; returns log N(nu_; 0, s_) + const
   void gainMatrix();  // one mode: k_ from cp_, s_
   /// y_i - g_i(prior_), storing tip i's prior Jacobian in prior_jacobians_[i].
@@ -254,11 +254,11 @@ class Ekf {
   // Workspace, reused between updates to avoid allocation in the common all-tips case.
   Eigen::MatrixXd c_;   // C of the tips in use
   Eigen::MatrixXd cp_;  // C P
-  Eigen::MatrixXd s_;   // S = C P C^T + R (its lower triangle)
+  Eigen::MatrixXd s_;   // S = C P C^T + R (modes: its lower triangle)
   Eigen::MatrixXd k_;   // one mode: the gain
   Eigen::MatrixXd l_;   // modes: S = L L^T
-  Eigen::MatrixXd w_;   // L^-1 C P
-  Eigen::VectorXd k_nu_;  // K nu = P C^T S^-1 nu
+  Eigen::MatrixXd w_;   // modes: L^-1 C P
+  Eigen::VectorXd k_nu_;  // modes: K nu = P C^T S^-1 nu
   Eigen::VectorXd nu_;
   Eigen::VectorXd x_pred_;
   Eigen::VectorXd x_prev_;

@@ -324,7 +324,6 @@ void blockTriangularRow(const Eigen::Matrix<double, M, N>& c, const Eigen::Matri
   }
 }
 
-
 /**
  * Fixed sizes, every tip in use (block b of rows is tip b): C P and the lower triangle of
  * C P C^T, skipping the zero blocks of C (block row b has 3 (b + 1) nonzero columns).
